@@ -1,0 +1,1 @@
+//! The anomaly detector of SPEC section 1 (issue 2).

@@ -1,0 +1,1 @@
+//! The wgpu renderer (issue 5).

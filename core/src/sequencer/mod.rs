@@ -1,0 +1,1 @@
+//! Region graphs, chain designs, SLEM and sequences of SPEC section 2 (issue 3).

@@ -1,0 +1,9 @@
+//! One module per subcommand. Each has `Args` (clap) and `run(Args) -> Result<(), CliError>`.
+
+pub mod chain;
+pub mod detect;
+pub mod error;
+pub mod plan;
+pub mod render;
+pub mod simulate;
+pub mod slem_study;

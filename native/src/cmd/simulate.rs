@@ -1,0 +1,10 @@
+//! `ergoscan simulate` (not built yet; see the issue that owns it).
+
+use super::error::CliError;
+
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> Result<(), CliError> {
+    Err(CliError::new("simulate is not built yet"))
+}
