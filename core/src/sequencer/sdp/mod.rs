@@ -1,0 +1,9 @@
+//! Small conic programmes (LP + SDP) and the solvers that take them.
+//!
+//! The chain designs (`fmrmc`, `ub`, `mub`) are written once as a [`ConicProblem`]; every solver takes
+//! that one form, so the fast dense interior-point solver and Clarabel (the reference and fallback,
+//! native only) can be cross-checked on exactly the same programme.
+
+pub mod problem;
+
+pub use problem::{ConicProblem, ConicSolution, Lmi, LmiEntry, SolveStatus};
