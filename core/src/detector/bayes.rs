@@ -1,0 +1,116 @@
+//! The smoothed recursive Bayes update of one belief (SPEC 1.4, the paper's (12)-(13)).
+//!
+//! `b ← (L1 + c) b / ((L1 + c) b + (L0 + c)(1 − b))` with `L0 = P(p|H0)`, `L1 = P(p|H1)` given
+//! as logarithms (they come from [`super::chi2`], where they may be far below the smallest
+//! `f64`). With `c > 0` the likelihoods are exponentiated (a log below −745 becomes 0, which is
+//! exact enough next to `c`) and the denominator is at least `c`, so no NaN can arise. With
+//! `c = 0` the update works on the log ratio `ln L1 − ln L0`, so two astronomically small
+//! likelihoods still compare correctly. A belief of exactly 0 or 1 stays where it is.
+
+/// One update of belief `b = P(H1)` (in `[0, 1]`) with log-likelihoods `ln_l0`, `ln_l1` (≤ 0)
+/// and smoothing `c ≥ 0`. The result lies in `[0, 1]`. A NaN likelihood carries no information
+/// and leaves `b` unchanged.
+#[inline]
+pub fn bayes_update(b: f64, ln_l0: f64, ln_l1: f64, c: f64) -> f64 {
+    if ln_l0.is_nan() || ln_l1.is_nan() {
+        return b;
+    }
+    if c > 0.0 {
+        let a0 = ln_l0.exp() + c;
+        let a1 = ln_l1.exp() + c;
+        let num = a1 * b;
+        return num / (num + a0 * (1.0 - b));
+    }
+    if b <= 0.0 || b >= 1.0 {
+        return b;
+    }
+    // c = 0: divide both likelihoods by the larger one (in log space).
+    let delta = ln_l1 - ln_l0;
+    let (a0, a1) = if delta.is_nan() {
+        return b; // both likelihoods are exactly 0: no information
+    } else if delta >= 0.0 {
+        ((-delta).exp(), 1.0)
+    } else {
+        (1.0, delta.exp())
+    };
+    let num = a1 * b;
+    num / (num + a0 * (1.0 - b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn matches_the_formula() {
+        let (b, l0, l1, c) = (0.3_f64, 0.2_f64, 0.6_f64, 0.5);
+        let want = (l1 + c) * b / ((l1 + c) * b + (l0 + c) * (1.0 - b));
+        let got = bayes_update(b, l0.ln(), l1.ln(), c);
+        assert!((got - want).abs() < 1e-15);
+        // c = 0 is Bayes' rule.
+        let got = bayes_update(b, l0.ln(), l1.ln(), 0.0);
+        assert!((got - l1 * b / (l1 * b + l0 * (1.0 - b))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn equal_likelihoods_leave_the_belief() {
+        for b in [0.0, 1e-300, 0.1, 0.5, 0.97, 1.0] {
+            for ln_l in [0.0, -3.0, -800.0, -1e6, f64::NEG_INFINITY] {
+                for c in [0.0, 0.5, 2.0] {
+                    let got = bayes_update(b, ln_l, ln_l, c);
+                    assert!((got - b).abs() <= 1e-15 * b, "b={b} lnL={ln_l} c={c}: {got}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_likelihoods_are_bounded_by_the_smoothing() {
+        // With c = 0.5 one update multiplies the odds by at most (1 + c)/c = 3.
+        let b = bayes_update(0.5, f64::NEG_INFINITY, 0.0, 0.5);
+        assert!((b - 0.75).abs() < 1e-15);
+        let b = bayes_update(0.5, 0.0, -1e300, 0.5);
+        assert!((b - 0.25).abs() < 1e-15);
+        // c = 0 with two astronomically small likelihoods still decides by their ratio.
+        let b = bayes_update(0.5, -1e4, -1e4 + 2f64.ln(), 0.0);
+        assert!((b - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(bayes_update(0.5, f64::NEG_INFINITY, -5.0, 0.0), 1.0);
+        assert_eq!(bayes_update(0.5, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0), 0.5);
+        assert_eq!(bayes_update(0.0, f64::NEG_INFINITY, 0.0, 0.0), 0.0);
+        assert_eq!(bayes_update(0.4, f64::NAN, 0.0, 0.5), 0.4);
+    }
+
+    #[test]
+    fn updates_commute_up_to_round_off() {
+        let obs = [(-0.1, -30.0), (-2.0, -0.5), (-1e3, -0.01), (-0.7, -0.7), (-5.0, -4.0)];
+        let forward = obs.iter().fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
+        let backward = obs.iter().rev().fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
+        assert!((forward - backward).abs() < 1e-14);
+    }
+
+    proptest! {
+        #[test]
+        fn beliefs_stay_in_the_unit_interval(
+            b in 0.0f64..=1.0, l0 in -1e6f64..=0.0, l1 in -1e6f64..=0.0, c in 0.0f64..10.0
+        ) {
+            let got = bayes_update(b, l0, l1, c);
+            prop_assert!((0.0..=1.0).contains(&got), "{got}");
+        }
+
+        #[test]
+        fn belief_is_monotone_in_the_likelihood_ratio(
+            b in 0.01f64..0.99, l0 in -50f64..=0.0, l1 in -50f64..=0.0, up in 0.0f64..10.0, c in 0.0f64..2.0
+        ) {
+            // Raising L1 (or lowering L0) never lowers the posterior.
+            let base = bayes_update(b, l0, l1, c);
+            let more = bayes_update(b, l0, (l1 + up).min(0.0), c);
+            let less0 = bayes_update(b, l0 - up, l1, c);
+            prop_assert!(more >= base - 1e-15);
+            prop_assert!(less0 >= base - 1e-15);
+            // And the posterior sits on the side of the prior that the ratio points to.
+            if l1 > l0 { prop_assert!(base >= b - 1e-15); }
+            if l1 < l0 { prop_assert!(base <= b + 1e-15); }
+        }
+    }
+}

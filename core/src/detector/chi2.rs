@@ -1,0 +1,346 @@
+//! The χ² upper tail in log space: `ln P(χ²_ν > x) = ln Q(ν/2, x/2)` (SPEC 1.3).
+//!
+//! Hand-rolled on purpose. The detector's likelihoods are χ² tails of sums of squared
+//! Mahalanobis distances, and a point 20 σ off the surface gives sums in the thousands: `Q` is
+//! then far below the smallest `f64` (`P(χ²_15 > 10⁴) = e^{−4952.17}`). `statrs` computes the
+//! survival function in linear space (and as `1 − P` in part of the range), so it returns exactly
+//! 0 there and every far point looks equally impossible; the log of that is `−∞`. The field has no
+//! well-kept crate with a log-space regularised incomplete gamma, so this module computes
+//! `ln Q(a, y)` directly:
+//! - `y < a + 1`: the power series of `P(a, y)` (Numerical Recipes' `gser`), then
+//!   `ln Q = ln_1p(−P)`, exact where `P` is tiny;
+//! - otherwise: the continued fraction of `Q(a, y)` (modified Lentz, NR's `gcf`), whose
+//!   prefactor `y^a e^{−y} / Γ(a)` is kept as a logarithm, so nothing underflows.
+//!
+//! The prefactor's logarithm `a ln y − y − ln Γ(a)` cancels badly when `a` is large and `y ≈ a`
+//! (both terms ~`a ln a`); for `a ≥ 10` it is computed as `a·(ln(1+t) − t) + ½ ln(a/2π) − S(a)`
+//! with `t = (y − a)/a` and `S` the Stirling series, which keeps full precision for any `ν`.
+//! `ln Γ` uses Lanczos (g = 7, 9 terms) below 10 and the Stirling series above.
+
+use super::DetectorError;
+
+const EPS: f64 = 1e-16;
+const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
+
+/// `ln Γ(x)` for `x > 0` (NaN for `x ≤ 0` or NaN).
+pub fn ln_gamma(x: f64) -> f64 {
+    if !(x > 0.0) {
+        return f64::NAN;
+    }
+    if x.is_infinite() {
+        return f64::INFINITY;
+    }
+    if x >= 10.0 {
+        return (x - 0.5) * x.ln() - x + HALF_LN_2PI + stirling_correction(x);
+    }
+    if x < 0.5 {
+        // Γ(x) = Γ(x + 1) / x keeps the Lanczos sum in its accurate range.
+        return lanczos_ln_gamma(x + 1.0) - x.ln();
+    }
+    lanczos_ln_gamma(x)
+}
+
+fn lanczos_ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const C: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    let x = x - 1.0;
+    let mut sum = C[0];
+    for (i, &c) in C.iter().enumerate().skip(1) {
+        sum += c / (x + i as f64);
+    }
+    let t = x + G + 0.5;
+    HALF_LN_2PI + (x + 0.5) * t.ln() - t + sum.ln()
+}
+
+/// `S(x) = ln Γ(x) − [(x − ½) ln x − x + ½ ln 2π]`, the Stirling series (accurate for `x ≥ 10`).
+fn stirling_correction(x: f64) -> f64 {
+    let r = 1.0 / x;
+    let r2 = r * r;
+    r * (1.0 / 12.0
+        - r2 * (1.0 / 360.0
+            - r2 * (1.0 / 1260.0
+                - r2 * (1.0 / 1680.0
+                    - r2 * (1.0 / 1188.0 - r2 * (691.0 / 360_360.0 - r2 * (1.0 / 156.0)))))))
+}
+
+/// `ln(1 + t) − t` without cancellation for small `|t|`; `ln_ratio = ln(1 + t)` when known.
+fn ln1p_minus(t: f64, ln_ratio: f64) -> f64 {
+    if t.abs() < 0.1 {
+        // Σ_{n≥2} (−1)^{n+1} tⁿ/n = −t²/2 + t³/3 − …; 20 terms reach 1e-21 relative at |t| = 0.1.
+        let mut term = t; // (−1)^{n+1} tⁿ
+        let mut sum = 0.0;
+        for n in 2..=20 {
+            term *= -t;
+            sum += term / n as f64;
+        }
+        sum
+    } else {
+        ln_ratio - t
+    }
+}
+
+/// The survival function `P(χ²_ν > x)` of one fixed `ν`, in log space, with the parts that
+/// depend only on `ν` computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChiSquareTail {
+    dof: f64,
+    /// `a = ν/2`.
+    a: f64,
+    ln_gamma_a: f64,
+    /// `½ ln(a/2π) − S(a)` for the large-`a` prefactor.
+    large_a_const: f64,
+    max_iter: usize,
+}
+
+impl ChiSquareTail {
+    /// The tail of χ² with `dof` degrees of freedom (finite, > 0).
+    pub fn new(dof: f64) -> Result<Self, DetectorError> {
+        if !(dof.is_finite() && dof > 0.0) {
+            return Err(DetectorError::InvalidDofPerPoint(dof));
+        }
+        let a = 0.5 * dof;
+        let large_a_const = if a >= 10.0 {
+            0.5 * (a / (2.0 * std::f64::consts::PI)).ln() - stirling_correction(a)
+        } else {
+            0.0
+        };
+        Ok(ChiSquareTail {
+            dof,
+            a,
+            ln_gamma_a: ln_gamma(a),
+            large_a_const,
+            // Both expansions need O(√a) terms near y ≈ a; this bound is far above that.
+            max_iter: 300 + (40.0 * a.sqrt()) as usize,
+        })
+    }
+
+    /// The degrees of freedom `ν`.
+    pub fn dof(&self) -> f64 {
+        self.dof
+    }
+
+    /// `ln P(χ²_ν > x)`: 0 for `x ≤ 0`, `−∞` for `x = +∞`, NaN for NaN; finite and ≤ 0 otherwise.
+    #[inline]
+    pub fn ln_sf(&self, x: f64) -> f64 {
+        if x.is_nan() {
+            return f64::NAN;
+        }
+        if x <= 0.0 {
+            return 0.0;
+        }
+        if x == f64::INFINITY {
+            return f64::NEG_INFINITY;
+        }
+        let a = self.a;
+        let y = 0.5 * x;
+        if y < a + 1.0 {
+            // P(a, y) = prefactor · Σ_{n≥0} yⁿ / (a (a+1) … (a+n)).
+            let mut ap = a;
+            let mut del = 1.0 / a;
+            let mut sum = del;
+            for _ in 0..self.max_iter {
+                ap += 1.0;
+                del *= y / ap;
+                sum += del;
+                if del.abs() < sum.abs() * EPS {
+                    break;
+                }
+            }
+            let ln_p = self.ln_prefactor(y) + sum.ln();
+            (-ln_p.exp()).ln_1p()
+        } else {
+            // Q(a, y) = prefactor · 1/(y+1−a− 1(1−a)/(y+3−a− 2(2−a)/(y+5−a− …))).
+            let fpmin = f64::MIN_POSITIVE / f64::EPSILON;
+            let mut b = y + 1.0 - a;
+            let mut c = 1.0 / fpmin;
+            let mut d = 1.0 / b;
+            let mut h = d;
+            for i in 1..=self.max_iter {
+                let fi = i as f64;
+                let an = -fi * (fi - a);
+                b += 2.0;
+                d = an * d + b;
+                if d.abs() < fpmin {
+                    d = fpmin;
+                }
+                c = b + an / c;
+                if c.abs() < fpmin {
+                    c = fpmin;
+                }
+                d = 1.0 / d;
+                let del = d * c;
+                h *= del;
+                if (del - 1.0).abs() <= EPS {
+                    break;
+                }
+            }
+            self.ln_prefactor(y) + h.ln()
+        }
+    }
+
+    /// `ln(y^a e^{−y} / Γ(a))`.
+    #[inline]
+    fn ln_prefactor(&self, y: f64) -> f64 {
+        let a = self.a;
+        if a >= 10.0 {
+            let t = (y - a) / a;
+            a * ln1p_minus(t, (y / a).ln()) + self.large_a_const
+        } else {
+            a * y.ln() - y - self.ln_gamma_a
+        }
+    }
+}
+
+/// `ln P(χ²_ν > x)` for one call; NaN when `dof` is not finite and positive.
+/// Use [`ChiSquareTail`] when evaluating many `x` for one `ν`.
+pub fn ln_chi2_sf(dof: f64, x: f64) -> f64 {
+    match ChiSquareTail::new(dof) {
+        Ok(t) => t.ln_sf(x),
+        Err(_) => f64::NAN,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn rel(a: f64, b: f64) -> f64 {
+        ((a - b) / b).abs()
+    }
+
+    #[test]
+    fn ln_gamma_matches_known_values() {
+        // (x, ln Γ(x)) from mpmath at 40 digits.
+        let cases = [
+            (0.5, 0.572_364_942_924_700_087_07),
+            (1.0, 0.0),
+            (2.0, 0.0),
+            (3.7, 1.428_072_326_665_388_129_2),
+            (7.5, 7.534_364_236_758_732_955_2),
+            (10.5, 13.940_625_219_403_763_633),
+            (100.3, 360.514_705_729_058_118_15),
+            (1e5, 1_051_287.708_973_656_894_9),
+            (0.01, 4.599_479_878_042_021_701_6),
+        ];
+        for (x, want) in cases {
+            let got = ln_gamma(x);
+            assert!((got - want).abs() <= 1e-14 * want.abs().max(1.0), "lnΓ({x}) = {got}, want {want}");
+        }
+        // ln Γ(n) = ln (n−1)! on both sides of the Lanczos/Stirling switch.
+        let mut ln_fact = 0.0;
+        for n in 1..40 {
+            assert!((ln_gamma(n as f64) - ln_fact).abs() < 1e-13 * ln_fact.max(1.0), "n = {n}");
+            ln_fact += (n as f64).ln();
+        }
+        assert!(ln_gamma(0.0).is_nan() && ln_gamma(-1.0).is_nan());
+    }
+
+    #[test]
+    fn far_tails_do_not_underflow() {
+        // (ν, x, ln P(χ²_ν > x)) from mpmath (gammainc, regularized) at 40 digits.
+        let cases = [
+            (15.0, 1e4, -4_952.171_307_907_392_948_5),
+            (15.0, 1e6, -499_922.238_989_283_572_1),
+            (15.0, 1e300, -5.000_000_000_000_000_262_5e299),
+            (3.0, 1e5, -49_994.469_318_620_309_609),
+            (1.0, 1e3, -503.680_666_504_381_686_41),
+            (15.0, 100.0, -31.970_214_843_418_893_018),
+        ];
+        for (nu, x, want) in cases {
+            let got = ln_chi2_sf(nu, x);
+            assert!(rel(got, want) < 1e-13, "ν={nu} x={x}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn moderate_and_near_values_match_references() {
+        let cases = [
+            (15.0, 10.0, -0.198_768_160_370_376_255_43),
+            (15.0, 15.0, -0.795_363_286_779_441_500_84),
+            (15.0, 0.5, -1.744_640_105_741_063_573_7e-9),
+            (15.0, 1e-3, -1.244_197_592_173_292_314_4e-29),
+            (1.0, 0.01, -0.083_007_412_170_328_012_265),
+            (2.0, 1.0, -0.5),
+            (0.2, 5.0, -5.828_054_829_144_652_201),
+            (7.0, 3.3, -0.155_563_121_727_107_273_75),
+        ];
+        for (nu, x, want) in cases {
+            let got = ln_chi2_sf(nu, x);
+            assert!(rel(got, want) < 1e-12, "ν={nu} x={x}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn large_dof_keeps_precision() {
+        let cases = [
+            (3000.0, 3000.0, -0.700_037_990_069_292_849_29),
+            (3000.0, 4000.0, -71.961_744_255_483_593_087),
+            (3000.0, 2000.0, -3.152_079_337_054_168_408_2e-49),
+            (30000.0, 30500.0, -3.861_329_902_562_863_140_2),
+            (1e6, 1.01e6, -27.728_796_160_458_735_457),
+        ];
+        for (nu, x, want) in cases {
+            let got = ln_chi2_sf(nu, x);
+            assert!(rel(got, want) < 1e-11, "ν={nu} x={x}: {got} vs {want}");
+        }
+    }
+
+    /// `P(χ²_{2m} > x) = e^{−x/2} Σ_{i<m} (x/2)^i / i!`, evaluated with a log-sum-exp.
+    fn even_dof_closed_form(m: usize, x: f64) -> f64 {
+        let y = x / 2.0;
+        let terms: Vec<f64> = (0..m)
+            .map(|i| i as f64 * y.ln() - ln_gamma(i as f64 + 1.0))
+            .collect();
+        let max = terms.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        -y + max + terms.iter().map(|t| (t - max).exp()).sum::<f64>().ln()
+    }
+
+    #[test]
+    fn even_dof_match_the_closed_form() {
+        for m in [1usize, 2, 3, 5, 8, 15, 40, 200] {
+            for x in [0.7, 3.0, 10.0, 30.0, 100.0, 450.0, 2e3, 5e4] {
+                let want = even_dof_closed_form(m, x);
+                let got = ln_chi2_sf(2.0 * m as f64, x);
+                // The closed form computes −x/2 + ln Σ: it carries an absolute error ~ε·x/2.
+                let tol = 1e-12 * want.abs() + 1e-14 * (x / 2.0).max(1.0);
+                assert!((got - want).abs() < tol, "ν={} x={x}: {got} vs {want}", 2 * m);
+            }
+        }
+    }
+
+    #[test]
+    fn edge_arguments() {
+        let t = ChiSquareTail::new(15.0).unwrap();
+        assert_eq!(t.ln_sf(0.0), 0.0);
+        assert_eq!(t.ln_sf(-3.0), 0.0);
+        assert_eq!(t.ln_sf(f64::INFINITY), f64::NEG_INFINITY);
+        assert!(t.ln_sf(f64::NAN).is_nan());
+        assert!(ChiSquareTail::new(0.0).is_err());
+        assert!(ChiSquareTail::new(f64::NAN).is_err());
+        assert!(ln_chi2_sf(-1.0, 1.0).is_nan());
+    }
+
+    proptest! {
+        #[test]
+        fn tail_is_a_log_probability_and_decreasing(
+            nu in 0.5f64..500.0, x in 0.0f64..1e5, dx in 0.0f64..100.0
+        ) {
+            let t = ChiSquareTail::new(nu).unwrap();
+            let a = t.ln_sf(x);
+            let b = t.ln_sf(x + dx);
+            prop_assert!(a.is_finite() && a <= 0.0);
+            prop_assert!(b <= a + 1e-12 * a.abs().max(1e-300));
+        }
+    }
+}

@@ -1,0 +1,189 @@
+//! The detector: one belief `P(H1)` per reference point, updated scan by scan (SPEC 1.4).
+
+use std::sync::Arc;
+
+use super::bayes::bayes_update;
+use super::chi2::ChiSquareTail;
+use super::likelihood::{ReferenceAccumulator, point_evidence, scan_neighbourhood};
+use super::params::validate_prior;
+use super::region::point_entropy;
+use super::{DetectorError, DetectorParams, Neighbourhood, ReferenceIndex, Scan};
+
+/// What one [`Detector::update`] did.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct UpdateReport {
+    /// Reference points whose belief was updated, ascending, each once.
+    pub updated: Vec<usize>,
+    /// Number of Bayes updates applied (scan mode: one per observed point, so a reference point
+    /// named by several points counts several times; reference mode: `updated.len()`).
+    pub updates: usize,
+}
+
+/// The Bayesian anomaly detector over one shared reference model.
+#[derive(Debug, Clone)]
+pub struct Detector {
+    index: Arc<ReferenceIndex>,
+    beliefs: Vec<f64>,
+    params: DetectorParams,
+    /// `dof_per_point · k` degrees of freedom (scan mode).
+    tail: ChiSquareTail,
+    /// The reference self-neighbour table (reference mode).
+    table: Option<Arc<[u32]>>,
+    accumulator: ReferenceAccumulator,
+}
+
+impl Detector {
+    /// A detector with one prior belief per reference point. Fails on invalid parameters, on a
+    /// prior count that does not match the model, on a prior outside `[0, 1]` (named), and in
+    /// reference mode on `k` larger than the model.
+    pub fn new(
+        index: Arc<ReferenceIndex>,
+        priors: Vec<f64>,
+        params: DetectorParams,
+    ) -> Result<Self, DetectorError> {
+        params.validate()?;
+        if priors.len() != index.len() {
+            return Err(DetectorError::PriorCount {
+                priors: priors.len(),
+                points: index.len(),
+            });
+        }
+        for (i, &b) in priors.iter().enumerate() {
+            validate_prior(i, b)?;
+        }
+        let tail = ChiSquareTail::new(params.dof_per_point * params.k as f64)?;
+        let table = match params.neighbourhood {
+            Neighbourhood::Scan => None,
+            Neighbourhood::Reference => {
+                if params.k > index.len() {
+                    return Err(DetectorError::KLargerThanReference {
+                        k: params.k,
+                        points: index.len(),
+                    });
+                }
+                Some(index.self_neighbours(params.k))
+            }
+        };
+        Ok(Detector {
+            index,
+            beliefs: priors,
+            params,
+            tail,
+            table,
+            accumulator: ReferenceAccumulator::default(),
+        })
+    }
+
+    /// A detector with the same prior for every reference point.
+    pub fn with_prior(
+        index: Arc<ReferenceIndex>,
+        prior: f64,
+        params: DetectorParams,
+    ) -> Result<Self, DetectorError> {
+        validate_prior(0, prior)?;
+        let n = index.len();
+        Self::new(index, vec![prior; n], params)
+    }
+
+    /// Folds one scan into the beliefs. The scan is validated first (finite points,
+    /// covariances symmetric positive definite, `k` ≤ scan size in scan mode); on any error the
+    /// beliefs are unchanged. Parallel with the `parallel` feature, with the same result on any
+    /// number of threads: likelihoods are computed per point, then the updates are applied in
+    /// scan order (scan mode) or ascending reference order (reference mode).
+    pub fn update(&mut self, scan: &Scan) -> Result<UpdateReport, DetectorError> {
+        scan.validate()?;
+        let k = self.params.k;
+        if self.params.neighbourhood == Neighbourhood::Scan && k > scan.len() {
+            return Err(DetectorError::KLargerThanScan {
+                k,
+                points: scan.len(),
+            });
+        }
+        let evidence = point_evidence(&self.index, scan, self.params.epsilon)?;
+        let c = self.params.smoothing;
+        match (&self.params.neighbourhood, &self.table) {
+            (Neighbourhood::Reference, Some(table)) => {
+                let lls = self.accumulator.likelihoods(
+                    self.index.len(),
+                    table,
+                    k,
+                    &evidence,
+                    self.params.dof_per_point,
+                )?;
+                let mut updated = Vec::with_capacity(lls.len());
+                for (m, ll) in lls {
+                    self.beliefs[m] = bayes_update(self.beliefs[m], ll.ln_l0, ll.ln_l1, c);
+                    updated.push(m);
+                }
+                let updates = updated.len();
+                Ok(UpdateReport { updated, updates })
+            }
+            _ => {
+                let lls = scan_neighbourhood(&scan.points, &evidence, k, &self.tail)?;
+                let mut touched = vec![false; 0];
+                let mut updated = Vec::new();
+                let dense = evidence.len() * 8 >= self.beliefs.len();
+                if dense {
+                    touched = vec![false; self.beliefs.len()];
+                }
+                for (ev, ll) in evidence.iter().zip(&lls) {
+                    let m = ev.nearest as usize;
+                    self.beliefs[m] = bayes_update(self.beliefs[m], ll.ln_l0, ll.ln_l1, c);
+                    if dense {
+                        touched[m] = true;
+                    } else {
+                        updated.push(m);
+                    }
+                }
+                if dense {
+                    updated = touched
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(m, &t)| t.then_some(m))
+                        .collect();
+                } else {
+                    updated.sort_unstable();
+                    updated.dedup();
+                }
+                Ok(UpdateReport {
+                    updated,
+                    updates: evidence.len(),
+                })
+            }
+        }
+    }
+
+    /// `P(H1)` of every reference point, in reference order. Always in `[0, 1]`, never NaN.
+    pub fn beliefs(&self) -> &[f64] {
+        &self.beliefs
+    }
+
+    /// The entropy (nats) of every reference point's belief.
+    pub fn entropies(&self) -> Vec<f64> {
+        self.beliefs.iter().map(|&b| point_entropy(b)).collect()
+    }
+
+    pub fn params(&self) -> &DetectorParams {
+        &self.params
+    }
+
+    pub fn index(&self) -> &Arc<ReferenceIndex> {
+        &self.index
+    }
+
+    /// Replaces the beliefs (e.g. to start a new trial on the same reference), with the checks
+    /// of [`Detector::new`].
+    pub fn reset(&mut self, priors: Vec<f64>) -> Result<(), DetectorError> {
+        if priors.len() != self.index.len() {
+            return Err(DetectorError::PriorCount {
+                priors: priors.len(),
+                points: self.index.len(),
+            });
+        }
+        for (i, &b) in priors.iter().enumerate() {
+            validate_prior(i, b)?;
+        }
+        self.beliefs = priors;
+        Ok(())
+    }
+}

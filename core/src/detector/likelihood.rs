@@ -1,0 +1,228 @@
+//! Likelihoods `P(p|H0)`, `P(p|H1)` from a neighbourhood (SPEC 1.3), in log space.
+//!
+//! Both modes start from the same per-point evidence, computed once per observed point with one
+//! nearest-reference query: the point's nearest reference point and its `D0`, `D1` against that
+//! point's plane ([`PointEvidence`]).
+//!
+//! - [`Neighbourhood::Scan`](super::Neighbourhood::Scan) (the paper): the likelihood of point `p`
+//!   sums the `D0` (and `D1`) of its `k` nearest scan points, `p` itself included, **each
+//!   computed against its own nearest reference point** with its own covariance, and takes
+//!   `P(χ²_{dof·k} > Σ D)`. This is our reading of the paper's "for each point in the online map,
+//!   we find the closest reference point … using all the squared Mahalanobis distances of the `k`
+//!   neighborhood points": every observed point has one `D0`/`D1`, defined by its own closest
+//!   reference point, and the neighbourhood pools them. (Re-testing the neighbours against `p`'s
+//!   plane would differ only where neighbours straddle an edge of the model, and there a
+//!   neighbour on the other face would be judged against the wrong plane.)
+//! - [`Neighbourhood::Reference`](super::Neighbourhood::Reference) (the seed authors' code):
+//!   every observed point adds its `D0`, `D1` to the `k` reference neighbours of its nearest
+//!   reference point (that point included); a reference point that received `count`
+//!   contributions gets `P(χ²_{dof·count} > Σ D)`.
+
+use std::num::NonZeroUsize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use kiddo::SquaredEuclidean;
+
+use super::chi2::ChiSquareTail;
+use super::halfspace::distances_from_offset;
+use super::parallel::for_each_chunk;
+use super::reference::{PointTree, ReferenceIndex};
+use super::{DetectorError, Scan};
+
+const CHUNK: usize = 2048;
+
+/// What one observed point says on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PointEvidence {
+    /// Index of its nearest reference point.
+    pub nearest: u32,
+    /// Squared Mahalanobis distance to `H0` (on or behind that reference point's plane).
+    pub d0: f64,
+    /// Squared Mahalanobis distance to `H1` (at least `ε` outside it).
+    pub d1: f64,
+}
+
+/// Log-likelihoods of one observation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LogLikelihoods {
+    /// `ln P(· | H0)`.
+    pub ln_l0: f64,
+    /// `ln P(· | H1)`.
+    pub ln_l1: f64,
+}
+
+/// The evidence of every point of a validated scan (parallel with the `parallel` feature).
+/// Fails, naming the first such point, if a point's variance along its reference normal is not
+/// finite and positive (possible only for covariances near overflow).
+pub fn point_evidence(
+    index: &ReferenceIndex,
+    scan: &Scan,
+    epsilon: f64,
+) -> Result<Vec<PointEvidence>, DetectorError> {
+    let model = index.model();
+    let tree = index.tree();
+    let mut out = vec![PointEvidence::default(); scan.points.len()];
+    let first_bad = AtomicUsize::new(usize::MAX);
+    for_each_chunk(&mut out, CHUNK, |start, chunk| {
+        for (off, ev) in chunk.iter_mut().enumerate() {
+            let i = start + off;
+            let p = &scan.points[i];
+            let r = tree
+                .query(p)
+                .nearest_one::<SquaredEuclidean<f64>>()
+                .execute()
+                .item;
+            let (s, d) = offset_and_variance(model.points[r as usize], model.normals[r as usize], p, scan.covariance.of(i));
+            if !(s.is_finite() && s > 0.0) {
+                first_bad.fetch_min(i, Ordering::Relaxed);
+                continue;
+            }
+            let dist = distances_from_offset(d, s, epsilon);
+            *ev = PointEvidence {
+                nearest: r,
+                d0: dist.d0,
+                d1: dist.d1,
+            };
+        }
+    });
+    let bad = first_bad.into_inner();
+    if bad != usize::MAX {
+        let r = index.nearest(&scan.points[bad]);
+        let (s, _) = offset_and_variance(model.points[r], model.normals[r], &scan.points[bad], scan.covariance.of(bad));
+        return Err(DetectorError::BadNormalVariance { index: bad, value: s });
+    }
+    Ok(out)
+}
+
+/// `(nᵀΣn, n·(p − μ))`.
+#[inline]
+fn offset_and_variance(mu: [f64; 3], n: [f64; 3], p: &[f64; 3], c: &[[f64; 3]; 3]) -> (f64, f64) {
+    let cn = [
+        c[0][0] * n[0] + c[0][1] * n[1] + c[0][2] * n[2],
+        c[1][0] * n[0] + c[1][1] * n[1] + c[1][2] * n[2],
+        c[2][0] * n[0] + c[2][1] * n[1] + c[2][2] * n[2],
+    ];
+    let s = n[0] * cn[0] + n[1] * cn[1] + n[2] * cn[2];
+    let d = n[0] * (p[0] - mu[0]) + n[1] * (p[1] - mu[1]) + n[2] * (p[2] - mu[2]);
+    (s, d)
+}
+
+/// [`Neighbourhood::Scan`](super::Neighbourhood::Scan): the log-likelihoods of every observed
+/// point from its `k` nearest scan points (itself included). `k` must be `1..=points.len()` and
+/// `tail` the χ² tail with `dof_per_point · k` degrees of freedom.
+pub fn scan_neighbourhood(
+    points: &[[f64; 3]],
+    evidence: &[PointEvidence],
+    k: usize,
+    tail: &ChiSquareTail,
+) -> Result<Vec<LogLikelihoods>, DetectorError> {
+    let n = points.len();
+    let kk = match NonZeroUsize::new(k) {
+        Some(kk) if k <= n => kk,
+        Some(_) => return Err(DetectorError::KLargerThanScan { k, points: n }),
+        None => return Err(DetectorError::ZeroK),
+    };
+    let tree = PointTree::new_from_slice(points).map_err(|_| DetectorError::ScanTooLarge(n))?;
+    let mut out = vec![LogLikelihoods::default(); n];
+    for_each_chunk(&mut out, CHUNK, |start, chunk| {
+        for (off, ll) in chunk.iter_mut().enumerate() {
+            let i = start + off;
+            let found = tree
+                .query(&points[i])
+                .nearest_n::<SquaredEuclidean<f64>>(kk)
+                .execute();
+            // p itself first, then the others nearest first; if duplicates of p pushed p out of
+            // the k found, the farthest found one gives way.
+            let mut s0 = evidence[i].d0;
+            let mut s1 = evidence[i].d1;
+            let mut taken = 1;
+            for q in &found {
+                let j = q.item as usize;
+                if j != i && taken < k {
+                    s0 += evidence[j].d0;
+                    s1 += evidence[j].d1;
+                    taken += 1;
+                }
+            }
+            *ll = LogLikelihoods {
+                ln_l0: tail.ln_sf(s0),
+                ln_l1: tail.ln_sf(s1),
+            };
+        }
+    });
+    Ok(out)
+}
+
+/// [`Neighbourhood::Reference`](super::Neighbourhood::Reference): sums of `D0`, `D1` and counts
+/// per reference point, kept between scans so that a large reference is not cleared each time.
+#[derive(Debug, Clone, Default)]
+pub struct ReferenceAccumulator {
+    sum0: Vec<f64>,
+    sum1: Vec<f64>,
+    count: Vec<u32>,
+    touched: Vec<u32>,
+    /// χ² tails by count (`dof_per_point · count` degrees of freedom), built as needed; valid
+    /// for the one `dof_per_point` an accumulator is used with.
+    tails: Vec<Option<ChiSquareTail>>,
+}
+
+impl ReferenceAccumulator {
+    /// Adds every point's `D0`, `D1` to the `k` reference neighbours of its nearest reference
+    /// point (`table`: `k` per reference point), in scan order, and returns, for every reference
+    /// point that received any, `(reference index, log-likelihoods)`, in ascending index order.
+    pub fn likelihoods(
+        &mut self,
+        reference_len: usize,
+        table: &[u32],
+        k: usize,
+        evidence: &[PointEvidence],
+        dof_per_point: f64,
+    ) -> Result<Vec<(usize, LogLikelihoods)>, DetectorError> {
+        if self.sum0.len() != reference_len {
+            self.sum0 = vec![0.0; reference_len];
+            self.sum1 = vec![0.0; reference_len];
+            self.count = vec![0; reference_len];
+        }
+        self.touched.clear();
+        for ev in evidence {
+            let row = ev.nearest as usize * k;
+            for &m in &table[row..row + k] {
+                let m = m as usize;
+                if self.count[m] == 0 {
+                    self.touched.push(m as u32);
+                }
+                self.sum0[m] += ev.d0;
+                self.sum1[m] += ev.d1;
+                self.count[m] = self.count[m].saturating_add(1);
+            }
+        }
+        self.touched.sort_unstable();
+        let mut out = Vec::with_capacity(self.touched.len());
+        for &m in &self.touched {
+            let m = m as usize;
+            let c = self.count[m] as usize;
+            if self.tails.len() <= c {
+                self.tails.resize(c + 1, None);
+            }
+            let tail = match self.tails[c] {
+                Some(t) => t,
+                None => {
+                    let t = ChiSquareTail::new(dof_per_point * c as f64)?;
+                    self.tails[c] = Some(t);
+                    t
+                }
+            };
+            out.push((
+                m,
+                LogLikelihoods {
+                    ln_l0: tail.ln_sf(self.sum0[m]),
+                    ln_l1: tail.ln_sf(self.sum1[m]),
+                },
+            ));
+            self.sum0[m] = 0.0;
+            self.sum1[m] = 0.0;
+            self.count[m] = 0;
+        }
+        Ok(out)
+    }
+}
