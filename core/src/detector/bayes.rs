@@ -3,38 +3,62 @@
 //! `b ← (L1 + c) b / ((L1 + c) b + (L0 + c)(1 − b))` with `L0 = P(p|H0)`, `L1 = P(p|H1)` given
 //! as logarithms (they come from [`super::chi2`], where they may be far below the smallest
 //! `f64`). With `c > 0` the likelihoods are exponentiated (a log below −745 becomes 0, which is
-//! exact enough next to `c`) and the denominator is at least `c`, so no NaN can arise. With
-//! `c = 0` the update works on the log ratio `ln L1 − ln L0`, so two astronomically small
-//! likelihoods still compare correctly. A belief of exactly 0 or 1 stays where it is.
+//! exact enough next to `c`) and both weights are at least `c`; with `c = 0` the update works on
+//! the log ratio `ln L1 − ln L0`, so two astronomically small likelihoods still compare
+//! correctly. Either way the weights are scaled so that the larger is 1, which keeps the
+//! denominator at least `min(b, 1 − b) > 0`: no NaN can arise. A belief of exactly 0 or 1 stays
+//! where it is.
 
 /// One update of belief `b = P(H1)` (in `[0, 1]`) with log-likelihoods `ln_l0`, `ln_l1` (≤ 0)
 /// and smoothing `c ≥ 0`. The result lies in `[0, 1]`. A NaN likelihood carries no information
-/// and leaves `b` unchanged.
+/// and leaves `b` unchanged. Same as [`apply_weights`] of [`update_weights`].
 #[inline]
 pub fn bayes_update(b: f64, ln_l0: f64, ln_l1: f64, c: f64) -> f64 {
+    apply_weights(b, update_weights(ln_l0, ln_l1, c))
+}
+
+/// The weights `(w0, w1) ∝ (L0 + c, L1 + c)` of one update, scaled so that the larger is 1, or
+/// `None` when the observation carries no information (a NaN likelihood, or `c = 0` with both
+/// likelihoods exactly 0). Computing these apart from the belief lets the detector do the
+/// expensive part in parallel and apply the updates in order.
+#[inline]
+pub fn update_weights(ln_l0: f64, ln_l1: f64, c: f64) -> Option<(f64, f64)> {
     if ln_l0.is_nan() || ln_l1.is_nan() {
-        return b;
+        return None;
     }
     if c > 0.0 {
         let a0 = ln_l0.exp() + c;
         let a1 = ln_l1.exp() + c;
-        let num = a1 * b;
-        return num / (num + a0 * (1.0 - b));
+        // both ≥ c > 0: the ratio is finite and positive
+        return Some(if a1 >= a0 {
+            (a0 / a1, 1.0)
+        } else {
+            (1.0, a1 / a0)
+        });
     }
+    // c = 0: divide both likelihoods by the larger one in log space.
+    let delta = ln_l1 - ln_l0;
+    if delta.is_nan() {
+        None // both likelihoods are exactly 0
+    } else if delta >= 0.0 {
+        Some(((-delta).exp(), 1.0))
+    } else {
+        Some((1.0, delta.exp()))
+    }
+}
+
+/// `b ← w1 b / (w1 b + w0 (1 − b))` for weights from [`update_weights`] (the larger is 1, so the
+/// denominator is at least `min(b, 1 − b)`); a belief of exactly 0 or 1 stays.
+#[inline]
+pub fn apply_weights(b: f64, weights: Option<(f64, f64)>) -> f64 {
+    let Some((w0, w1)) = weights else {
+        return b;
+    };
     if b <= 0.0 || b >= 1.0 {
         return b;
     }
-    // c = 0: divide both likelihoods by the larger one (in log space).
-    let delta = ln_l1 - ln_l0;
-    let (a0, a1) = if delta.is_nan() {
-        return b; // both likelihoods are exactly 0: no information
-    } else if delta >= 0.0 {
-        ((-delta).exp(), 1.0)
-    } else {
-        (1.0, delta.exp())
-    };
-    let num = a1 * b;
-    num / (num + a0 * (1.0 - b))
+    let num = w1 * b;
+    num / (num + w0 * (1.0 - b))
 }
 
 #[cfg(test)]
@@ -59,7 +83,10 @@ mod tests {
             for ln_l in [0.0, -3.0, -800.0, -1e6, f64::NEG_INFINITY] {
                 for c in [0.0, 0.5, 2.0] {
                     let got = bayes_update(b, ln_l, ln_l, c);
-                    assert!((got - b).abs() <= 1e-15 * b, "b={b} lnL={ln_l} c={c}: {got}");
+                    assert!(
+                        (got - b).abs() <= 1e-15 * b,
+                        "b={b} lnL={ln_l} c={c}: {got}"
+                    );
                 }
             }
         }
@@ -76,16 +103,30 @@ mod tests {
         let b = bayes_update(0.5, -1e4, -1e4 + 2f64.ln(), 0.0);
         assert!((b - 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(bayes_update(0.5, f64::NEG_INFINITY, -5.0, 0.0), 1.0);
-        assert_eq!(bayes_update(0.5, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0), 0.5);
+        assert_eq!(
+            bayes_update(0.5, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0),
+            0.5
+        );
         assert_eq!(bayes_update(0.0, f64::NEG_INFINITY, 0.0, 0.0), 0.0);
         assert_eq!(bayes_update(0.4, f64::NAN, 0.0, 0.5), 0.4);
     }
 
     #[test]
     fn updates_commute_up_to_round_off() {
-        let obs = [(-0.1, -30.0), (-2.0, -0.5), (-1e3, -0.01), (-0.7, -0.7), (-5.0, -4.0)];
-        let forward = obs.iter().fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
-        let backward = obs.iter().rev().fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
+        let obs = [
+            (-0.1, -30.0),
+            (-2.0, -0.5),
+            (-1e3, -0.01),
+            (-0.7, -0.7),
+            (-5.0, -4.0),
+        ];
+        let forward = obs
+            .iter()
+            .fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
+        let backward = obs
+            .iter()
+            .rev()
+            .fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
         assert!((forward - backward).abs() < 1e-14);
     }
 

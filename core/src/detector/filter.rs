@@ -2,9 +2,10 @@
 
 use std::sync::Arc;
 
-use super::bayes::bayes_update;
+use super::bayes::{apply_weights, bayes_update, update_weights};
 use super::chi2::ChiSquareTail;
-use super::likelihood::{ReferenceAccumulator, point_evidence, scan_neighbourhood};
+use super::likelihood::{ReferenceAccumulator, observe, scan_neighbourhood_sorted};
+use super::parallel::for_each_chunk;
 use super::params::validate_prior;
 use super::region::point_entropy;
 use super::{DetectorError, DetectorParams, Neighbourhood, ReferenceIndex, Scan};
@@ -99,15 +100,18 @@ impl Detector {
                 points: scan.len(),
             });
         }
-        let evidence = point_evidence(&self.index, scan, self.params.epsilon)?;
+        let obs = observe(&self.index, scan, self.params.epsilon)?;
+        let rank = obs.rank();
         let c = self.params.smoothing;
         match (&self.params.neighbourhood, &self.table) {
             (Neighbourhood::Reference, Some(table)) => {
+                // contributions summed in scan order
+                let in_scan_order = rank.iter().map(|&j| obs.evidence[j as usize]);
                 let lls = self.accumulator.likelihoods(
                     self.index.len(),
                     table,
                     k,
-                    &evidence,
+                    in_scan_order,
                     self.params.dof_per_point,
                 )?;
                 let mut updated = Vec::with_capacity(lls.len());
@@ -119,16 +123,27 @@ impl Detector {
                 Ok(UpdateReport { updated, updates })
             }
             _ => {
-                let lls = scan_neighbourhood(&scan.points, &evidence, k, &self.tail)?;
-                let mut touched = vec![false; 0];
+                let lls =
+                    scan_neighbourhood_sorted(&obs.tree_points, &obs.evidence, k, &self.tail)?;
+                // The weights of every update, gathered into scan order in parallel …
+                let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); scan.len()];
+                for_each_chunk(&mut steps, 4096, |start, chunk| {
+                    for (off, step) in chunk.iter_mut().enumerate() {
+                        let j = rank[start + off] as usize;
+                        let ll = &lls[j];
+                        *step = (
+                            obs.evidence[j].nearest,
+                            update_weights(ll.ln_l0, ll.ln_l1, c),
+                        );
+                    }
+                });
+                // … then one update per observed point, in scan order.
+                let dense = scan.len() * 8 >= self.beliefs.len();
+                let mut touched = vec![false; if dense { self.beliefs.len() } else { 0 }];
                 let mut updated = Vec::new();
-                let dense = evidence.len() * 8 >= self.beliefs.len();
-                if dense {
-                    touched = vec![false; self.beliefs.len()];
-                }
-                for (ev, ll) in evidence.iter().zip(&lls) {
-                    let m = ev.nearest as usize;
-                    self.beliefs[m] = bayes_update(self.beliefs[m], ll.ln_l0, ll.ln_l1, c);
+                for &(m, w) in &steps {
+                    let m = m as usize;
+                    self.beliefs[m] = apply_weights(self.beliefs[m], w);
                     if dense {
                         touched[m] = true;
                     } else {
@@ -147,7 +162,7 @@ impl Detector {
                 }
                 Ok(UpdateReport {
                     updated,
-                    updates: evidence.len(),
+                    updates: scan.len(),
                 })
             }
         }

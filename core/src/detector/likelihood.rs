@@ -27,6 +27,7 @@ use super::chi2::ChiSquareTail;
 use super::halfspace::distances_from_offset;
 use super::parallel::for_each_chunk;
 use super::reference::{PointTree, ReferenceIndex};
+use super::spatial::{morton_order, to_tree_frame};
 use super::{DetectorError, Scan};
 
 const CHUNK: usize = 2048;
@@ -51,35 +52,71 @@ pub struct LogLikelihoods {
     pub ln_l1: f64,
 }
 
-/// The evidence of every point of a validated scan (parallel with the `parallel` feature).
-/// Fails, naming the first such point, if a point's variance along its reference normal is not
-/// finite and positive (possible only for covariances near overflow).
-pub fn point_evidence(
+/// A validated scan laid out for neighbour queries (see [`super::spatial`]): its points in
+/// Morton order, rotated into the tree frame, with their evidence in the same order.
+pub(crate) struct Observations {
+    /// `order[j]`: the scan index of the `j`-th point in Morton order.
+    pub order: Vec<u32>,
+    /// `tree_points[j]`: scan point `order[j]` in the tree frame.
+    pub tree_points: Vec<[f64; 3]>,
+    /// `evidence[j]`: the evidence of scan point `order[j]`.
+    pub evidence: Vec<PointEvidence>,
+}
+
+impl Observations {
+    /// `rank[i]`: the position of scan point `i` in Morton order (the inverse of `order`).
+    pub fn rank(&self) -> Vec<u32> {
+        let mut rank = vec![0u32; self.order.len()];
+        for (j, &i) in self.order.iter().enumerate() {
+            rank[i as usize] = j as u32;
+        }
+        rank
+    }
+}
+
+/// Lays out a validated scan and computes each point's evidence: one nearest-reference query
+/// per point, then `D0`, `D1` in the world frame (parallel with the `parallel` feature). Fails,
+/// naming the first such point, if a point's variance along its reference normal is not finite
+/// and positive (possible only for covariances near overflow).
+pub(crate) fn observe(
     index: &ReferenceIndex,
     scan: &Scan,
     epsilon: f64,
-) -> Result<Vec<PointEvidence>, DetectorError> {
+) -> Result<Observations, DetectorError> {
     let model = index.model();
     let tree = index.tree();
-    let mut out = vec![PointEvidence::default(); scan.points.len()];
+    let order = morton_order(&scan.points);
+    let mut tree_points = vec![[0.0; 3]; order.len()];
+    for_each_chunk(&mut tree_points, CHUNK, |start, chunk| {
+        for (off, t) in chunk.iter_mut().enumerate() {
+            *t = to_tree_frame(&scan.points[order[start + off] as usize]);
+        }
+    });
+    let mut evidence = vec![PointEvidence::default(); order.len()];
     let first_bad = AtomicUsize::new(usize::MAX);
-    for_each_chunk(&mut out, CHUNK, |start, chunk| {
+    for_each_chunk(&mut evidence, CHUNK, |start, chunk| {
         for (off, ev) in chunk.iter_mut().enumerate() {
-            let i = start + off;
-            let p = &scan.points[i];
-            let r = tree
-                .query(p)
+            let j = start + off;
+            let i = order[j] as usize;
+            let s_ref = tree
+                .query(&tree_points[j])
                 .nearest_one::<SquaredEuclidean<f64>>()
                 .execute()
                 .item;
-            let (s, d) = offset_and_variance(model.points[r as usize], model.normals[r as usize], p, scan.covariance.of(i));
+            let surface = index.surface(s_ref);
+            let (s, d) = offset_and_variance(
+                surface.point,
+                surface.normal,
+                &scan.points[i],
+                scan.covariance.of(i),
+            );
             if !(s.is_finite() && s > 0.0) {
                 first_bad.fetch_min(i, Ordering::Relaxed);
                 continue;
             }
             let dist = distances_from_offset(d, s, epsilon);
             *ev = PointEvidence {
-                nearest: r,
+                nearest: index.model_index(s_ref),
                 d0: dist.d0,
                 d1: dist.d1,
             };
@@ -88,8 +125,34 @@ pub fn point_evidence(
     let bad = first_bad.into_inner();
     if bad != usize::MAX {
         let r = index.nearest(&scan.points[bad]);
-        let (s, _) = offset_and_variance(model.points[r], model.normals[r], &scan.points[bad], scan.covariance.of(bad));
-        return Err(DetectorError::BadNormalVariance { index: bad, value: s });
+        let (s, _) = offset_and_variance(
+            model.points[r],
+            model.normals[r],
+            &scan.points[bad],
+            scan.covariance.of(bad),
+        );
+        return Err(DetectorError::BadNormalVariance {
+            index: bad,
+            value: s,
+        });
+    }
+    Ok(Observations {
+        order,
+        tree_points,
+        evidence,
+    })
+}
+
+/// The evidence of every point of a validated scan, in scan order.
+pub fn point_evidence(
+    index: &ReferenceIndex,
+    scan: &Scan,
+    epsilon: f64,
+) -> Result<Vec<PointEvidence>, DetectorError> {
+    let obs = observe(index, scan, epsilon)?;
+    let mut out = vec![PointEvidence::default(); obs.order.len()];
+    for (j, &i) in obs.order.iter().enumerate() {
+        out[i as usize] = obs.evidence[j];
     }
     Ok(out)
 }
@@ -108,27 +171,50 @@ fn offset_and_variance(mu: [f64; 3], n: [f64; 3], p: &[f64; 3], c: &[[f64; 3]; 3
 }
 
 /// [`Neighbourhood::Scan`](super::Neighbourhood::Scan): the log-likelihoods of every observed
-/// point from its `k` nearest scan points (itself included). `k` must be `1..=points.len()` and
-/// `tail` the χ² tail with `dof_per_point · k` degrees of freedom.
+/// point from its `k` nearest scan points (itself included), in scan order. `evidence` is in
+/// scan order, `k` must be `1..=points.len()` and `tail` the χ² tail with `dof_per_point · k`
+/// degrees of freedom.
 pub fn scan_neighbourhood(
     points: &[[f64; 3]],
     evidence: &[PointEvidence],
     k: usize,
     tail: &ChiSquareTail,
 ) -> Result<Vec<LogLikelihoods>, DetectorError> {
-    let n = points.len();
+    let order = morton_order(points);
+    let tree_points: Vec<[f64; 3]> = order
+        .iter()
+        .map(|&i| to_tree_frame(&points[i as usize]))
+        .collect();
+    let sorted: Vec<PointEvidence> = order.iter().map(|&i| evidence[i as usize]).collect();
+    let lls = scan_neighbourhood_sorted(&tree_points, &sorted, k, tail)?;
+    let mut out = vec![LogLikelihoods::default(); points.len()];
+    for (j, &i) in order.iter().enumerate() {
+        out[i as usize] = lls[j];
+    }
+    Ok(out)
+}
+
+/// The scan-mode likelihoods of laid-out points (tree frame, any fixed order), in that order.
+pub(crate) fn scan_neighbourhood_sorted(
+    tree_points: &[[f64; 3]],
+    evidence: &[PointEvidence],
+    k: usize,
+    tail: &ChiSquareTail,
+) -> Result<Vec<LogLikelihoods>, DetectorError> {
+    let n = tree_points.len();
     let kk = match NonZeroUsize::new(k) {
         Some(kk) if k <= n => kk,
         Some(_) => return Err(DetectorError::KLargerThanScan { k, points: n }),
         None => return Err(DetectorError::ZeroK),
     };
-    let tree = PointTree::new_from_slice(points).map_err(|_| DetectorError::ScanTooLarge(n))?;
+    let tree =
+        PointTree::new_from_slice(tree_points).map_err(|_| DetectorError::ScanTooLarge(n))?;
     let mut out = vec![LogLikelihoods::default(); n];
     for_each_chunk(&mut out, CHUNK, |start, chunk| {
         for (off, ll) in chunk.iter_mut().enumerate() {
             let i = start + off;
             let found = tree
-                .query(&points[i])
+                .query(&tree_points[i])
                 .nearest_n::<SquaredEuclidean<f64>>(kk)
                 .execute();
             // p itself first, then the others nearest first; if duplicates of p pushed p out of
@@ -168,14 +254,14 @@ pub struct ReferenceAccumulator {
 
 impl ReferenceAccumulator {
     /// Adds every point's `D0`, `D1` to the `k` reference neighbours of its nearest reference
-    /// point (`table`: `k` per reference point), in scan order, and returns, for every reference
+    /// point (`table`: `k` per reference point), in the order given, and returns, for every reference
     /// point that received any, `(reference index, log-likelihoods)`, in ascending index order.
     pub fn likelihoods(
         &mut self,
         reference_len: usize,
         table: &[u32],
         k: usize,
-        evidence: &[PointEvidence],
+        evidence: impl IntoIterator<Item = PointEvidence>,
         dof_per_point: f64,
     ) -> Result<Vec<(usize, LogLikelihoods)>, DetectorError> {
         if self.sum0.len() != reference_len {

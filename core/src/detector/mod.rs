@@ -30,6 +30,7 @@ pub mod pose;
 mod reference;
 pub mod region;
 mod scan;
+mod spatial;
 
 pub use bayes::bayes_update;
 pub use chi2::{ChiSquareTail, ln_chi2_sf, ln_gamma};
@@ -45,3 +46,6 @@ pub use region::{
     target_distribution,
 };
 pub use scan::{Scan, ScanCovariance};
+
+#[cfg(test)]
+mod tests;

@@ -29,8 +29,15 @@ pub(crate) fn first_index<F>(n: usize, bad: F) -> Option<usize>
 where
     F: Fn(usize) -> bool + Sync + Send,
 {
+    const CHUNK: usize = 8192;
+    let chunks = n.div_ceil(CHUNK);
+    let in_chunk = |c: usize| (c * CHUNK..((c + 1) * CHUNK).min(n)).find(|&i| bad(i));
     #[cfg(feature = "parallel")]
-    return (0..n).into_par_iter().find_first(|&i| bad(i));
+    return (0..chunks)
+        .into_par_iter()
+        .map(in_chunk)
+        .find_first(Option::is_some)
+        .flatten();
     #[cfg(not(feature = "parallel"))]
-    return (0..n).find(|&i| bad(i));
+    return (0..chunks).find_map(in_chunk);
 }

@@ -2,7 +2,9 @@
 //!
 //! The tree is kiddo's `ImmutableKdTree` (`f64`, 3-D): built once, queried by every detector that
 //! shares the [`ReferenceIndex`] through an `Arc` (a study runs hundreds of trials on one
-//! reference). kiddo's mutable tree is not used: it drops points on coplanar CAD data.
+//! reference). kiddo's mutable tree is not used: it drops points on coplanar CAD data. The tree
+//! holds the points in the rotated "tree frame" of [`super::spatial`] (kiddo splits on the axes in
+//! turn, which is slow on axis-aligned planes); queries are rotated the same way.
 
 use std::fmt;
 use std::num::NonZeroUsize;
@@ -13,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use super::DetectorError;
 use super::parallel::for_each_chunk;
+use super::spatial::{morton_order, to_tree_frame};
 
 pub(crate) type PointTree = ImmutableKdTree<f64, 3>;
 
@@ -24,10 +27,25 @@ pub struct ReferenceModel {
     pub normals: Vec<[f64; 3]>,
 }
 
+/// A reference point with its unit normal, as the detector reads them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SurfacePoint {
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+}
+
 /// A validated [`ReferenceModel`] with its k-d tree. Build once, share with `Arc`.
+///
+/// Inside, the points are kept a second time in Morton order (see [`super::spatial`]): the tree's
+/// items are positions in that order, so that the points a run of nearby queries lands on are
+/// also close in memory. Every public method speaks in model indices.
 pub struct ReferenceIndex {
     model: ReferenceModel,
     tree: PointTree,
+    /// Points and normals in Morton order (the tree's item order).
+    sorted: Vec<SurfacePoint>,
+    /// `model_index[s]`: the model index of the `s`-th point in Morton order.
+    model_index: Vec<u32>,
     /// `k` nearest reference points of every reference point, per `k` asked for so far
     /// ([`super::Neighbourhood::Reference`] mode).
     self_neighbours: Mutex<Vec<(usize, Arc<[u32]>)>>,
@@ -81,11 +99,22 @@ impl ReferenceIndex {
                 *v /= len;
             }
         }
-        let tree = PointTree::new_from_slice(&model.points)
-            .map_err(|_| DetectorError::ReferenceTooLarge(n))?;
+        let model_index = morton_order(&model.points);
+        let sorted: Vec<SurfacePoint> = model_index
+            .iter()
+            .map(|&m| SurfacePoint {
+                point: model.points[m as usize],
+                normal: model.normals[m as usize],
+            })
+            .collect();
+        let rotated: Vec<[f64; 3]> = sorted.iter().map(|s| to_tree_frame(&s.point)).collect();
+        let tree =
+            PointTree::new_from_slice(&rotated).map_err(|_| DetectorError::ReferenceTooLarge(n))?;
         Ok(ReferenceIndex {
             model,
             tree,
+            sorted,
+            model_index,
             self_neighbours: Mutex::new(Vec::new()),
         })
     }
@@ -108,11 +137,13 @@ impl ReferenceIndex {
     /// Index of the reference point nearest to `p` (ties: kiddo's deterministic order).
     #[inline]
     pub fn nearest(&self, p: &[f64; 3]) -> usize {
-        self.tree
-            .query(p)
+        let s = self
+            .tree
+            .query(&to_tree_frame(p))
             .nearest_one::<SquaredEuclidean<f64>>()
             .execute()
-            .item as usize
+            .item;
+        self.model_index[s as usize] as usize
     }
 
     /// Indices of the `n` reference points nearest to `p`, nearest first (fewer if the model is
@@ -122,28 +153,43 @@ impl ReferenceIndex {
             return Vec::new();
         };
         self.tree
-            .query(p)
+            .query(&to_tree_frame(p))
             .nearest_n::<SquaredEuclidean<f64>>(n)
             .execute()
             .into_iter()
-            .map(|r| r.item as usize)
+            .map(|r| self.model_index[r.item as usize] as usize)
             .collect()
     }
 
-    /// Reference points within distance `radius` of `p` (unordered).
+    /// Reference points within distance `radius` of `p` (unordered; a point at exactly `radius`
+    /// may fall either side by round-off, as the tree works in a rotated frame).
     pub fn within(&self, p: &[f64; 3], radius: f64) -> Vec<usize> {
         self.tree
-            .query(p)
+            .query(&to_tree_frame(p))
             .within::<SquaredEuclidean<f64>>(radius * radius)
             .unsorted()
             .execute()
             .into_iter()
-            .map(|r| r.item as usize)
+            .map(|r| self.model_index[r.item as usize] as usize)
             .collect()
     }
 
+    /// The tree, over the points in the tree frame (query with rotated points); its items are
+    /// positions `s` in Morton order.
     pub(crate) fn tree(&self) -> &PointTree {
         &self.tree
+    }
+
+    /// The point and normal at Morton position `s` (a tree item).
+    #[inline]
+    pub(crate) fn surface(&self, s: u32) -> &SurfacePoint {
+        &self.sorted[s as usize]
+    }
+
+    /// The model index of Morton position `s` (a tree item).
+    #[inline]
+    pub(crate) fn model_index(&self, s: u32) -> u32 {
+        self.model_index[s as usize]
     }
 
     /// The `k` nearest reference points of every reference point (itself first), `k` per row,
@@ -156,13 +202,27 @@ impl ReferenceIndex {
         if let Some((_, table)) = cache.iter().find(|(kk, _)| *kk == k) {
             return Arc::clone(table);
         }
-        let table: Arc<[u32]> = neighbour_table(&self.tree, &self.model.points, k).into();
+        // Rows are computed in Morton order (fast), then moved to model order with model indices.
+        let rotated: Vec<[f64; 3]> = self
+            .sorted
+            .iter()
+            .map(|s| to_tree_frame(&s.point))
+            .collect();
+        let by_position = neighbour_table(&self.tree, &rotated, k);
+        let mut table = vec![0u32; by_position.len()];
+        for (s, row) in by_position.chunks_exact(k).enumerate() {
+            let m = self.model_index[s] as usize;
+            for (out, &item) in table[m * k..(m + 1) * k].iter_mut().zip(row) {
+                *out = self.model_index[item as usize];
+            }
+        }
+        let table: Arc<[u32]> = table.into();
         cache.push((k, Arc::clone(&table)));
         table
     }
 }
 
-/// For every point `i` of `points` (the points `tree` was built from), its `k` nearest points,
+/// For every point `i` of `points` (the points `tree` was built from, in the tree's frame), its `k` nearest points,
 /// with `i` itself guaranteed to be among them (first), the rest nearest first.
 pub(crate) fn neighbour_table(tree: &PointTree, points: &[[f64; 3]], k: usize) -> Vec<u32> {
     let mut table = vec![0u32; points.len() * k];
@@ -216,7 +276,13 @@ mod tests {
         ));
         let mut m = grid(3);
         m.normals.pop();
-        assert!(matches!(ReferenceIndex::new(m), Err(DetectorError::NormalCount { points: 9, normals: 8 })));
+        assert!(matches!(
+            ReferenceIndex::new(m),
+            Err(DetectorError::NormalCount {
+                points: 9,
+                normals: 8
+            })
+        ));
         let mut m = grid(3);
         m.points[4][1] = f64::NAN;
         let e = ReferenceIndex::new(m).unwrap_err();
@@ -242,7 +308,7 @@ mod tests {
         let mut rest = near[1..].to_vec();
         rest.sort();
         assert_eq!(rest, vec![550, 609, 611, 670]);
-        let mut w = idx.within(&[10.0, 10.0, 0.0], 1.0);
+        let mut w = idx.within(&[10.0, 10.0, 0.0], 1.0 + 1e-9);
         w.sort();
         assert_eq!(w, vec![550, 609, 610, 611, 670]);
     }
@@ -258,7 +324,10 @@ mod tests {
         let again = idx.self_neighbours(5);
         assert!(Arc::ptr_eq(&t, &again));
         // duplicated points: the row still starts with the point itself
-        let m = ReferenceModel { points: vec![[0.0; 3]; 4], normals: vec![[0.0, 0.0, 1.0]; 4] };
+        let m = ReferenceModel {
+            points: vec![[0.0; 3]; 4],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+        };
         let idx = ReferenceIndex::new(m).unwrap();
         let t = idx.self_neighbours(2);
         for i in 0..4 {
