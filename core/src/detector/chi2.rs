@@ -24,7 +24,7 @@ const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
 
 /// `ln Γ(x)` for `x > 0` (NaN for `x ≤ 0` or NaN).
 pub fn ln_gamma(x: f64) -> f64 {
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         return f64::NAN;
     }
     if x.is_infinite() {
@@ -211,6 +211,8 @@ pub fn ln_chi2_sf(dof: f64, x: f64) -> f64 {
 }
 
 #[cfg(test)]
+// Reference values are quoted as mpmath printed them (20 digits).
+#[allow(clippy::excessive_precision)]
 mod tests {
     use super::*;
     use proptest::prelude::*;

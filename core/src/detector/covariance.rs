@@ -30,19 +30,19 @@ pub(crate) fn check_spd3(m: &[[f64; 3]; 3]) -> Result<(), SpdFailure> {
     // LDLᵀ of the symmetric part (lower triangle).
     let pivot_tol = PIVOT_TOL * scale;
     let d0 = m[0][0];
-    if !(d0 > pivot_tol) {
+    if d0.is_nan() || d0 <= pivot_tol {
         return Err(SpdFailure::NotPositiveDefinite);
     }
     let (a10, a20, a21) = (m[1][0], m[2][0], m[2][1]);
     let l10 = a10 / d0;
     let l20 = a20 / d0;
     let d1 = m[1][1] - l10 * a10;
-    if !(d1 > pivot_tol) {
+    if d1.is_nan() || d1 <= pivot_tol {
         return Err(SpdFailure::NotPositiveDefinite);
     }
     let l21 = (a21 - l20 * a10) / d1;
     let d2 = m[2][2] - l20 * a20 - l21 * l21 * d1;
-    if !(d2 > pivot_tol) {
+    if d2.is_nan() || d2 <= pivot_tol {
         return Err(SpdFailure::NotPositiveDefinite);
     }
     Ok(())
@@ -62,9 +62,9 @@ pub(crate) fn check_psd6(m: &[[f64; 6]; 6]) -> Result<(), SpdFailure> {
         }
     }
     let tol = SYMMETRY_TOL * scale;
-    for i in 0..6 {
-        for j in 0..i {
-            if (m[i][j] - m[j][i]).abs() > tol {
+    for (i, row) in m.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate().take(i) {
+            if (v - m[j][i]).abs() > tol {
                 return Err(SpdFailure::NotSymmetric);
             }
         }

@@ -366,6 +366,7 @@ pub fn scan_to_world(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops read like the matrix algebra
 mod tests {
     use super::*;
 

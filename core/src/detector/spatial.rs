@@ -87,6 +87,7 @@ pub(crate) fn morton_order(points: &[[f64; 3]]) -> Vec<u32> {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops read like the matrix algebra
 mod tests {
     use super::*;
 

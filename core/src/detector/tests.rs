@@ -1,5 +1,6 @@
 //! End-to-end tests of the detector against brute-force versions of SPEC 1.2-1.4 and on
 //! synthetic geometry.
+#![allow(clippy::needless_range_loop)] // the brute force reads like SPEC's sums
 
 use std::sync::Arc;
 
@@ -438,3 +439,27 @@ proptest! {
         }
     }
 }
+
+/// The same beliefs, to the bit, with and without the `parallel` feature: this test passes under
+/// both `cargo test -p ergoscan-core` and `cargo test -p ergoscan-core --no-default-features`.
+/// The constant is the bitwise checksum of this case; if the algorithm changes on purpose, record
+/// the new value (it is printed).
+#[test]
+fn parallel_feature_does_not_change_a_bit() {
+    let (model, scan) = random_case(9, 3000, 9000, true);
+    let index = Arc::new(ReferenceIndex::new(model).unwrap());
+    let mut sums = Vec::new();
+    for mode in [Neighbourhood::Scan, Neighbourhood::Reference] {
+        let mut d = Detector::with_prior(index.clone(), 0.5, params(mode)).unwrap();
+        d.update(&scan).unwrap();
+        d.update(&scan).unwrap();
+        let sum = d.beliefs().iter().enumerate().fold(0u64, |acc, (i, b)| {
+            acc.wrapping_add(b.to_bits().wrapping_mul(i as u64 + 1))
+        });
+        sums.push(sum);
+    }
+    eprintln!("checksums {sums:?}");
+    assert_eq!(sums, GOLDEN_CHECKSUMS);
+}
+
+const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_441_797, 707_359_020_735_605_091];
