@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use super::bayes::{apply_weights, bayes_update, update_weights};
 use super::chi2::ChiSquareTail;
-use super::likelihood::{ReferenceAccumulator, observe, scan_neighbourhood_sorted};
+use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_sorted};
 use super::parallel::for_each_chunk;
 use super::params::validate_prior;
 use super::region::point_entropy;
@@ -101,71 +101,84 @@ impl Detector {
             });
         }
         let obs = observe(&self.index, scan, self.params.epsilon)?;
-        let rank = obs.rank();
+        match self.table.clone() {
+            Some(table) => self.update_reference_mode(&obs, &table),
+            None => self.update_scan_mode(&obs),
+        }
+    }
+
+    /// SPEC 1.3 scan mode: one update per observed point, in scan order.
+    fn update_scan_mode(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
+        let n = obs.order.len();
         let c = self.params.smoothing;
-        match (&self.params.neighbourhood, &self.table) {
-            (Neighbourhood::Reference, Some(table)) => {
-                // contributions summed in scan order
-                let in_scan_order = rank.iter().map(|&j| obs.evidence[j as usize]);
-                let lls = self.accumulator.likelihoods(
-                    self.index.len(),
-                    table,
-                    k,
-                    in_scan_order,
-                    self.params.dof_per_point,
-                )?;
-                let mut updated = Vec::with_capacity(lls.len());
-                for (m, ll) in lls {
-                    self.beliefs[m] = bayes_update(self.beliefs[m], ll.ln_l0, ll.ln_l1, c);
-                    updated.push(m);
-                }
-                let updates = updated.len();
-                Ok(UpdateReport { updated, updates })
+        let rank = obs.rank();
+        let lls =
+            scan_neighbourhood_sorted(&obs.tree_points, &obs.evidence, self.params.k, &self.tail)?;
+        // The weights of every update, gathered into scan order in parallel …
+        let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
+        for_each_chunk(&mut steps, 4096, |start, chunk| {
+            for (off, step) in chunk.iter_mut().enumerate() {
+                let j = rank[start + off] as usize;
+                let ll = &lls[j];
+                *step = (
+                    obs.evidence[j].nearest,
+                    update_weights(ll.ln_l0, ll.ln_l1, c),
+                );
             }
-            _ => {
-                let lls =
-                    scan_neighbourhood_sorted(&obs.tree_points, &obs.evidence, k, &self.tail)?;
-                // The weights of every update, gathered into scan order in parallel …
-                let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); scan.len()];
-                for_each_chunk(&mut steps, 4096, |start, chunk| {
-                    for (off, step) in chunk.iter_mut().enumerate() {
-                        let j = rank[start + off] as usize;
-                        let ll = &lls[j];
-                        *step = (
-                            obs.evidence[j].nearest,
-                            update_weights(ll.ln_l0, ll.ln_l1, c),
-                        );
-                    }
-                });
-                // … then one update per observed point, in scan order.
-                let dense = scan.len() * 8 >= self.beliefs.len();
-                let mut touched = vec![false; if dense { self.beliefs.len() } else { 0 }];
-                let mut updated = Vec::new();
-                for &(m, w) in &steps {
-                    let m = m as usize;
-                    self.beliefs[m] = apply_weights(self.beliefs[m], w);
-                    if dense {
-                        touched[m] = true;
-                    } else {
-                        updated.push(m);
-                    }
-                }
-                if dense {
-                    updated = touched
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(m, &t)| t.then_some(m))
-                        .collect();
-                } else {
-                    updated.sort_unstable();
-                    updated.dedup();
-                }
-                Ok(UpdateReport {
-                    updated,
-                    updates: scan.len(),
-                })
+        });
+        // … then applied one by one, in scan order.
+        let dense = n * 8 >= self.beliefs.len();
+        let mut touched = vec![false; if dense { self.beliefs.len() } else { 0 }];
+        let mut updated = Vec::new();
+        for &(m, w) in &steps {
+            let m = m as usize;
+            self.beliefs[m] = apply_weights(self.beliefs[m], w);
+            if dense {
+                touched[m] = true;
+            } else {
+                updated.push(m);
             }
         }
+        if dense {
+            updated = touched
+                .iter()
+                .enumerate()
+                .filter_map(|(m, &t)| t.then_some(m))
+                .collect();
+        } else {
+            updated.sort_unstable();
+            updated.dedup();
+        }
+        Ok(UpdateReport {
+            updated,
+            updates: n,
+        })
+    }
+
+    /// The seed code's reference mode: one update per reference point that received evidence,
+    /// in ascending reference order, with the contributions summed in scan order.
+    fn update_reference_mode(
+        &mut self,
+        obs: &Observations,
+        table: &[u32],
+    ) -> Result<UpdateReport, DetectorError> {
+        let c = self.params.smoothing;
+        let rank = obs.rank();
+        let in_scan_order = rank.iter().map(|&j| obs.evidence[j as usize]);
+        let lls = self.accumulator.likelihoods(
+            self.index.len(),
+            table,
+            self.params.k,
+            in_scan_order,
+            self.params.dof_per_point,
+        )?;
+        let mut updated = Vec::with_capacity(lls.len());
+        for (m, ll) in lls {
+            self.beliefs[m] = bayes_update(self.beliefs[m], ll.ln_l0, ll.ln_l1, c);
+            updated.push(m);
+        }
+        let updates = updated.len();
+        Ok(UpdateReport { updated, updates })
     }
 
     /// `P(H1)` of every reference point, in reference order. Always in `[0, 1]`, never NaN.

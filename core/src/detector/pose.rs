@@ -9,7 +9,7 @@
 //!
 //! **3-D** (`X ∈ SE(3)`, [`Pose3`]): the 6×6 covariance lives in the tangent space, ordered
 //! **translation first, then rotation**: `ξ = (ρ, φ)`. Two perturbation conventions
-//! ([`Perturbation`], **[choice]**, default `Right`):
+//! ([`Perturbation`], **\[choice\]**, default `Right`):
 //! - `Right` (body frame): `X ⊕ ξ = X · Exp(ξ)`, `J = [R, −R [p]×]`. This is what the seed
 //!   authors' code uses and what most SLAM back ends report (GTSAM, for instance, uses the right
 //!   perturbation but orders rotation first: swap the two 3×3 blocks before passing its
@@ -79,7 +79,7 @@ pub fn propagate_2d(
     )
 }
 
-/// Where a pose perturbation `ξ = (ρ, φ)` acts (SPEC 1.1 **[choice]**).
+/// Where a pose perturbation `ξ = (ρ, φ)` acts (SPEC 1.1 **\[choice\]**).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Perturbation {

@@ -36,7 +36,7 @@ pub(crate) struct SurfacePoint {
 
 /// A validated [`ReferenceModel`] with its k-d tree. Build once, share with `Arc`.
 ///
-/// Inside, the points are kept a second time in Morton order (see [`super::spatial`]): the tree's
+/// Inside, the points are kept a second time in Morton order (see the module `spatial`): the tree's
 /// items are positions in that order, so that the points a run of nearby queries lands on are
 /// also close in memory. Every public method speaks in model indices.
 pub struct ReferenceIndex {

@@ -3,7 +3,7 @@
 
 use thiserror::Error;
 
-/// The default floor of the target distribution (SPEC 1.5 **[choice]**).
+/// The default floor of the target distribution (SPEC 1.5 **\[choice\]**).
 pub const DEFAULT_W_MIN: f64 = 1e-3;
 
 /// Binary entropy of a belief in nats: `H(b) = −b ln b − (1−b) ln(1−b)`, `H(0) = H(1) = 0`.
@@ -27,7 +27,7 @@ pub fn region_entropy(beliefs: &[f64], members: &[usize]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Region anomaly probability `max_{m ∈ S_i} b_m` (SPEC 1.5 **[choice]**); 0 for an empty region.
+/// Region anomaly probability `max_{m ∈ S_i} b_m` (SPEC 1.5 **\[choice\]**); 0 for an empty region.
 ///
 /// # Panics
 /// If a member is out of range of `beliefs`.
