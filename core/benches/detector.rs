@@ -105,7 +105,6 @@ fn bench(c: &mut Criterion) {
     });
 
     // The phases of scan mode on their own, to see where the time goes.
-    g.bench_function("phase_validate", |b| b.iter(|| black_box(scan.validate())));
     g.bench_function("phase_point_evidence", |b| {
         b.iter(|| black_box(likelihood::point_evidence(&index, &scan, 0.02).expect("ok")))
     });

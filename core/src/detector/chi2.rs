@@ -332,6 +332,27 @@ mod tests {
     }
 
     #[test]
+    fn ln1p_minus_matches_both_branches() {
+        // (t, ln(1+t) − t) from mpmath; |t| < 0.1 takes the series, the rest ln(1+t) − t, which
+        // cancels by a factor ~2/|t| (≤ 20 here): hence the 1e-14.
+        let cases = [
+            (-0.5, -0.193_147_180_559_945_31),
+            (-0.1, -0.005_360_515_657_826_301_2),
+            (-0.0999, -0.005_349_410_719_097_487),
+            (-1e-3, -5.003_335_835_335_001_4e-7),
+            (1e-8, -4.999_999_966_666_666_9e-17),
+            (0.05, -0.001_209_835_830_567_996_9),
+            (0.0999, -0.004_680_733_419_066_091_2),
+            (0.1, -0.004_689_820_195_675_14),
+            (2.0, -0.901_387_711_331_890_31),
+        ];
+        for (t, want) in cases {
+            let got = ln1p_minus(t, f64::ln_1p(t));
+            assert!(rel(got, want) < 1e-14, "t={t}: {got} vs {want}");
+        }
+    }
+
+    #[test]
     fn edge_arguments() {
         let t = ChiSquareTail::new(15.0).unwrap();
         assert_eq!(t.ln_sf(0.0), 0.0);

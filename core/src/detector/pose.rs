@@ -594,6 +594,25 @@ mod tests {
         assert!(err.to_string().contains("scan point 1"), "{err}");
     }
 
+    proptest::proptest! {
+        #[test]
+        fn world_covariances_are_positive_definite(
+            xi in proptest::array::uniform6(-3.0f64..3.0), p in proptest::array::uniform3(-50.0f64..50.0),
+            sd in proptest::array::uniform6(0.0f64..0.5), sp in proptest::array::uniform3(1e-4f64..0.1),
+            left in proptest::bool::ANY
+        ) {
+            let x = Pose3::exp(xi);
+            let mut pose_cov = [[0.0; 6]; 6];
+            for i in 0..6 { pose_cov[i][i] = sd[i] * sd[i]; }
+            pose_cov[0][4] = 0.3 * sd[0] * sd[4];
+            pose_cov[4][0] = pose_cov[0][4];
+            let sensor = ScanCovariance::diagonal([sp[0] * sp[0], sp[1] * sp[1], sp[2] * sp[2]]);
+            let conv = if left { Perturbation::Left } else { Perturbation::Right };
+            let scan = scan_to_world(&[p], &sensor, &x, &pose_cov, conv).unwrap();
+            proptest::prop_assert_eq!(scan.validate(), Ok(()));
+        }
+    }
+
     #[test]
     fn pose_constructors_validate() {
         assert!(Pose3::from_quaternion([0.0; 4], [0.0; 3]).is_err());
