@@ -1,1 +1,29 @@
-//! Readers and writers of meshes, point clouds and manifests (issue 2). Bytes in, data out.
+//! Readers and writers of the files users have (issue 2). Bytes in, data out: nothing here touches
+//! the filesystem, so the crate builds for WASM; the command line reads the files and passes their
+//! bytes with a display name, which every error starts with.
+//!
+//! - Meshes ([`mesh`]): STL binary/ASCII ([`stl`]), OBJ ([`obj`]), PLY ([`ply`]) → [`Mesh`]; sampled
+//!   uniformly by area into the detector's reference points ([`sampling`]).
+//! - Point clouds ([`cloud`]): PLY and PCD ([`pcd`]) → [`PointCloud`] with optional normals and
+//!   per-point covariances (`cxx cxy cxz cyy cyz czz`).
+//! - The scan manifest ([`manifest`]): a scan in the sensor frame with its pose and pose covariance.
+//! - The belief PLY ([`ply::write_belief_ply`], [`ply::read_belief_ply`]) and the region file and
+//!   summaries ([`regions`]).
+
+pub mod cloud;
+mod contract_shim;
+pub mod error;
+pub mod manifest;
+pub mod mesh;
+pub mod obj;
+pub mod pcd;
+pub mod ply;
+pub mod regions;
+pub mod sampling;
+pub mod stl;
+
+pub use cloud::{PointCloud, check_covariance, diagonal_covariance, read_point_cloud};
+pub use error::{IoError, Location};
+pub use mesh::{Mesh, MeshFormat, read_mesh};
+pub use ply::{BeliefCloud, PlyEncoding, read_belief_ply, write_belief_ply};
+pub use sampling::{SamplingReport, reference_from_cloud, sample_mesh};

@@ -1,0 +1,411 @@
+//! STL reader, binary and ASCII, hand-rolled.
+//!
+//! Why not `stl_io` (0.11, checked): it decides "ASCII" when the first line starts with `solid `, and
+//! many CAD exporters (SolidWorks among them) write binary files whose 80-byte header starts with
+//! `solid`, which it then fails to read; it rejects a bare `solid` line without a name; and its errors
+//! name neither the line nor the triangle. The format is small enough to read here with exact places
+//! in every error.
+//!
+//! Binary or ASCII: a file whose length is exactly `84 + 50 · count` (the count stored at byte 80) is
+//! binary whatever its header says; otherwise a file that starts with `solid` is ASCII; anything else is
+//! read as binary (and a short one is reported as truncated).
+//!
+//! Normals: the stored facet normal is ignored. The face normal is taken from the winding,
+//! `(b − a) × (c − a)` (counter-clockwise seen from outside, as the STL specification requires), which
+//! is what CAD exporters get right; the stored normal is often zero or stale after an edit.
+
+use super::error::{IoError, Location};
+use super::mesh::Mesh;
+
+/// Reads a binary or ASCII STL file.
+pub fn read_stl(bytes: &[u8], name: &str) -> Result<Mesh, IoError> {
+    if let Some(count) = binary_count(bytes)
+        && (bytes.len() as u64) == 84 + 50 * count as u64
+    {
+        return read_binary(bytes, name);
+    }
+    if starts_with_solid(bytes) {
+        return read_ascii(bytes, name);
+    }
+    read_binary(bytes, name)
+}
+
+fn binary_count(bytes: &[u8]) -> Option<u32> {
+    let c = bytes.get(80..84)?;
+    Some(u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+}
+
+fn starts_with_solid(bytes: &[u8]) -> bool {
+    let start = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    let i = start
+        .iter()
+        .position(|b| !b.is_ascii_whitespace())
+        .unwrap_or(start.len());
+    start[i..]
+        .get(..5)
+        .is_some_and(|w| w.eq_ignore_ascii_case(b"solid"))
+}
+
+fn read_binary(bytes: &[u8], name: &str) -> Result<Mesh, IoError> {
+    let Some(count) = binary_count(bytes) else {
+        return Err(IoError::truncated(
+            name,
+            Location::File,
+            format!(
+                "{} bytes, shorter than the 84-byte binary STL header, and no ASCII `solid` line",
+                bytes.len()
+            ),
+        ));
+    };
+    let count = count as usize;
+    let needed = 84u64 + 50 * count as u64;
+    if (bytes.len() as u64) < needed {
+        return Err(IoError::truncated(
+            name,
+            Location::Byte(bytes.len() as u64),
+            format!(
+                "the header announces {count} triangles ({needed} bytes), the file has {} bytes \
+                 (triangle {} is incomplete)",
+                bytes.len(),
+                (bytes.len().saturating_sub(84)) / 50
+            ),
+        ));
+    }
+    let mut vertices = Vec::with_capacity(3 * count);
+    let mut triangles = Vec::with_capacity(count);
+    for t in 0..count {
+        let rec = &bytes[84 + 50 * t..84 + 50 * (t + 1)];
+        let f = |k: usize| {
+            let o = 12 + 4 * k;
+            f32::from_le_bytes([rec[o], rec[o + 1], rec[o + 2], rec[o + 3]]) as f64
+        };
+        let base = vertices.len() as u32;
+        for v in 0..3 {
+            let p = [f(3 * v), f(3 * v + 1), f(3 * v + 2)];
+            if !p.iter().all(|x| x.is_finite()) {
+                return Err(IoError::non_finite(
+                    name,
+                    Location::item("triangle", t),
+                    format!("vertex {v} coordinate"),
+                ));
+            }
+            vertices.push(p);
+        }
+        triangles.push([base, base + 1, base + 2]);
+    }
+    Ok(Mesh {
+        vertices,
+        triangles,
+    })
+}
+
+/// Whitespace-separated tokens with their 1-based line numbers.
+struct Tokens<'a> {
+    text: &'a str,
+    pos: usize,
+    line: usize,
+}
+
+impl<'a> Tokens<'a> {
+    fn next(&mut self) -> Option<(&'a str, usize)> {
+        let bytes = self.text.as_bytes();
+        while self.pos < bytes.len() && bytes[self.pos].is_ascii_whitespace() {
+            if bytes[self.pos] == b'\n' {
+                self.line += 1;
+            }
+            self.pos += 1;
+        }
+        if self.pos >= bytes.len() {
+            return None;
+        }
+        let start = self.pos;
+        while self.pos < bytes.len() && !bytes[self.pos].is_ascii_whitespace() {
+            self.pos += 1;
+        }
+        Some((&self.text[start..self.pos], self.line))
+    }
+
+    /// Skips the rest of the current line (the solid's name).
+    fn skip_line(&mut self) {
+        let bytes = self.text.as_bytes();
+        while self.pos < bytes.len() && bytes[self.pos] != b'\n' {
+            self.pos += 1;
+        }
+    }
+}
+
+fn read_ascii(bytes: &[u8], name: &str) -> Result<Mesh, IoError> {
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let line = 1 + bytes[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+            return Err(IoError::malformed(
+                name,
+                Location::Line(line),
+                "ASCII STL with bytes that are not text (or a binary STL whose size does not match \
+                 its triangle count)",
+            ));
+        }
+    };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut tok = Tokens {
+        text,
+        pos: 0,
+        line: 1,
+    };
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    let mut triangles = Vec::new();
+    let mut last_line = 1;
+    let eof = |line: usize, expected: &str| {
+        IoError::truncated(
+            name,
+            Location::Line(line),
+            format!("the file ends where `{expected}` was expected"),
+        )
+    };
+    let expect = |tok: &mut Tokens, word: &str, last: &mut usize| -> Result<(), IoError> {
+        match tok.next() {
+            Some((w, l)) if w.eq_ignore_ascii_case(word) => {
+                *last = l;
+                Ok(())
+            }
+            Some((w, l)) => Err(IoError::malformed(
+                name,
+                Location::Line(l),
+                format!("expected `{word}`, found `{}`", clip(w)),
+            )),
+            None => Err(eof(*last, word)),
+        }
+    };
+    let number = |tok: &mut Tokens, last: &mut usize, what: &str| -> Result<f64, IoError> {
+        match tok.next() {
+            Some((w, l)) => {
+                *last = l;
+                let x: f64 = w.parse().map_err(|_| {
+                    IoError::malformed(
+                        name,
+                        Location::Line(l),
+                        format!("expected a number ({what}), found `{}`", clip(w)),
+                    )
+                })?;
+                if !x.is_finite() {
+                    return Err(IoError::non_finite(name, Location::Line(l), what));
+                }
+                Ok(x)
+            }
+            None => Err(eof(*last, what)),
+        }
+    };
+
+    // One or more `solid ... endsolid` blocks.
+    let mut solids = 0;
+    loop {
+        match tok.next() {
+            None if solids > 0 => break,
+            None => return Err(eof(last_line, "solid")),
+            Some((w, l)) if w.eq_ignore_ascii_case("solid") => {
+                last_line = l;
+                tok.skip_line();
+            }
+            Some((w, l)) => {
+                return Err(IoError::malformed(
+                    name,
+                    Location::Line(l),
+                    format!("expected `solid`, found `{}`", clip(w)),
+                ));
+            }
+        }
+        solids += 1;
+        loop {
+            match tok.next() {
+                None => return Err(eof(last_line, "endsolid")),
+                Some((w, l)) if w.eq_ignore_ascii_case("endsolid") => {
+                    last_line = l;
+                    tok.skip_line();
+                    break;
+                }
+                Some((w, l)) if w.eq_ignore_ascii_case("facet") => {
+                    last_line = l;
+                    expect(&mut tok, "normal", &mut last_line)?;
+                    for _ in 0..3 {
+                        // Read and checked for syntax, not used: normals come from the winding.
+                        let (w, l) = tok.next().ok_or_else(|| eof(last_line, "normal"))?;
+                        last_line = l;
+                        if w.parse::<f64>().is_err() {
+                            return Err(IoError::malformed(
+                                name,
+                                Location::Line(l),
+                                format!("expected a number (facet normal), found `{}`", clip(w)),
+                            ));
+                        }
+                    }
+                    expect(&mut tok, "outer", &mut last_line)?;
+                    expect(&mut tok, "loop", &mut last_line)?;
+                    let first = vertices.len();
+                    let facet_line = l;
+                    loop {
+                        match tok.next() {
+                            Some((w, l)) if w.eq_ignore_ascii_case("vertex") => {
+                                last_line = l;
+                                let x = number(&mut tok, &mut last_line, "vertex coordinate")?;
+                                let y = number(&mut tok, &mut last_line, "vertex coordinate")?;
+                                let z = number(&mut tok, &mut last_line, "vertex coordinate")?;
+                                vertices.push([x, y, z]);
+                            }
+                            Some((w, l)) if w.eq_ignore_ascii_case("endloop") => {
+                                last_line = l;
+                                break;
+                            }
+                            Some((w, l)) => {
+                                return Err(IoError::malformed(
+                                    name,
+                                    Location::Line(l),
+                                    format!("expected `vertex` or `endloop`, found `{}`", clip(w)),
+                                ));
+                            }
+                            None => return Err(eof(last_line, "endloop")),
+                        }
+                    }
+                    let n = vertices.len() - first;
+                    if n < 3 {
+                        return Err(IoError::malformed(
+                            name,
+                            Location::Line(facet_line),
+                            format!("facet with {n} vertices (a triangle needs 3)"),
+                        ));
+                    }
+                    let first = u32::try_from(first).map_err(|_| too_big(name))?;
+                    let n = u32::try_from(n).map_err(|_| too_big(name))?;
+                    // A polygon facet (some exporters write them) becomes a fan of triangles.
+                    for k in 1..n - 1 {
+                        triangles.push([first, first + k, first + k + 1]);
+                    }
+                    expect(&mut tok, "endfacet", &mut last_line)?;
+                }
+                Some((w, l)) => {
+                    return Err(IoError::malformed(
+                        name,
+                        Location::Line(l),
+                        format!("expected `facet` or `endsolid`, found `{}`", clip(w)),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(Mesh {
+        vertices,
+        triangles,
+    })
+}
+
+fn too_big(name: &str) -> IoError {
+    IoError::Unsupported {
+        file: name.to_owned(),
+        at: Location::File,
+        message: "more than 4 billion vertices".into(),
+    }
+}
+
+/// A token as shown in an error: at most 40 characters.
+pub(crate) fn clip(w: &str) -> String {
+    if w.chars().count() <= 40 {
+        w.to_owned()
+    } else {
+        format!("{}…", w.chars().take(40).collect::<String>())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn binary_stl(header: &[u8; 80], tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
+        let mut out = header.to_vec();
+        out.extend_from_slice(&(tris.len() as u32).to_le_bytes());
+        for t in tris {
+            out.extend_from_slice(&[0u8; 12]); // normal: ignored
+            for v in t {
+                for c in v {
+                    out.extend_from_slice(&c.to_le_bytes());
+                }
+            }
+            out.extend_from_slice(&[0, 0]);
+        }
+        out
+    }
+
+    const TRI: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+    #[test]
+    fn binary_whose_header_starts_with_solid_is_binary() {
+        let mut header = [b' '; 80];
+        header[..11].copy_from_slice(b"solid  part");
+        let bytes = binary_stl(&header, &[TRI, TRI]);
+        let mesh = read_stl(&bytes, "a.stl").unwrap();
+        assert_eq!(mesh.triangles.len(), 2);
+        assert_eq!(mesh.vertices[1], [1.0, 0.0, 0.0]);
+        assert_eq!(mesh.triangle_cross(0), [0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn ascii_with_bare_solid_and_polygon_facet() {
+        let text = "solid\n facet normal 0 0 0\n  outer loop\n   vertex 0 0 0\n   vertex 2 0 0\n   \
+                    vertex 2 2 0\n   vertex 0 2 0\n  endloop\n endfacet\nendsolid\n";
+        let mesh = read_stl(text.as_bytes(), "a.stl").unwrap();
+        assert_eq!(mesh.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert!((mesh.area() - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn truncated_binary_names_the_triangle() {
+        let bytes = binary_stl(&[0; 80], &[TRI, TRI, TRI]);
+        let err = read_stl(&bytes[..84 + 50 + 20], "t.stl").unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(err, IoError::Truncated { .. }), "{msg}");
+        assert!(msg.starts_with("t.stl: "), "{msg}");
+        assert!(
+            msg.contains("3 triangles") && msg.contains("triangle 1"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn ascii_errors_name_the_line() {
+        let text = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 oops 0\n";
+        let msg = read_stl(text.as_bytes(), "b.stl").unwrap_err().to_string();
+        assert_eq!(
+            msg,
+            "b.stl: line 5: expected a number (vertex coordinate), found `oops`"
+        );
+        let text = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 1 0\n";
+        let msg = read_stl(text.as_bytes(), "b.stl").unwrap_err().to_string();
+        assert!(msg.starts_with("b.stl: line 5: file is truncated"), "{msg}");
+        let text = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 nan\n";
+        let msg = read_stl(text.as_bytes(), "b.stl").unwrap_err().to_string();
+        assert!(
+            msg.contains("line 4") && msg.contains("not finite"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn binary_nan_is_an_error() {
+        let mut t = TRI;
+        t[2][1] = f32::INFINITY;
+        let bytes = binary_stl(&[0; 80], &[TRI, t]);
+        let msg = read_stl(&bytes, "n.stl").unwrap_err().to_string();
+        assert_eq!(
+            msg,
+            "n.stl: triangle 1: vertex 2 coordinate is not finite (NaN or infinity)"
+        );
+    }
+
+    #[test]
+    fn short_file_is_truncated() {
+        let msg = read_stl(b"abc", "s.stl").unwrap_err().to_string();
+        assert!(msg.contains("truncated"), "{msg}");
+    }
+}
