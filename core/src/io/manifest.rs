@@ -18,10 +18,13 @@
 //! - `pose` (sensor frame only): `{"type": "se3", "translation": [x, y, z], "quaternion": [w, x, y, z]}`
 //!   or with `"rotation_vector": [rx, ry, rz]` (axis × angle, radians) instead of the quaternion; or
 //!   the planar `{"type": "se2", "x": .., "y": .., "theta": ..}` (rotation about z, radians; z is kept).
-//!   The quaternion must have unit length to 1e-3 and is normalised.
+//!   The quaternion must have unit length to 1e-3 and is normalised. An se3 pose may say
+//!   `"perturbation": "right"` (default: `X · Exp(ξ)`, covariance in the sensor frame) or `"left"`
+//!   (`Exp(ξ) · X`, covariance in the world frame).
 //! - `pose_covariance` (optional; absent = pose known exactly): 6×6 for SE(3), rows and columns
-//!   ordered translation then rotation, in the detector's perturbation convention; 3×3 for SE(2) in
-//!   the order x, y, θ. Symmetric positive semidefinite.
+//!   ordered translation then rotation, in the pose's perturbation convention; 3×3 for SE(2) in
+//!   the order x, y, θ (world-frame x and y, heading θ: the paper's equation (3)). Symmetric positive
+//!   semidefinite.
 //! - `point_covariance` (optional): one 3×3 sensor-frame covariance for all points, symmetric positive
 //!   definite. Without it the points file's per-point `cxx … czz` are used, else `--sigma`.
 //! Unknown fields are refused, so a typo is an error and not a silently ignored setting.
@@ -30,6 +33,7 @@ use nalgebra::DMatrix;
 use serde::Deserialize;
 
 use super::cloud::check_covariance;
+use crate::detector::Perturbation;
 use super::error::{IoError, Location};
 
 /// The `format` value every scan manifest carries.
@@ -73,6 +77,8 @@ enum PoseDef {
         quaternion: Option<[f64; 4]>,
         #[serde(default)]
         rotation_vector: Option<[f64; 3]>,
+        #[serde(default)]
+        perturbation: Perturbation,
     },
 }
 
@@ -85,6 +91,8 @@ pub enum Pose {
     Se3 {
         translation: [f64; 3],
         quaternion: [f64; 4],
+        /// How the 6×6 pose covariance perturbs the pose (the detector's [`Perturbation`]).
+        perturbation: Perturbation,
     },
 }
 
@@ -251,6 +259,7 @@ fn pose(p: PoseDef, name: &str) -> Result<Pose, IoError> {
             translation,
             quaternion,
             rotation_vector,
+            perturbation,
         } => {
             if !translation.iter().all(|v| v.is_finite()) {
                 return Err(IoError::non_finite(
@@ -307,6 +316,7 @@ fn pose(p: PoseDef, name: &str) -> Result<Pose, IoError> {
             Ok(Pose::Se3 {
                 translation,
                 quaternion: q,
+                perturbation,
             })
         }
     }

@@ -6,12 +6,12 @@
 //!   uniformly by area into the detector's reference points ([`sampling`]).
 //! - Point clouds ([`cloud`]): PLY and PCD ([`pcd`]) → [`PointCloud`] with optional normals and
 //!   per-point covariances (`cxx cxy cxz cyy cyz czz`).
-//! - The scan manifest ([`manifest`]): a scan in the sensor frame with its pose and pose covariance.
+//! - The scan manifest ([`manifest`]): a scan in the sensor frame with its pose and pose covariance;
+//!   [`scan`] turns clouds and manifests into the detector's world-frame scans.
 //! - The belief PLY ([`ply::write_belief_ply`], [`ply::read_belief_ply`]) and the region file and
 //!   summaries ([`regions`]).
 
 pub mod cloud;
-mod contract_shim;
 pub mod error;
 pub mod manifest;
 pub mod mesh;
@@ -20,6 +20,7 @@ pub mod pcd;
 pub mod ply;
 pub mod regions;
 pub mod sampling;
+pub mod scan;
 pub mod stl;
 
 pub use cloud::{PointCloud, check_covariance, diagonal_covariance, read_point_cloud};
@@ -27,3 +28,4 @@ pub use error::{IoError, Location};
 pub use mesh::{Mesh, MeshFormat, read_mesh};
 pub use ply::{BeliefCloud, PlyEncoding, read_belief_ply, write_belief_ply};
 pub use sampling::{SamplingReport, reference_from_cloud, sample_mesh};
+pub use scan::{scan_from_cloud, scan_from_manifest};

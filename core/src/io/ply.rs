@@ -25,6 +25,7 @@ use ply_rs_bw::ply::{Encoding, Header, Property, PropertyAccess, PropertyType};
 use super::cloud::{PointCloud, covariance_from_upper};
 use super::error::{IoError, Location};
 use super::mesh::{Mesh, check_indices};
+use crate::detector::point_entropy;
 
 /// The vertex properties we read, by slot.
 const SLOTS: [&str; 14] = [
@@ -576,7 +577,7 @@ pub fn read_belief_ply(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError>
         let h = if c.has[ENTROPY] && r.v[ENTROPY].is_finite() {
             r.v[ENTROPY]
         } else {
-            binary_entropy(b)
+            point_entropy(b)
         };
         out.normals.push(n);
         out.beliefs.push(b);
@@ -585,20 +586,6 @@ pub fn read_belief_ply(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError>
     Ok(out)
 }
 
-/// `H(b) = −b ln b − (1−b) ln(1−b)` in nats (0 at 0 and 1). Same formula as the detector's
-/// `point_entropy`; kept here so that reading a file does not depend on the detector.
-fn binary_entropy(b: f64) -> f64 {
-    let t = |p: f64| if p > 0.0 { -p * p.ln() } else { 0.0 };
-    t(b) + t(1.0 - b)
-}
-
-/// Writes a point cloud as PLY: `double x y z`, then `nx ny nz` and `cxx cxy cxz cyy cyz czz` when
-/// given (upper triangle of each covariance). Used for the bundled example and the tests.
-pub fn write_cloud_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
-    let mut names = vec!["x", "y", "z"];
-    if cloud.normals.is_some() {
-        names.extend(["nx", "ny", "nz"]);
-    }
     if cloud.covariances.is_some() {
         names.extend(["cxx", "cxy", "cxz", "cyy", "cyz", "czz"]);
     }
@@ -662,7 +649,7 @@ mod tests {
             points: vec![[0.5, 1.5, -2.0], [1.0, 2.0, 3.0]],
             normals: vec![[0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
             beliefs: vec![0.25, 0.999],
-            entropies: vec![binary_entropy(0.25), binary_entropy(0.999)],
+            entropies: vec![point_entropy(0.25), point_entropy(0.999)],
         };
         for enc in [PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian] {
             let bytes = write_belief_ply(&b, enc);
@@ -676,7 +663,7 @@ mod tests {
                 assert!((back.entropies[i] - b.entropies[i]).abs() < 1e-6);
             }
         }
-        assert!((binary_entropy(0.5) - std::f64::consts::LN_2).abs() < 1e-15);
+        assert!((point_entropy(0.5) - std::f64::consts::LN_2).abs() < 1e-15);
     }
 
     #[test]

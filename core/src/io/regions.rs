@@ -229,8 +229,8 @@ pub fn summarise_regions(
         .map(|(r, m)| RegionSummary {
             name: r.name.clone(),
             points: m.len(),
-            max_entropy: super::contract_shim::region_entropy(beliefs, m),
-            anomaly_probability: super::contract_shim::region_anomaly_probability(beliefs, m),
+            max_entropy: crate::detector::region_entropy(beliefs, m),
+            anomaly_probability: crate::detector::region_anomaly_probability(beliefs, m),
             mean_belief: m.iter().map(|&j| beliefs[j]).sum::<f64>() / m.len() as f64,
             flagged: m.iter().filter(|&&j| beliefs[j] > flag_threshold).count(),
         })

@@ -10,7 +10,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::cloud::PointCloud;
-use super::contract_shim::ReferenceModel;
+use crate::detector::ReferenceModel;
 use super::error::{IoError, Location};
 use super::mesh::Mesh;
 

@@ -301,6 +301,33 @@ fn read_ascii(bytes: &[u8], name: &str) -> Result<Mesh, IoError> {
     })
 }
 
+/// Writes a binary STL (`f32` coordinates; the stored normal is the unit winding normal, zero for a
+/// degenerate triangle). Used for the bundled example and the tests.
+pub fn write_binary_stl(mesh: &Mesh, header: &str) -> Vec<u8> {
+    let mut out = vec![b' '; 80];
+    let h = header.as_bytes();
+    out[..h.len().min(80)].copy_from_slice(&h[..h.len().min(80)]);
+    if out.starts_with(b"solid") {
+        out[0] = b'S'; // keep readers that sniff for ASCII on the right path
+    }
+    out.extend_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let c = mesh.triangle_cross(t);
+        let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+        let n = if len > 0.0 { c.map(|x| x / len) } else { [0.0; 3] };
+        for x in n {
+            out.extend_from_slice(&(x as f32).to_le_bytes());
+        }
+        for &v in tri {
+            for x in mesh.vertices[v as usize] {
+                out.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    out
+}
+
 fn too_big(name: &str) -> IoError {
     IoError::Unsupported {
         file: name.to_owned(),
@@ -322,7 +349,7 @@ pub(crate) fn clip(w: &str) -> String {
 mod tests {
     use super::*;
 
-    pub(crate) fn binary_stl(header: &[u8; 80], tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
+    fn binary_stl(header: &[u8; 80], tris: &[[[f32; 3]; 3]]) -> Vec<u8> {
         let mut out = header.to_vec();
         out.extend_from_slice(&(tris.len() as u32).to_le_bytes());
         for t in tris {
@@ -401,6 +428,14 @@ mod tests {
             msg,
             "n.stl: triangle 1: vertex 2 coordinate is not finite (NaN or infinity)"
         );
+    }
+
+    #[test]
+    fn writer_round_trips() {
+        let bytes = binary_stl(&[0; 80], &[TRI, TRI]);
+        let mesh = read_stl(&bytes, "a.stl").unwrap();
+        let again = read_stl(&write_binary_stl(&mesh, "solid x"), "b.stl").unwrap();
+        assert_eq!(mesh, again);
     }
 
     #[test]

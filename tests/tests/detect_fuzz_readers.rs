@@ -1,0 +1,236 @@
+//! Mutation fuzzing of every file reader: valid files of each format (and encoding) are mutated
+//! (bit flips, interesting bytes, truncation, insertion, deletion, duplication, header numbers
+//! replaced) with a seeded RNG, and every reader must return `Ok` or an `IoError` whose message starts
+//! with the file's name: never panic, never hang.
+//!
+//! `ERGOSCAN_FUZZ_ITERS` sets the mutations per seed file (default 400, which keeps this test a few
+//! seconds in debug builds); the count actually run is printed.
+
+use ergoscan_core::io::{
+    self, IoError, MeshFormat, PlyEncoding, PointCloud,
+    pcd::{PcdData, write_pcd},
+    ply::write_cloud_ply,
+};
+use ergoscan_tests::example::{beam_mesh, write_binary_stl};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn iters() -> usize {
+    std::env::var("ERGOSCAN_FUZZ_ITERS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(400)
+}
+
+fn mutate(seed: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
+    let mut b = seed.to_vec();
+    let rounds = 1 + rng.random_range(0..4);
+    for _ in 0..rounds {
+        if b.is_empty() {
+            b.push(rng.random());
+            continue;
+        }
+        let at = rng.random_range(0..b.len());
+        match rng.random_range(0..8) {
+            0 => b[at] ^= 1 << rng.random_range(0..8),
+            1 => {
+                const INTERESTING: &[u8] = b"\0\xff\n \t-+.e9nN0:/#";
+                b[at] = INTERESTING[rng.random_range(0..INTERESTING.len())];
+            }
+            2 => b.truncate(at),
+            3 => {
+                let n = rng.random_range(1..16);
+                let ins: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+                b.splice(at..at, ins);
+            }
+            4 => {
+                let end = (at + rng.random_range(1..64)).min(b.len());
+                b.drain(at..end);
+            }
+            5 => {
+                let end = (at + rng.random_range(1..64)).min(b.len());
+                let chunk = b[at..end].to_vec();
+                let to = rng.random_range(0..b.len());
+                b.splice(to..to, chunk);
+            }
+            6 => {
+                // Replace a run of ASCII digits (header counts, sizes) by an extreme number.
+                if let Some(s) = (at..b.len()).find(|&i| b[i].is_ascii_digit()) {
+                    let e = (s..b.len())
+                        .find(|&i| !b[i].is_ascii_digit())
+                        .unwrap_or(b.len());
+                    const NUMS: &[&[u8]] =
+                        &[b"0", b"1", b"4294967295", b"18446744073709551616", b"-1", b"99999999"];
+                    b.splice(s..e, NUMS[rng.random_range(0..NUMS.len())].iter().copied());
+                }
+            }
+            _ => {
+                // Overwrite 4 bytes with an extreme little-endian u32 (binary counts and sizes).
+                let v: u32 = [0, 1, u32::MAX, 0x7fff_ffff, 1 << 20][rng.random_range(0..5)];
+                for (k, byte) in v.to_le_bytes().iter().enumerate() {
+                    if at + k < b.len() {
+                        b[at + k] = *byte;
+                    }
+                }
+            }
+        }
+    }
+    b
+}
+
+fn check<T>(result: Result<T, IoError>, name: &str) -> bool {
+    match result {
+        Ok(_) => true,
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(msg.starts_with(name), "error does not name the file: {msg}");
+            assert!(!msg.contains('\n'), "error is not one line: {msg}");
+            false
+        }
+    }
+}
+
+fn cloud(n: usize) -> PointCloud {
+    PointCloud {
+        points: (0..n)
+            .map(|i| [i as f64 * 0.25, (i % 7) as f64, -0.5 * i as f64])
+            .collect(),
+        normals: Some(vec![[0.0, 0.0, 1.0]; n]),
+        covariances: Some(vec![[[2.0, 0.1, 0.0], [0.1, 1.0, 0.0], [0.0, 0.0, 1.5]]; n]),
+    }
+}
+
+fn ascii_stl(mesh: &io::Mesh) -> Vec<u8> {
+    let mut s = String::from("solid beam\n");
+    for t in mesh.triangles.iter().take(12) {
+        s.push_str(" facet normal 0 0 0\n  outer loop\n");
+        for &v in t {
+            let p = mesh.vertices[v as usize];
+            s.push_str(&format!("   vertex {} {} {}\n", p[0], p[1], p[2]));
+        }
+        s.push_str("  endloop\n endfacet\n");
+    }
+    s.push_str("endsolid beam\n");
+    s.into_bytes()
+}
+
+fn obj(mesh: &io::Mesh) -> Vec<u8> {
+    let mut s = String::from("# beam\n");
+    for p in &mesh.vertices {
+        s.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+    }
+    for t in &mesh.triangles {
+        s.push_str(&format!("f {}/1 {}//2 {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    s.into_bytes()
+}
+
+fn ply_mesh(mesh: &io::Mesh, binary: bool) -> Vec<u8> {
+    let mut s = format!(
+        "ply\nformat {} 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n\
+         element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        if binary { "binary_little_endian" } else { "ascii" },
+        mesh.vertices.len(),
+        mesh.triangles.len()
+    )
+    .into_bytes();
+    for p in &mesh.vertices {
+        if binary {
+            for c in p {
+                s.extend_from_slice(&(*c as f32).to_le_bytes());
+            }
+        } else {
+            s.extend_from_slice(format!("{} {} {}\n", p[0], p[1], p[2]).as_bytes());
+        }
+    }
+    for t in &mesh.triangles {
+        if binary {
+            s.push(3);
+            for v in t {
+                s.extend_from_slice(&(*v as i32).to_le_bytes());
+            }
+        } else {
+            s.extend_from_slice(format!("3 {} {} {}\n", t[0], t[1], t[2]).as_bytes());
+        }
+    }
+    s
+}
+
+#[test]
+fn readers_never_panic_on_mutated_files() {
+    let mut beam = beam_mesh(0.2, 0.1, 0.01, 1.0);
+    beam.triangles.truncate(16);
+    let seeds: Vec<(&str, Vec<u8>)> = vec![
+        ("b.stl", write_binary_stl(&beam)),
+        ("a.stl", ascii_stl(&beam)),
+        ("m.obj", obj(&beam)),
+        ("ma.ply", ply_mesh(&beam, false)),
+        ("mb.ply", ply_mesh(&beam, true)),
+        ("ca.ply", write_cloud_ply(&cloud(6), PlyEncoding::Ascii)),
+        ("cl.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryLittleEndian)),
+        ("cb.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryBigEndian)),
+        ("pa.pcd", write_pcd(&cloud(6), PcdData::Ascii)),
+        ("pb.pcd", write_pcd(&cloud(6), PcdData::Binary)),
+        ("pc.pcd", write_pcd(&cloud(40), PcdData::BinaryCompressed)),
+    ];
+    let n = iters();
+    let mut rng = ChaCha8Rng::seed_from_u64(0x0e5c);
+    let (mut tried, mut accepted) = (0usize, 0usize);
+    for (name, seed) in &seeds {
+        // The seeds themselves are valid.
+        let ok = match name.rsplit_once('.').map(|x| x.1) {
+            Some("pcd") => io::read_point_cloud(seed, name).is_ok(),
+            Some(_) if name.starts_with('c') => io::read_point_cloud(seed, name).is_ok(),
+            _ => io::read_mesh(seed, name, MeshFormat::from_name(name).unwrap()).is_ok(),
+        };
+        assert!(ok, "seed {name} does not read");
+        for _ in 0..n {
+            let bytes = mutate(seed, &mut rng);
+            tried += 1;
+            let mut any = false;
+            any |= check(io::read_point_cloud(&bytes, name), name);
+            any |= check(io::read_belief_ply(&bytes, name), name);
+            for f in [MeshFormat::Stl, MeshFormat::Obj, MeshFormat::Ply] {
+                let mesh = io::read_mesh(&bytes, name, f);
+                if let Ok(m) = &mesh {
+                    // Whatever a reader accepts, the sampler must take or refuse cleanly.
+                    check(io::sample_mesh(m, 50, 1, name), name);
+                }
+                any |= check(mesh, name);
+            }
+            accepted += any as usize;
+        }
+    }
+    println!(
+        "fuzzed {tried} mutated files ({n} per seed, {} seeds) through 6 readers: {accepted} read \
+         by at least one, the rest refused with a one-line error",
+        seeds.len()
+    );
+    assert!(tried == n * seeds.len());
+}
+
+#[test]
+fn json_readers_never_panic_on_mutated_documents() {
+    let manifest = br#"{"format": "ergoscan-scan", "version": 1, "points": "s.pcd", "frame": "sensor",
+      "pose": {"type": "se3", "translation": [1, 2, 3], "quaternion": [1, 0, 0, 0]},
+      "pose_covariance": [[1,0,0,0,0,0],[0,1,0,0,0,0],[0,0,1,0,0,0],[0,0,0,1,0,0],[0,0,0,0,1,0],[0,0,0,0,0,1]],
+      "point_covariance": [[1,0,0],[0,1,0],[0,0,1]]}"#;
+    let regions = br#"{"format": "ergoscan-regions", "version": 1, "regions": [
+      {"name": "a", "box": {"min": [0, 0, 0], "max": [1, 1, 1]}}, {"name": "b", "indices": [0, 1]}]}"#;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let n = iters();
+    for _ in 0..n {
+        let m = mutate(manifest, &mut rng);
+        let text = String::from_utf8_lossy(&m);
+        check(io::manifest::parse_manifest(&text, "m.json"), "m.json");
+        let r = mutate(regions, &mut rng);
+        let text = String::from_utf8_lossy(&r);
+        if let Ok(rs) = io::regions::parse_regions(&text, "r.json") {
+            check(
+                io::regions::region_members(&rs, &[[0.5; 3], [2.0; 3]], "r.json"),
+                "r.json",
+            );
+        }
+    }
+    println!("fuzzed {} mutated JSON documents", 2 * n);
+}
