@@ -586,10 +586,16 @@ pub fn read_belief_ply(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError>
     Ok(out)
 }
 
+/// Writes a point cloud as PLY: `double x y z`, then `nx ny nz` and `cxx cxy cxz cyy cyz czz` when
+/// given (upper triangle of each covariance). Used for the bundled example and the tests.
+pub fn write_cloud_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
+    let mut names = vec!["x", "y", "z"];
+    if cloud.normals.is_some() {
+        names.extend(["nx", "ny", "nz"]);
+    }
     if cloud.covariances.is_some() {
         names.extend(["cxx", "cxy", "cxz", "cyy", "cyz", "czz"]);
     }
-    let has_normals = cloud.normals.is_some();
     let cols = Columns {
         names,
         double: true,
@@ -605,7 +611,6 @@ pub fn read_belief_ply(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError>
                 }
                 c -= 3;
             }
-            let _ = has_normals;
             let cov = &cloud.covariances.as_ref().expect("covariance column")[r];
             let ij = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)][c];
             cov[ij.0][ij.1]
