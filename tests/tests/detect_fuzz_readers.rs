@@ -11,7 +11,8 @@ use ergoscan_core::io::{
     pcd::{PcdData, write_pcd},
     ply::write_cloud_ply,
 };
-use ergoscan_tests::example::{beam_mesh, write_binary_stl};
+use ergoscan_core::io::stl::write_binary_stl;
+use ergoscan_tests::example::beam_mesh;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -161,17 +162,17 @@ fn readers_never_panic_on_mutated_files() {
     let mut beam = beam_mesh(0.2, 0.1, 0.01, 1.0);
     beam.triangles.truncate(16);
     let seeds: Vec<(&str, Vec<u8>)> = vec![
-        ("b.stl", write_binary_stl(&beam)),
+        ("b.stl", write_binary_stl(&beam, "fuzz")),
         ("a.stl", ascii_stl(&beam)),
         ("m.obj", obj(&beam)),
         ("ma.ply", ply_mesh(&beam, false)),
         ("mb.ply", ply_mesh(&beam, true)),
-        ("ca.ply", write_cloud_ply(&cloud(6), PlyEncoding::Ascii)),
-        ("cl.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryLittleEndian)),
-        ("cb.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryBigEndian)),
-        ("pa.pcd", write_pcd(&cloud(6), PcdData::Ascii)),
-        ("pb.pcd", write_pcd(&cloud(6), PcdData::Binary)),
-        ("pc.pcd", write_pcd(&cloud(40), PcdData::BinaryCompressed)),
+        ("ca.ply", write_cloud_ply(&cloud(6), PlyEncoding::Ascii, false)),
+        ("cl.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryLittleEndian, true)),
+        ("cb.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryBigEndian, false)),
+        ("pa.pcd", write_pcd(&cloud(6), PcdData::Ascii, false)),
+        ("pb.pcd", write_pcd(&cloud(6), PcdData::Binary, true)),
+        ("pc.pcd", write_pcd(&cloud(40), PcdData::BinaryCompressed, false)),
     ];
     let n = iters();
     let mut rng = ChaCha8Rng::seed_from_u64(0x0e5c);

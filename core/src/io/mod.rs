@@ -9,7 +9,7 @@
 //! - The scan manifest ([`manifest`]): a scan in the sensor frame with its pose and pose covariance;
 //!   [`scan`] turns clouds and manifests into the detector's world-frame scans.
 //! - The belief PLY ([`ply::write_belief_ply`], [`ply::read_belief_ply`]) and the region file and
-//!   summaries ([`regions`]).
+//!   summaries ([`regions`]), and the run summary ([`summary`]).
 
 pub mod cloud;
 pub mod error;
@@ -22,6 +22,7 @@ pub mod regions;
 pub mod sampling;
 pub mod scan;
 pub mod stl;
+pub mod summary;
 
 pub use cloud::{PointCloud, check_covariance, diagonal_covariance, read_point_cloud};
 pub use error::{IoError, Location};

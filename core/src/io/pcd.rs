@@ -618,9 +618,18 @@ pub enum PcdData {
     BinaryCompressed,
 }
 
-/// Writes a point cloud as PCD v0.7 (`F 8` fields `x y z`, then `normal_x normal_y normal_z` and
-/// `cxx cxy cxz cyy cyz czz` when present). Used for tests and examples.
-pub fn write_pcd(cloud: &PointCloud, data: PcdData) -> Vec<u8> {
+/// Writes a point cloud as PCD v0.7 (fields `x y z`, then `normal_x normal_y normal_z` and
+/// `cxx cxy cxz cyy cyz czz` when present; all `F 8`, or all `F 4` with `single`). Used for tests
+/// and examples.
+pub fn write_pcd(cloud: &PointCloud, data: PcdData, single: bool) -> Vec<u8> {
+    let width = if single { "4" } else { "8" };
+    let put = |out: &mut Vec<u8>, x: f64| {
+        if single {
+            out.extend_from_slice(&(x as f32).to_le_bytes());
+        } else {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    };
     let mut names = vec!["x", "y", "z"];
     if cloud.normals.is_some() {
         names.extend(["normal_x", "normal_y", "normal_z"]);
@@ -645,7 +654,7 @@ pub fn write_pcd(cloud: &PointCloud, data: PcdData) -> Vec<u8> {
         "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS {}\nSIZE {}\nTYPE {}\n\
          COUNT {}\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {}\n",
         names.join(" "),
-        vec!["8"; k].join(" "),
+        vec![width; k].join(" "),
         vec!["F"; k].join(" "),
         vec!["1"; k].join(" "),
         match data {
@@ -658,7 +667,16 @@ pub fn write_pcd(cloud: &PointCloud, data: PcdData) -> Vec<u8> {
     match data {
         PcdData::Ascii => {
             for p in 0..n {
-                let line: Vec<String> = row(p).iter().map(|x| format!("{x}")).collect();
+                let line: Vec<String> = row(p)
+                    .iter()
+                    .map(|&x| {
+                        if single {
+                            format!("{}", x as f32)
+                        } else {
+                            format!("{x}")
+                        }
+                    })
+                    .collect();
                 out.extend_from_slice(line.join(" ").as_bytes());
                 out.push(b'\n');
             }
@@ -666,7 +684,7 @@ pub fn write_pcd(cloud: &PointCloud, data: PcdData) -> Vec<u8> {
         PcdData::Binary => {
             for p in 0..n {
                 for x in row(p) {
-                    out.extend_from_slice(&x.to_le_bytes());
+                    put(&mut out, x);
                 }
             }
         }
@@ -675,7 +693,7 @@ pub fn write_pcd(cloud: &PointCloud, data: PcdData) -> Vec<u8> {
             let mut raw = Vec::with_capacity(n * k * 8);
             for f in 0..k {
                 for r in &rows {
-                    raw.extend_from_slice(&r[f].to_le_bytes());
+                    put(&mut raw, r[f]);
                 }
             }
             let c = lzf_compress(&raw);
@@ -707,8 +725,13 @@ mod tests {
     #[test]
     fn round_trips_in_every_data_kind() {
         for d in [PcdData::Ascii, PcdData::Binary, PcdData::BinaryCompressed] {
-            let bytes = write_pcd(&cloud(), d);
+            let bytes = write_pcd(&cloud(), d, false);
             assert_eq!(read_pcd(&bytes, "c.pcd").unwrap(), cloud(), "{d:?}");
+            // Single precision: the values of this cloud are exact in f32 except 0.1.
+            let back = read_pcd(&write_pcd(&cloud(), d, true), "c.pcd").unwrap();
+            assert_eq!(back.points, cloud().points, "{d:?}");
+            let c = back.covariances.unwrap()[0];
+            assert!((c[0][1] - 0.1).abs() < 1e-8 && c[0][1] != 0.0);
         }
     }
 
@@ -742,7 +765,7 @@ mod tests {
 
     #[test]
     fn errors_name_the_place() {
-        let mut bytes = write_pcd(&cloud(), PcdData::Binary);
+        let mut bytes = write_pcd(&cloud(), PcdData::Binary, false);
         bytes.truncate(bytes.len() - 3);
         let msg = read_pcd(&bytes, "b.pcd").unwrap_err().to_string();
         assert!(

@@ -586,9 +586,10 @@ pub fn read_belief_ply(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError>
     Ok(out)
 }
 
-/// Writes a point cloud as PLY: `double x y z`, then `nx ny nz` and `cxx cxy cxz cyy cyz czz` when
-/// given (upper triangle of each covariance). Used for the bundled example and the tests.
-pub fn write_cloud_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
+/// Writes a point cloud as PLY: `x y z`, then `nx ny nz` and `cxx cxy cxz cyy cyz czz` when given
+/// (upper triangle of each covariance), all `double` (or all `float` with `single`). Used for the
+/// bundled example and the tests.
+pub fn write_cloud_ply(cloud: &PointCloud, encoding: PlyEncoding, single: bool) -> Vec<u8> {
     let mut names = vec!["x", "y", "z"];
     if cloud.normals.is_some() {
         names.extend(["nx", "ny", "nz"]);
@@ -598,7 +599,7 @@ pub fn write_cloud_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
     }
     let cols = Columns {
         names,
-        double: true,
+        double: !single,
         rows: cloud.points.len(),
         value: Box::new(move |r, c| {
             if c < 3 {
@@ -642,7 +643,7 @@ mod tests {
             PlyEncoding::BinaryLittleEndian,
             PlyEncoding::BinaryBigEndian,
         ] {
-            let bytes = write_cloud_ply(&cloud(), enc);
+            let bytes = write_cloud_ply(&cloud(), enc, false);
             let back = read_ply_cloud(&bytes, "c.ply").unwrap();
             assert_eq!(back, cloud(), "{enc:?}");
         }
@@ -712,13 +713,13 @@ mod tests {
         );
         let mut c = cloud();
         c.points[1][2] = f64::NAN;
-        let bytes = write_cloud_ply(&c, PlyEncoding::BinaryBigEndian);
+        let bytes = write_cloud_ply(&c, PlyEncoding::BinaryBigEndian, false);
         let msg = read_ply_cloud(&bytes, "p.ply").unwrap_err().to_string();
         assert_eq!(
             msg,
             "p.ply: vertex 1: coordinate is not finite (NaN or infinity)"
         );
-        let mut bytes = write_cloud_ply(&cloud(), PlyEncoding::BinaryLittleEndian);
+        let mut bytes = write_cloud_ply(&cloud(), PlyEncoding::BinaryLittleEndian, false);
         bytes.truncate(bytes.len() - 5);
         let err = read_ply_cloud(&bytes, "t.ply").unwrap_err();
         assert!(matches!(err, IoError::Truncated { .. }), "{err}");
@@ -729,7 +730,7 @@ mod tests {
     fn non_spd_per_point_covariance_is_refused() {
         let mut c = cloud();
         c.covariances.as_mut().unwrap()[1] = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let bytes = write_cloud_ply(&c, PlyEncoding::Ascii);
+        let bytes = write_cloud_ply(&c, PlyEncoding::Ascii, false);
         let msg = read_ply_cloud(&bytes, "c.ply").unwrap_err().to_string();
         assert!(
             msg.starts_with("c.ply: vertex 1: covariance is not symmetric positive definite"),

@@ -1,10 +1,489 @@
-//! `ergoscan detect` (issue 2).
+//! `ergoscan detect`: a reference model and one or more scans in, one belief per reference point out.
+//!
+//! Reads the files (the core parses bytes), builds the detector, folds the scans in the order given,
+//! and writes the belief PLY (and the summary JSON) through a temporary file in the same folder that
+//! is renamed into place, so a failure never leaves a half-written output. Every error is one line
+//! that names the file or the flag at fault.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use ergoscan_core::detector::{
+    Detector, DetectorParams, Neighbourhood, ReferenceIndex, ReferenceModel,
+};
+use ergoscan_core::io::{
+    self, MeshFormat, PlyEncoding,
+    manifest::{ScanFrame, parse_manifest},
+    ply::ply_has_faces,
+    regions::{parse_regions, region_members, summarise_regions},
+    summary::{
+        DetectSummary, ReferenceSummary, SUMMARY_FORMAT, SUMMARY_VERSION, ScanSummary,
+        belief_summary, typical_spacing,
+    },
+};
 
 use super::error::CliError;
 
-#[derive(clap::Args)]
-pub struct Args {}
+const DEFAULT_POINTS: usize = 100_000;
 
-pub fn run(_args: Args) -> Result<(), CliError> {
-    Err(CliError::new("detect is not built yet"))
+#[derive(clap::Args)]
+#[command(
+    about = "Run the Bayesian anomaly detector: reference model + scans -> per-point beliefs",
+    long_about = "Run the Bayesian anomaly detector (SPEC section 1): sample the reference model into \
+points with normals, fold each scan into one belief P(H1) per reference point (H1: the structure there \
+lies at least EPSILON outside the model), and write the beliefs as a PLY.\n\n\
+Lengths are in the units of the files (EPSILON, --sigma's variances in units squared): the defaults \
+are the paper's millimetre-scale values; for a model in metres use e.g. --epsilon 0.02.",
+    after_help = "Example:\n  ergoscan detect --reference examples/beam.stl --points 10000 \\\n    \
+--scan examples/beam-scan-1.ply examples/beam-scan-2.json --sigma 40,40,40 \\\n    \
+--regions examples/beam-regions.json --out out/beliefs.ply --summary out/summary.json"
+)]
+pub struct Args {
+    /// Reference model: a mesh (.stl binary or ASCII, .obj, .ply with faces), sampled uniformly by
+    /// area, or a point cloud with normals nx ny nz (.ply without faces, .pcd), used as it is.
+    #[arg(long, value_name = "FILE")]
+    reference: PathBuf,
+
+    /// Reference points to sample from a mesh [default: 100000]. Not for point-cloud references.
+    #[arg(long, value_name = "N")]
+    points: Option<usize>,
+
+    /// Seed of the reference sampling (same seed, same points on every machine).
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    seed: u64,
+
+    /// Scans, folded in the order given: point clouds in the model's frame (.ply ASCII/binary,
+    /// .pcd ascii/binary/binary_compressed) or scan manifests (.json: points in a sensor frame with
+    /// a pose and pose covariance; see the README). Repeat the flag or list several files.
+    #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
+    scan: Vec<PathBuf>,
+
+    /// Shared sensor noise, the variances of x, y and z in units squared (e.g. 40,40,40 for
+    /// σ ≈ 6.3 mm; one number V means V,V,V). Used for every scan that has neither per-point
+    /// covariances (cxx cxy cxz cyy cyz czz) nor a point_covariance in its manifest.
+    #[arg(long, value_name = "VX,VY,VZ", value_parser = parse_sigma)]
+    sigma: Option<[f64; 3]>,
+
+    /// ε: how far outside the surface (model units) a point must lie to count as an anomaly (> 0).
+    #[arg(long, value_name = "E", default_value_t = DetectorParams::default().epsilon)]
+    epsilon: f64,
+
+    /// k: neighbourhood size of the χ² test (≥ 1, at most the smallest scan in scan mode).
+    #[arg(long, value_name = "K", default_value_t = DetectorParams::default().k)]
+    k: usize,
+
+    /// c: smoothing constant added to both likelihoods in the Bayes update (≥ 0).
+    #[arg(long, value_name = "C", default_value_t = DetectorParams::default().smoothing)]
+    smoothing: f64,
+
+    /// Prior belief P(H1) of every reference point, in [0, 1].
+    #[arg(long, value_name = "B", default_value_t = 0.5)]
+    prior: f64,
+
+    /// Degrees of freedom each point adds to the χ² test (> 0; the paper's 3).
+    #[arg(long, value_name = "D", default_value_t = DetectorParams::default().dof_per_point)]
+    dof_per_point: f64,
+
+    /// Where the likelihood pools evidence: `scan` (the paper: the k nearest scan points of each
+    /// observed point) or `reference` (the seed code: the k reference neighbours of its nearest
+    /// reference point).
+    #[arg(long, value_name = "MODE", default_value = "scan", value_parser = ["scan", "reference"])]
+    neighbourhood: String,
+
+    /// Belief above which a point counts as flagged in the summaries.
+    #[arg(long, value_name = "T", default_value_t = 0.9)]
+    flag_threshold: f64,
+
+    /// Named regions (.json: axis-aligned boxes or index lists) to summarise: points, max entropy,
+    /// anomaly probability (max belief), mean belief.
+    #[arg(long, value_name = "FILE")]
+    regions: Option<PathBuf>,
+
+    /// Output: the reference points as PLY with float x y z nx ny nz belief entropy (binary little
+    /// endian). Its folder is created if needed.
+    #[arg(long, value_name = "FILE.ply")]
+    out: PathBuf,
+
+    /// Write the PLY as ASCII instead of binary.
+    #[arg(long)]
+    ascii: bool,
+
+    /// Also write the run summary (JSON) to this file.
+    #[arg(long, value_name = "FILE.json")]
+    summary: Option<PathBuf>,
+
+    /// Print the run summary as JSON on stdout instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_sigma(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums = parts
+        .iter()
+        .map(|p| {
+            p.parse::<f64>()
+                .map_err(|_| format!("`{p}` is not a number (expected VX,VY,VZ)"))
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    match nums[..] {
+        [v] => Ok([v, v, v]),
+        [x, y, z] => Ok([x, y, z]),
+        _ => Err(format!(
+            "expected three variances VX,VY,VZ (or one for all axes), got {}",
+            nums.len()
+        )),
+    }
+}
+
+fn show(p: &Path) -> String {
+    p.display().to_string()
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, CliError> {
+    std::fs::read(path).map_err(|e| CliError::new(format!("{}: cannot read: {e}", show(path))))
+}
+
+fn io_err(e: io::IoError) -> CliError {
+    CliError::new(e.to_string())
+}
+
+/// Checks the flags that need no file, with the flag's name in the message.
+fn check_flags(a: &Args) -> Result<(DetectorParams, Option<[[f64; 3]; 3]>), CliError> {
+    let bad = |flag: &str, what: &str, v: f64| {
+        Err(CliError::new(format!("--{flag} must be {what}, got {v}")))
+    };
+    if !(a.epsilon.is_finite() && a.epsilon > 0.0) {
+        return bad("epsilon", "a finite number > 0", a.epsilon);
+    }
+    if a.k == 0 {
+        return Err(CliError::new("--k must be at least 1, got 0"));
+    }
+    if !(a.smoothing.is_finite() && a.smoothing >= 0.0) {
+        return bad("smoothing", "a finite number >= 0", a.smoothing);
+    }
+    if !(a.dof_per_point.is_finite() && a.dof_per_point > 0.0) {
+        return bad("dof-per-point", "a finite number > 0", a.dof_per_point);
+    }
+    if !(0.0..=1.0).contains(&a.prior) {
+        return bad("prior", "in [0, 1]", a.prior);
+    }
+    if !(0.0..=1.0).contains(&a.flag_threshold) {
+        return bad("flag-threshold", "in [0, 1]", a.flag_threshold);
+    }
+    if a.points == Some(0) {
+        return Err(CliError::new("--points must be at least 1, got 0"));
+    }
+    if a.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
+        != Some("ply".into())
+    {
+        return Err(CliError::new(format!(
+            "--out {}: the output is a PLY file; give a name ending in .ply",
+            show(&a.out)
+        )));
+    }
+    let sigma = match &a.sigma {
+        None => None,
+        Some(v) => {
+            Some(io::diagonal_covariance(*v).map_err(|m| CliError::new(format!("--sigma: {m}")))?)
+        }
+    };
+    let params = DetectorParams {
+        epsilon: a.epsilon,
+        k: a.k,
+        smoothing: a.smoothing,
+        dof_per_point: a.dof_per_point,
+        neighbourhood: if a.neighbourhood == "reference" {
+            Neighbourhood::Reference
+        } else {
+            Neighbourhood::Scan
+        },
+    };
+    params
+        .validate()
+        .map_err(|e| CliError::new(e.to_string()))?;
+    Ok((params, sigma))
+}
+
+/// Reads the reference: a mesh (sampled) or a point cloud with normals.
+fn read_reference(a: &Args) -> Result<(ReferenceModel, ReferenceSummary), CliError> {
+    let name = show(&a.reference);
+    let bytes = read(&a.reference)?;
+    let ext = a
+        .reference
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let is_cloud = ext == "pcd" || (ext == "ply" && !ply_has_faces(&bytes));
+    if is_cloud {
+        if a.points.is_some() {
+            return Err(CliError::new(format!(
+                "{name}: --points samples a mesh, but this reference is a point cloud (used as it is)"
+            )));
+        }
+        let cloud = io::read_point_cloud(&bytes, &name).map_err(io_err)?;
+        let model = io::reference_from_cloud(cloud, &name).map_err(io_err)?;
+        let summary = ReferenceSummary {
+            file: name,
+            kind: "points".into(),
+            points: model.points.len(),
+            triangles: None,
+            degenerate_triangles: None,
+            area: None,
+            seed: None,
+        };
+        return Ok((model, summary));
+    }
+    let format = MeshFormat::detect(&name, &bytes).map_err(io_err)?;
+    let mesh = io::read_mesh(&bytes, &name, format).map_err(io_err)?;
+    let n = a.points.unwrap_or(DEFAULT_POINTS);
+    let (model, rep) = io::sample_mesh(&mesh, n, a.seed, &name).map_err(io_err)?;
+    let summary = ReferenceSummary {
+        file: name,
+        kind: "mesh".into(),
+        points: model.points.len(),
+        triangles: Some(rep.triangles),
+        degenerate_triangles: Some(rep.degenerate),
+        area: Some(rep.area),
+        seed: Some(a.seed),
+    };
+    Ok((model, summary))
+}
+
+/// Reads one scan (a cloud or a manifest and its cloud) into a world-frame scan.
+fn read_scan(
+    path: &Path,
+    sigma: Option<[[f64; 3]; 3]>,
+) -> Result<(ergoscan_core::detector::Scan, String), CliError> {
+    let name = show(path);
+    let bytes = read(path)?;
+    let is_manifest = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    if !is_manifest {
+        let cloud = io::read_point_cloud(&bytes, &name).map_err(io_err)?;
+        let scan = io::scan_from_cloud(cloud, sigma, &name).map_err(io_err)?;
+        return Ok((scan, "world".into()));
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|_| CliError::new(format!("{name}: a scan manifest must be UTF-8 JSON text")))?;
+    let manifest = parse_manifest(&text, &name).map_err(io_err)?;
+    let points_path = path
+        .parent()
+        .unwrap_or_else(|| Path::new(""))
+        .join(&manifest.points);
+    let points_name = show(&points_path);
+    let points_bytes = std::fs::read(&points_path).map_err(|e| {
+        CliError::new(format!(
+            "{name}: field `points`: cannot read {points_name}: {e}"
+        ))
+    })?;
+    let cloud = io::read_point_cloud(&points_bytes, &points_name).map_err(io_err)?;
+    let frame = match manifest.frame {
+        ScanFrame::World => "world",
+        ScanFrame::Sensor { .. } => "sensor",
+    };
+    let scan = io::scan_from_manifest(&manifest, cloud, sigma, &name, &points_name)
+        .map_err(io_err)?;
+    Ok((scan, frame.into()))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let fail = |what: &str, e: std::io::Error| {
+        CliError::new(format!("{}: cannot {what}: {e}", show(path)))
+    };
+    std::fs::create_dir_all(&dir).map_err(|e| fail("create its folder", e))?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".ergoscan-")
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| fail("create a temporary file beside it", e))?;
+    tmp.write_all(bytes).map_err(|e| fail("write", e))?;
+    tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
+    tmp.persist(path).map_err(|e| fail("rename the temporary file onto it", e.error))?;
+    Ok(())
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let start = Instant::now();
+    let (params, sigma) = check_flags(&args)?;
+    // The region file is checked before the heavy work, so a typo fails fast.
+    let regions = match &args.regions {
+        None => None,
+        Some(p) => {
+            let name = show(p);
+            let text = String::from_utf8(read(p)?)
+                .map_err(|_| CliError::new(format!("{name}: a region file must be UTF-8 JSON")))?;
+            Some((parse_regions(&text, &name).map_err(io_err)?, name))
+        }
+    };
+    let (model, reference) = read_reference(&args)?;
+    let index = Arc::new(
+        ReferenceIndex::new(model)
+            .map_err(|e| CliError::new(format!("{}: {e}", reference.file)))?,
+    );
+    let members = match &regions {
+        None => None,
+        Some((r, name)) => Some(
+            region_members(r, &index.model().points, name).map_err(io_err)?,
+        ),
+    };
+    let mut detector = Detector::with_prior(Arc::clone(&index), args.prior, params)
+        .map_err(|e| CliError::new(e.to_string()))?;
+    let mut observed = vec![false; index.len()];
+    let mut scans = Vec::new();
+    for path in &args.scan {
+        let (scan, frame) = read_scan(path, sigma)?;
+        let report = detector
+            .update(&scan)
+            .map_err(|e| CliError::new(format!("{}: {e}", show(path))))?;
+        for &i in &report.updated {
+            observed[i] = true;
+        }
+        scans.push(ScanSummary {
+            file: show(path),
+            frame,
+            points: scan.points.len(),
+            reference_points_updated: report.updated.len(),
+            updates: report.updates,
+        });
+    }
+    let beliefs = detector.beliefs().to_vec();
+    if let Some(i) = beliefs.iter().position(|b| !(0.0..=1.0).contains(b)) {
+        // Never expected: the detector guarantees beliefs in [0, 1]. Refuse to write nonsense.
+        return Err(CliError::new(format!(
+            "internal error: belief of reference point {i} is {} (not in [0, 1]); nothing written",
+            beliefs[i]
+        )));
+    }
+    let entropies = detector.entropies();
+    // Median nearest-neighbour distance ≈ half the mean spacing: link flagged points ~3 spacings apart.
+    let link = 6.0 * typical_spacing(&index);
+    let belief_stats = belief_summary(
+        &index,
+        &beliefs,
+        observed.iter().filter(|&&o| o).count(),
+        args.flag_threshold,
+        link,
+    );
+    let region_stats = match (&regions, &members) {
+        (Some((r, _)), Some(m)) => summarise_regions(r, m, &beliefs, args.flag_threshold),
+        _ => Vec::new(),
+    };
+    let summary = DetectSummary {
+        format: SUMMARY_FORMAT.into(),
+        version: SUMMARY_VERSION,
+        reference,
+        params,
+        prior: args.prior,
+        scans,
+        beliefs: belief_stats,
+        regions: region_stats,
+        output: show(&args.out),
+    };
+    let model = index.model();
+    let cloud = io::BeliefCloud {
+        points: model.points.clone(),
+        normals: model.normals.clone(),
+        beliefs,
+        entropies,
+    };
+    let encoding = if args.ascii {
+        PlyEncoding::Ascii
+    } else {
+        PlyEncoding::BinaryLittleEndian
+    };
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
+    write_atomic(&args.out, &io::write_belief_ply(&cloud, encoding))?;
+    if let Some(p) = &args.summary {
+        write_atomic(p, format!("{json}\n").as_bytes())?;
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        print_human(&summary, args.summary.as_deref(), start.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
+    let r = &s.reference;
+    match (r.triangles, r.area) {
+        (Some(t), Some(area)) => println!(
+            "reference {}: {} points sampled from {} triangles (area {:.4e}, seed {})",
+            r.file,
+            r.points,
+            t,
+            area,
+            r.seed.unwrap_or(0)
+        ),
+        _ => println!("reference {}: {} points with normals", r.file, r.points),
+    }
+    for sc in &s.scans {
+        println!(
+            "scan {} ({} frame): {} points, {} reference points updated",
+            sc.file, sc.frame, sc.points, sc.reference_points_updated
+        );
+    }
+    let b = &s.beliefs;
+    println!(
+        "beliefs: {} of {} reference points observed; {} flagged (belief > {}){}",
+        b.observed,
+        r.points,
+        b.flagged,
+        b.flag_threshold,
+        match b.clusters.len() {
+            0 => String::new(),
+            1 => " in 1 cluster:".into(),
+            n => format!(" in {n} clusters:"),
+        }
+    );
+    for (i, c) in b.clusters.iter().enumerate().take(10) {
+        println!(
+            "  {}. {} points around ({:.4}, {:.4}, {:.4}), x {:.4}..{:.4}, y {:.4}..{:.4}, z \
+             {:.4}..{:.4}, max belief {:.3}",
+            i + 1,
+            c.points,
+            c.centroid[0],
+            c.centroid[1],
+            c.centroid[2],
+            c.min[0],
+            c.max[0],
+            c.min[1],
+            c.max[1],
+            c.min[2],
+            c.max[2],
+            c.max_belief
+        );
+    }
+    if b.clusters.len() > 10 {
+        println!("  ... and {} smaller clusters", b.clusters.len() - 10);
+    }
+    if !s.regions.is_empty() {
+        let w = s.regions.iter().map(|r| r.name.len()).max().unwrap_or(6).max(6);
+        println!(
+            "  {:<w$}  {:>7}  {:>11}  {:>11}  {:>11}  {:>7}",
+            "region", "points", "anomaly P", "max H (nat)", "mean belief", "flagged"
+        );
+        for g in &s.regions {
+            println!(
+                "  {:<w$}  {:>7}  {:>11.4}  {:>11.4}  {:>11.4}  {:>7}",
+                g.name, g.points, g.anomaly_probability, g.max_entropy, g.mean_belief, g.flagged
+            );
+        }
+    }
+    match summary_file {
+        Some(p) => println!("wrote {} and {} in {seconds:.2} s", s.output, show(p)),
+        None => println!("wrote {} in {seconds:.2} s", s.output),
+    }
 }
