@@ -189,6 +189,17 @@ fn payload_error(name: &str, element: &str, encoding: Encoding, e: &ParseError) 
         _ => Location::File,
     };
     if e.kind() == std::io::ErrorKind::UnexpectedEof {
+        // "... (expected N, got M) ..." → the counts in our words.
+        if let Some(i) = msg.find("(expected ")
+            && let Some((n, rest)) = msg[i + 10..].split_once(", got ")
+            && let Some((m, _)) = rest.split_once(')')
+        {
+            return IoError::truncated(
+                name,
+                at,
+                format!("the header announces {n} `{element}` elements, the file holds {m}"),
+            );
+        }
         IoError::truncated(name, at, format!("element `{element}`: {msg}"))
     } else {
         IoError::malformed(name, at, format!("element `{element}`: {msg}"))

@@ -30,6 +30,7 @@ const DEFAULT_POINTS: usize = 100_000;
 
 #[derive(clap::Args)]
 #[command(
+    allow_negative_numbers = true,
     about = "Run the Bayesian anomaly detector: reference model + scans -> per-point beliefs",
     long_about = "Run the Bayesian anomaly detector (SPEC section 1): sample the reference model into \
 points with normals, fold each scan into one belief P(H1) per reference point (H1: the structure there \

@@ -1,0 +1,263 @@
+//! Bad input to `ergoscan detect`: every case exits with code 2, prints exactly one line on stderr
+//! (`error: ` and then the file or flag at fault and what is wrong), does not panic, and leaves the
+//! output file as it was (absent, or an older file untouched).
+
+use std::path::Path;
+
+use ergoscan_core::io::pcd::{PcdData, write_pcd};
+use ergoscan_core::io::ply::write_cloud_ply;
+use ergoscan_core::io::stl::write_binary_stl;
+use ergoscan_core::io::{Mesh, PlyEncoding, PointCloud};
+use ergoscan_tests::example::{beam_mesh, simulate_surface};
+use ergoscan_tests::run_ergoscan;
+
+const SENTINEL: &[u8] = b"an older output that must survive\n";
+
+struct Case {
+    dir: tempfile::TempDir,
+}
+
+impl Case {
+    /// A folder with a valid reference (`ref.stl`), a valid scan (`scan.ply`, 300 points) and an
+    /// older output `out.ply`.
+    fn new() -> Case {
+        let dir = tempfile::tempdir().unwrap();
+        let beam = beam_mesh(200.0, 300.0, 15.0, 400.0);
+        std::fs::write(dir.path().join("ref.stl"), write_binary_stl(&beam, "beam")).unwrap();
+        let pts = simulate_surface(&beam, 1.0 / 1000.0, 3.0, 5, |_| true);
+        std::fs::write(dir.path().join("scan.ply"), write_cloud_ply(&cloud(pts), PlyEncoding::BinaryLittleEndian, false))
+            .unwrap();
+        std::fs::write(dir.path().join("out.ply"), SENTINEL).unwrap();
+        Case { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    fn write(&self, name: &str, bytes: impl AsRef<[u8]>) {
+        std::fs::write(self.path().join(name), bytes).unwrap();
+    }
+
+    /// Runs `detect` with the default valid files, `extra` flags appended (a later flag of the same
+    /// name replaces nothing: we build the whole list here).
+    fn fails(&self, args: &[&str], want: &[&str]) {
+        let mut all = vec!["detect"];
+        if !args.contains(&"--points") {
+            all.extend(["--points", "500"]);
+        }
+        if !args.contains(&"--reference") {
+            all.extend(["--reference", "ref.stl"]);
+        }
+        if !args.contains(&"--scan") {
+            all.extend(["--scan", "scan.ply"]);
+        }
+        if !args.contains(&"--sigma") {
+            all.extend(["--sigma", "9,9,9"]);
+        }
+        all.extend(args);
+        all.extend(["--out", "out.ply", "--summary", "summary.json"]);
+        let run = run_ergoscan(self.path(), &all);
+        let ctx = format!("args {all:?}\nstdout: {}\nstderr: {}", run.stdout, run.stderr);
+        assert_eq!(run.code, Some(2), "{ctx}");
+        let lines: Vec<&str> = run.stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "not one line: {ctx}");
+        assert!(lines[0].starts_with("error: "), "{ctx}");
+        for w in want {
+            assert!(lines[0].contains(w), "missing `{w}`: {ctx}");
+        }
+        assert!(!run.stderr.contains("panicked"), "{ctx}");
+        assert_eq!(
+            std::fs::read(self.path().join("out.ply")).unwrap(),
+            SENTINEL,
+            "output touched: {ctx}"
+        );
+        assert!(!self.path().join("summary.json").exists(), "{ctx}");
+        // No temporary file left behind.
+        for e in std::fs::read_dir(self.path()).unwrap() {
+            let name = e.unwrap().file_name().to_string_lossy().into_owned();
+            assert!(!name.starts_with(".ergoscan-"), "left {name}: {ctx}");
+        }
+        println!("{}", lines[0]);
+    }
+}
+
+fn cloud(points: Vec<[f64; 3]>) -> PointCloud {
+    PointCloud {
+        points,
+        normals: None,
+        covariances: None,
+    }
+}
+
+#[test]
+fn the_valid_case_works() {
+    let c = Case::new();
+    let run = run_ergoscan(
+        c.path(),
+        &[
+            "detect", "--reference", "ref.stl", "--points", "500", "--scan", "scan.ply", "--sigma",
+            "9,9,9", "--out", "out.ply", "--json",
+        ],
+    );
+    assert_eq!(run.code, Some(0), "{}", run.stderr);
+    let s: serde_json::Value = serde_json::from_str(&run.stdout).unwrap();
+    assert_eq!(s["reference"]["points"], 500);
+    assert_ne!(std::fs::read(c.path().join("out.ply")).unwrap(), SENTINEL);
+}
+
+#[test]
+fn malformed_and_truncated_files() {
+    let c = Case::new();
+    let stl = std::fs::read(c.path().join("ref.stl")).unwrap();
+    c.write("short.stl", &stl[..stl.len() - 30]);
+    c.fails(&["--reference", "short.stl"], &["short.stl", "truncated", "triangle 35"]);
+    c.write("bad.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n");
+    c.fails(&["--reference", "bad.stl"], &["bad.stl: line 4", "expected a number"]);
+    c.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    c.fails(&["--reference", "bad.obj"], &["bad.obj: line 4", "out of range"]);
+    c.write(
+        "bad-ref.ply",
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+         property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+         0 0 0\n1 0 0\n",
+    );
+    c.fails(&["--reference", "bad-ref.ply"], &["bad-ref.ply", "truncated", "3 `vertex` elements, the file holds 2"]);
+    let scan = std::fs::read(c.path().join("scan.ply")).unwrap();
+    c.write("short.ply", &scan[..scan.len() - 7]);
+    c.fails(&["--scan", "short.ply"], &["short.ply", "truncated"]);
+    c.write(
+        "text.ply",
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n\
+         property float z\nend_header\n1 2 3\n4 five 6\n",
+    );
+    c.fails(&["--scan", "text.ply"], &["text.ply: line 9"]);
+    c.write("garbage.ply", "plx\n\x00\x01");
+    c.fails(&["--scan", "garbage.ply"], &["garbage.ply"]);
+    let pts: Vec<[f64; 3]> = (0..50).map(|i| [i as f64, 0.0, 300.0]).collect();
+    let pcd = write_pcd(&cloud(pts), PcdData::Binary, false);
+    c.write("short.pcd", &pcd[..pcd.len() - 100]);
+    c.fails(&["--scan", "short.pcd"], &["short.pcd", "truncated", "point 45 is incomplete"]);
+    c.write("missing-z.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F F\nPOINTS 1\nDATA ascii\n1 2\n");
+    c.fails(&["--scan", "missing-z.pcd"], &["missing-z.pcd", "`z`"]);
+    c.fails(&["--scan", "nowhere.ply"], &["nowhere.ply: cannot read"]);
+    c.write("scan.xyz", "1 2 3\n");
+    c.fails(&["--scan", "scan.xyz"], &["scan.xyz: unknown file format"]);
+}
+
+#[test]
+fn meshes_without_triangles() {
+    let c = Case::new();
+    c.write("empty.stl", write_binary_stl(&Mesh::default(), "empty"));
+    c.fails(&["--reference", "empty.stl"], &["empty.stl", "no triangles"]);
+    let flat = Mesh {
+        vertices: vec![[0.0; 3], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]],
+        triangles: vec![[0, 1, 2], [0, 0, 1]],
+    };
+    c.write("flat.stl", write_binary_stl(&flat, "flat"));
+    c.fails(&["--reference", "flat.stl"], &["flat.stl", "no triangles of non-zero area", "2 triangles"]);
+    c.write("points.obj", "v 0 0 0\nv 1 0 0\n");
+    c.fails(&["--reference", "points.obj"], &["points.obj", "no triangles"]);
+}
+
+#[test]
+fn non_finite_coordinates() {
+    let c = Case::new();
+    let mut pts: Vec<[f64; 3]> = (0..50).map(|i| [i as f64, 0.0, 300.0]).collect();
+    pts[17][1] = f64::NAN;
+    c.write("nan.ply", write_cloud_ply(&cloud(pts.clone()), PlyEncoding::BinaryBigEndian, false));
+    c.fails(&["--scan", "nan.ply"], &["nan.ply: vertex 17", "not finite"]);
+    pts[17][1] = f64::INFINITY;
+    c.write("inf.pcd", write_pcd(&cloud(pts), PcdData::BinaryCompressed, false));
+    c.fails(&["--scan", "inf.pcd"], &["inf.pcd: point 17", "not finite"]);
+    let mut beam = beam_mesh(200.0, 300.0, 15.0, 400.0);
+    beam.vertices[5][2] = f64::INFINITY;
+    c.write("inf.stl", write_binary_stl(&beam, "inf"));
+    c.fails(&["--reference", "inf.stl"], &["inf.stl: triangle", "not finite"]);
+    c.write("nan.obj", "v 0 0 0\nv 1 0 NaN\nv 0 1 0\nf 1 2 3\n");
+    c.fails(&["--reference", "nan.obj"], &["nan.obj: line 2", "not finite"]);
+}
+
+#[test]
+fn covariances_that_are_not_spd() {
+    let c = Case::new();
+    let n = 50;
+    let pts: Vec<[f64; 3]> = (0..n).map(|i| [i as f64, 0.0, 300.0]).collect();
+    let mut covs = vec![[[4.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 4.0]]; n];
+    covs[3] = [[1.0, 3.0, 0.0], [3.0, 1.0, 0.0], [0.0, 0.0, 1.0]]; // eigenvalues 4, -2, 1
+    let bad = PointCloud {
+        points: pts.clone(),
+        normals: None,
+        covariances: Some(covs),
+    };
+    c.write("cov.ply", write_cloud_ply(&bad, PlyEncoding::Ascii, false));
+    c.fails(&["--scan", "cov.ply"], &["cov.ply: vertex 3", "not symmetric positive definite"]);
+    c.fails(&["--sigma", "9,0,9"], &["--sigma", "> 0"]);
+    c.fails(&["--sigma", "9,-1,9"], &["--sigma"]);
+    c.fails(&["--sigma", "9,nan,9"], &["--sigma"]);
+    c.write("pts.ply", write_cloud_ply(&cloud(pts), PlyEncoding::Ascii, false));
+    c.write(
+        "pose.json",
+        r#"{"format": "ergoscan-scan", "version": 1, "points": "pts.ply", "frame": "sensor",
+            "pose": {"type": "se2", "x": 0, "y": 0, "theta": 0},
+            "pose_covariance": [[1, 2, 0], [2, 1, 0], [0, 0, 1]]}"#,
+    );
+    c.fails(&["--scan", "pose.json"], &["pose.json: field `pose_covariance`", "semidefinite"]);
+    c.write(
+        "pointcov.json",
+        r#"{"format": "ergoscan-scan", "version": 1, "points": "pts.ply", "frame": "world",
+            "point_covariance": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}"#,
+    );
+    c.fails(&["--scan", "pointcov.json"], &["pointcov.json: field `point_covariance`"]);
+    c.write("nocov.ply", write_cloud_ply(&cloud(vec![[0.0; 3]; 10]), PlyEncoding::Ascii, false));
+    let run = run_ergoscan(
+        c.path(),
+        &["detect", "--reference", "ref.stl", "--scan", "nocov.ply", "--out", "out.ply"],
+    );
+    assert_eq!(run.code, Some(2));
+    assert!(run.stderr.contains("nocov.ply: the scan has no covariance: give --sigma"), "{}", run.stderr);
+}
+
+#[test]
+fn parameters_out_of_range() {
+    let c = Case::new();
+    c.write(
+        "tiny.ply",
+        write_cloud_ply(&cloud(vec![[0.0, 0.0, 300.0], [1.0, 0.0, 300.0], [2.0, 0.0, 300.0]]), PlyEncoding::Ascii, false),
+    );
+    c.fails(&["--scan", "tiny.ply", "--k", "5"], &["tiny.ply", "`k` = 5 is larger than the scan, which has 3 points"]);
+    c.fails(&["--k", "0"], &["--k must be at least 1"]);
+    c.fails(&["--epsilon", "0"], &["--epsilon must be a finite number > 0, got 0"]);
+    c.fails(&["--epsilon", "-1.5"], &["--epsilon", "-1.5"]);
+    c.fails(&["--epsilon", "inf"], &["--epsilon"]);
+    c.fails(&["--prior", "1.5"], &["--prior must be in [0, 1], got 1.5"]);
+    c.fails(&["--prior", "-0.1"], &["--prior", "-0.1"]);
+    c.fails(&["--prior", "NaN"], &["--prior"]);
+    c.fails(&["--smoothing", "-1"], &["--smoothing"]);
+    c.fails(&["--dof-per-point", "0"], &["--dof-per-point"]);
+    c.fails(&["--points", "0"], &["--points"]);
+}
+
+#[test]
+fn manifests_and_region_files() {
+    let c = Case::new();
+    c.write(
+        "typo.json",
+        r#"{"format": "ergoscan-scan", "version": 1, "points": "scan.ply", "frame": "world",
+            "point_covarience": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}"#,
+    );
+    c.fails(&["--scan", "typo.json"], &["typo.json: line 2, column", "unknown field `point_covarience`"]);
+    c.write(
+        "lost.json",
+        r#"{"format": "ergoscan-scan", "version": 1, "points": "gone.pcd", "frame": "world"}"#,
+    );
+    c.fails(&["--scan", "lost.json"], &["lost.json: field `points`: cannot read", "gone.pcd"]);
+    c.write(
+        "regions.json",
+        r#"{"format": "ergoscan-regions", "version": 1, "regions": [
+            {"name": "far away", "box": {"min": [5000, 5000, 5000], "max": [6000, 6000, 6000]}}]}"#,
+    );
+    c.fails(&["--regions", "regions.json"], &["regions.json", "\"far away\" holds no reference points"]);
+    c.write("broken.json", r#"{"format": "ergoscan-regions", "version": 1, "regions": [ }"#);
+    c.fails(&["--regions", "broken.json"], &["broken.json: line 1, column"]);
+}
