@@ -158,7 +158,10 @@ pub fn second_scan_pose() -> ([f64; 4], [f64; 3]) {
     let (sz, cz) = 15f64.to_radians().sin_cos();
     let (sx, cx) = 0.1f64.sin_cos();
     // q = q_z ⊗ q_x
-    ([cz * cx, cz * sx, sz * sx, sz * cx], [1500.0, -800.0, 600.0])
+    (
+        [cz * cx, cz * sx, sz * sx, sz * cx],
+        [1500.0, -800.0, 600.0],
+    )
 }
 
 /// The files of `examples/`, as (path relative to the repository root, bytes).
@@ -233,7 +236,10 @@ pub fn bundled_example() -> Vec<(&'static str, Vec<u8>)> {
     vec![
         (
             "examples/beam.stl",
-            ergoscan_core::io::stl::write_binary_stl(&beam_m, "ergoscan example I-beam, millimetres"),
+            ergoscan_core::io::stl::write_binary_stl(
+                &beam_m,
+                "ergoscan example I-beam, millimetres",
+            ),
         ),
         (
             "examples/beam-scan-1.ply",

@@ -25,8 +25,11 @@ impl Case {
         let beam = beam_mesh(200.0, 300.0, 15.0, 400.0);
         std::fs::write(dir.path().join("ref.stl"), write_binary_stl(&beam, "beam")).unwrap();
         let pts = simulate_surface(&beam, 1.0 / 1000.0, 3.0, 5, |_| true);
-        std::fs::write(dir.path().join("scan.ply"), write_cloud_ply(&cloud(pts), PlyEncoding::BinaryLittleEndian, false))
-            .unwrap();
+        std::fs::write(
+            dir.path().join("scan.ply"),
+            write_cloud_ply(&cloud(pts), PlyEncoding::BinaryLittleEndian, false),
+        )
+        .unwrap();
         std::fs::write(dir.path().join("out.ply"), SENTINEL).unwrap();
         Case { dir }
     }
@@ -58,7 +61,10 @@ impl Case {
         all.extend(args);
         all.extend(["--out", "out.ply", "--summary", "summary.json"]);
         let run = run_ergoscan(self.path(), &all);
-        let ctx = format!("args {all:?}\nstdout: {}\nstderr: {}", run.stdout, run.stderr);
+        let ctx = format!(
+            "args {all:?}\nstdout: {}\nstderr: {}",
+            run.stdout, run.stderr
+        );
         assert_eq!(run.code, Some(2), "{ctx}");
         let lines: Vec<&str> = run.stderr.lines().collect();
         assert_eq!(lines.len(), 1, "not one line: {ctx}");
@@ -96,8 +102,18 @@ fn the_valid_case_works() {
     let run = run_ergoscan(
         c.path(),
         &[
-            "detect", "--reference", "ref.stl", "--points", "500", "--scan", "scan.ply", "--sigma",
-            "9,9,9", "--out", "out.ply", "--json",
+            "detect",
+            "--reference",
+            "ref.stl",
+            "--points",
+            "500",
+            "--scan",
+            "scan.ply",
+            "--sigma",
+            "9,9,9",
+            "--out",
+            "out.ply",
+            "--json",
         ],
     );
     assert_eq!(run.code, Some(0), "{}", run.stderr);
@@ -111,18 +127,37 @@ fn malformed_and_truncated_files() {
     let c = Case::new();
     let stl = std::fs::read(c.path().join("ref.stl")).unwrap();
     c.write("short.stl", &stl[..stl.len() - 30]);
-    c.fails(&["--reference", "short.stl"], &["short.stl", "truncated", "triangle 35"]);
-    c.write("bad.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n");
-    c.fails(&["--reference", "bad.stl"], &["bad.stl: line 4", "expected a number"]);
+    c.fails(
+        &["--reference", "short.stl"],
+        &["short.stl", "truncated", "triangle 35"],
+    );
+    c.write(
+        "bad.stl",
+        "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 zero\n",
+    );
+    c.fails(
+        &["--reference", "bad.stl"],
+        &["bad.stl: line 4", "expected a number"],
+    );
     c.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
-    c.fails(&["--reference", "bad.obj"], &["bad.obj: line 4", "out of range"]);
+    c.fails(
+        &["--reference", "bad.obj"],
+        &["bad.obj: line 4", "out of range"],
+    );
     c.write(
         "bad-ref.ply",
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
          property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
          0 0 0\n1 0 0\n",
     );
-    c.fails(&["--reference", "bad-ref.ply"], &["bad-ref.ply", "truncated", "3 `vertex` elements, the file holds 2"]);
+    c.fails(
+        &["--reference", "bad-ref.ply"],
+        &[
+            "bad-ref.ply",
+            "truncated",
+            "3 `vertex` elements, the file holds 2",
+        ],
+    );
     let scan = std::fs::read(c.path().join("scan.ply")).unwrap();
     c.write("short.ply", &scan[..scan.len() - 7]);
     c.fails(&["--scan", "short.ply"], &["short.ply", "truncated"]);
@@ -137,8 +172,14 @@ fn malformed_and_truncated_files() {
     let pts: Vec<[f64; 3]> = (0..50).map(|i| [i as f64, 0.0, 300.0]).collect();
     let pcd = write_pcd(&cloud(pts), PcdData::Binary, false);
     c.write("short.pcd", &pcd[..pcd.len() - 100]);
-    c.fails(&["--scan", "short.pcd"], &["short.pcd", "truncated", "point 45 is incomplete"]);
-    c.write("missing-z.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F F\nPOINTS 1\nDATA ascii\n1 2\n");
+    c.fails(
+        &["--scan", "short.pcd"],
+        &["short.pcd", "truncated", "point 45 is incomplete"],
+    );
+    c.write(
+        "missing-z.pcd",
+        "FIELDS x y\nSIZE 4 4\nTYPE F F\nPOINTS 1\nDATA ascii\n1 2\n",
+    );
     c.fails(&["--scan", "missing-z.pcd"], &["missing-z.pcd", "`z`"]);
     c.fails(&["--scan", "nowhere.ply"], &["nowhere.ply: cannot read"]);
     c.write("scan.xyz", "1 2 3\n");
@@ -149,15 +190,24 @@ fn malformed_and_truncated_files() {
 fn meshes_without_triangles() {
     let c = Case::new();
     c.write("empty.stl", write_binary_stl(&Mesh::default(), "empty"));
-    c.fails(&["--reference", "empty.stl"], &["empty.stl", "no triangles"]);
+    c.fails(
+        &["--reference", "empty.stl"],
+        &["empty.stl", "no triangles"],
+    );
     let flat = Mesh {
         vertices: vec![[0.0; 3], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]],
         triangles: vec![[0, 1, 2], [0, 0, 1]],
     };
     c.write("flat.stl", write_binary_stl(&flat, "flat"));
-    c.fails(&["--reference", "flat.stl"], &["flat.stl", "no triangles of non-zero area", "2 triangles"]);
+    c.fails(
+        &["--reference", "flat.stl"],
+        &["flat.stl", "no triangles of non-zero area", "2 triangles"],
+    );
     c.write("points.obj", "v 0 0 0\nv 1 0 0\n");
-    c.fails(&["--reference", "points.obj"], &["points.obj", "no triangles"]);
+    c.fails(
+        &["--reference", "points.obj"],
+        &["points.obj", "no triangles"],
+    );
 }
 
 #[test]
@@ -165,17 +215,32 @@ fn non_finite_coordinates() {
     let c = Case::new();
     let mut pts: Vec<[f64; 3]> = (0..50).map(|i| [i as f64, 0.0, 300.0]).collect();
     pts[17][1] = f64::NAN;
-    c.write("nan.ply", write_cloud_ply(&cloud(pts.clone()), PlyEncoding::BinaryBigEndian, false));
-    c.fails(&["--scan", "nan.ply"], &["nan.ply: vertex 17", "not finite"]);
+    c.write(
+        "nan.ply",
+        write_cloud_ply(&cloud(pts.clone()), PlyEncoding::BinaryBigEndian, false),
+    );
+    c.fails(
+        &["--scan", "nan.ply"],
+        &["nan.ply: vertex 17", "not finite"],
+    );
     pts[17][1] = f64::INFINITY;
-    c.write("inf.pcd", write_pcd(&cloud(pts), PcdData::BinaryCompressed, false));
+    c.write(
+        "inf.pcd",
+        write_pcd(&cloud(pts), PcdData::BinaryCompressed, false),
+    );
     c.fails(&["--scan", "inf.pcd"], &["inf.pcd: point 17", "not finite"]);
     let mut beam = beam_mesh(200.0, 300.0, 15.0, 400.0);
     beam.vertices[5][2] = f64::INFINITY;
     c.write("inf.stl", write_binary_stl(&beam, "inf"));
-    c.fails(&["--reference", "inf.stl"], &["inf.stl: triangle", "not finite"]);
+    c.fails(
+        &["--reference", "inf.stl"],
+        &["inf.stl: triangle", "not finite"],
+    );
     c.write("nan.obj", "v 0 0 0\nv 1 0 NaN\nv 0 1 0\nf 1 2 3\n");
-    c.fails(&["--reference", "nan.obj"], &["nan.obj: line 2", "not finite"]);
+    c.fails(
+        &["--reference", "nan.obj"],
+        &["nan.obj: line 2", "not finite"],
+    );
 }
 
 #[test]
@@ -191,31 +256,59 @@ fn covariances_that_are_not_spd() {
         covariances: Some(covs),
     };
     c.write("cov.ply", write_cloud_ply(&bad, PlyEncoding::Ascii, false));
-    c.fails(&["--scan", "cov.ply"], &["cov.ply: vertex 3", "not symmetric positive definite"]);
+    c.fails(
+        &["--scan", "cov.ply"],
+        &["cov.ply: vertex 3", "not symmetric positive definite"],
+    );
     c.fails(&["--sigma", "9,0,9"], &["--sigma", "> 0"]);
     c.fails(&["--sigma", "9,-1,9"], &["--sigma"]);
     c.fails(&["--sigma", "9,nan,9"], &["--sigma"]);
-    c.write("pts.ply", write_cloud_ply(&cloud(pts), PlyEncoding::Ascii, false));
+    c.write(
+        "pts.ply",
+        write_cloud_ply(&cloud(pts), PlyEncoding::Ascii, false),
+    );
     c.write(
         "pose.json",
         r#"{"format": "ergoscan-scan", "version": 1, "points": "pts.ply", "frame": "sensor",
             "pose": {"type": "se2", "x": 0, "y": 0, "theta": 0},
             "pose_covariance": [[1, 2, 0], [2, 1, 0], [0, 0, 1]]}"#,
     );
-    c.fails(&["--scan", "pose.json"], &["pose.json: field `pose_covariance`", "semidefinite"]);
+    c.fails(
+        &["--scan", "pose.json"],
+        &["pose.json: field `pose_covariance`", "semidefinite"],
+    );
     c.write(
         "pointcov.json",
         r#"{"format": "ergoscan-scan", "version": 1, "points": "pts.ply", "frame": "world",
             "point_covariance": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]}"#,
     );
-    c.fails(&["--scan", "pointcov.json"], &["pointcov.json: field `point_covariance`"]);
-    c.write("nocov.ply", write_cloud_ply(&cloud(vec![[0.0; 3]; 10]), PlyEncoding::Ascii, false));
+    c.fails(
+        &["--scan", "pointcov.json"],
+        &["pointcov.json: field `point_covariance`"],
+    );
+    c.write(
+        "nocov.ply",
+        write_cloud_ply(&cloud(vec![[0.0; 3]; 10]), PlyEncoding::Ascii, false),
+    );
     let run = run_ergoscan(
         c.path(),
-        &["detect", "--reference", "ref.stl", "--scan", "nocov.ply", "--out", "out.ply"],
+        &[
+            "detect",
+            "--reference",
+            "ref.stl",
+            "--scan",
+            "nocov.ply",
+            "--out",
+            "out.ply",
+        ],
     );
     assert_eq!(run.code, Some(2));
-    assert!(run.stderr.contains("nocov.ply: the scan has no covariance: give --sigma"), "{}", run.stderr);
+    assert!(
+        run.stderr
+            .contains("nocov.ply: the scan has no covariance: give --sigma"),
+        "{}",
+        run.stderr
+    );
 }
 
 #[test]
@@ -223,11 +316,28 @@ fn parameters_out_of_range() {
     let c = Case::new();
     c.write(
         "tiny.ply",
-        write_cloud_ply(&cloud(vec![[0.0, 0.0, 300.0], [1.0, 0.0, 300.0], [2.0, 0.0, 300.0]]), PlyEncoding::Ascii, false),
+        write_cloud_ply(
+            &cloud(vec![
+                [0.0, 0.0, 300.0],
+                [1.0, 0.0, 300.0],
+                [2.0, 0.0, 300.0],
+            ]),
+            PlyEncoding::Ascii,
+            false,
+        ),
     );
-    c.fails(&["--scan", "tiny.ply", "--k", "5"], &["tiny.ply", "`k` = 5 is larger than the scan, which has 3 points"]);
+    c.fails(
+        &["--scan", "tiny.ply", "--k", "5"],
+        &[
+            "tiny.ply",
+            "`k` = 5 is larger than the scan, which has 3 points",
+        ],
+    );
     c.fails(&["--k", "0"], &["--k must be at least 1"]);
-    c.fails(&["--epsilon", "0"], &["--epsilon must be a finite number > 0, got 0"]);
+    c.fails(
+        &["--epsilon", "0"],
+        &["--epsilon must be a finite number > 0, got 0"],
+    );
     c.fails(&["--epsilon", "-1.5"], &["--epsilon", "-1.5"]);
     c.fails(&["--epsilon", "inf"], &["--epsilon"]);
     c.fails(&["--prior", "1.5"], &["--prior must be in [0, 1], got 1.5"]);
@@ -246,18 +356,36 @@ fn manifests_and_region_files() {
         r#"{"format": "ergoscan-scan", "version": 1, "points": "scan.ply", "frame": "world",
             "point_covarience": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}"#,
     );
-    c.fails(&["--scan", "typo.json"], &["typo.json: line 2, column", "unknown field `point_covarience`"]);
+    c.fails(
+        &["--scan", "typo.json"],
+        &[
+            "typo.json: line 2, column",
+            "unknown field `point_covarience`",
+        ],
+    );
     c.write(
         "lost.json",
         r#"{"format": "ergoscan-scan", "version": 1, "points": "gone.pcd", "frame": "world"}"#,
     );
-    c.fails(&["--scan", "lost.json"], &["lost.json: field `points`: cannot read", "gone.pcd"]);
+    c.fails(
+        &["--scan", "lost.json"],
+        &["lost.json: field `points`: cannot read", "gone.pcd"],
+    );
     c.write(
         "regions.json",
         r#"{"format": "ergoscan-regions", "version": 1, "regions": [
             {"name": "far away", "box": {"min": [5000, 5000, 5000], "max": [6000, 6000, 6000]}}]}"#,
     );
-    c.fails(&["--regions", "regions.json"], &["regions.json", "\"far away\" holds no reference points"]);
-    c.write("broken.json", r#"{"format": "ergoscan-regions", "version": 1, "regions": [ }"#);
-    c.fails(&["--regions", "broken.json"], &["broken.json: line 1, column"]);
+    c.fails(
+        &["--regions", "regions.json"],
+        &["regions.json", "\"far away\" holds no reference points"],
+    );
+    c.write(
+        "broken.json",
+        r#"{"format": "ergoscan-regions", "version": 1, "regions": [ }"#,
+    );
+    c.fails(
+        &["--regions", "broken.json"],
+        &["broken.json: line 1, column"],
+    );
 }

@@ -45,8 +45,9 @@ fn committed_example_files_are_what_the_generator_writes() {
             println!("wrote {path} ({} bytes)", bytes.len());
             continue;
         }
-        let committed = std::fs::read(&file)
-            .unwrap_or_else(|e| panic!("{path}: {e} (regenerate with ERGOSCAN_REGENERATE_EXAMPLES=1)"));
+        let committed = std::fs::read(&file).unwrap_or_else(|e| {
+            panic!("{path}: {e} (regenerate with ERGOSCAN_REGENERATE_EXAMPLES=1)")
+        });
         assert!(
             committed == bytes,
             "{path} differs from what the generator writes (regenerate with \
@@ -120,17 +121,27 @@ fn detect_on_the_example_finds_the_cube() {
         under.len(),
         far.len(),
         far_above,
-        far.iter().copied().filter(|&b| b != 0.5).fold(0.0, f64::max)
+        far.iter()
+            .copied()
+            .filter(|&b| b != 0.5)
+            .fold(0.0, f64::max)
     );
     assert!(under.len() >= 3, "{}", under.len());
     assert!(min_under > 0.9, "{under:?}");
     let far_max = far.iter().copied().fold(0.0, f64::max);
     assert!(far_max < 0.9, "a far point is flagged: {far_max}");
-    assert!(far_above * 500 < far.len(), "{far_above} of {} far points above the prior", far.len());
-    assert!(far_unseen * 20 < far.len(), "{far_unseen} of {} far points unseen", far.len());
+    assert!(
+        far_above * 500 < far.len(),
+        "{far_above} of {} far points above the prior",
+        far.len()
+    );
+    assert!(
+        far_unseen * 20 < far.len(),
+        "{far_unseen} of {} far points unseen",
+        far.len()
+    );
     // The summary: one cluster at the cube; bays 2 and 3 (the cube sits on their border) anomalous.
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
     assert_eq!(s["format"], "ergoscan-detect-summary");
     let clusters = s["beliefs"]["clusters"].as_array().unwrap();
     assert_eq!(clusters.len(), 1, "{clusters:?}");

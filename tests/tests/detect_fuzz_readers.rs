@@ -6,12 +6,12 @@
 //! `ERGOSCAN_FUZZ_ITERS` sets the mutations per seed file (default 400, which keeps this test a few
 //! seconds in debug builds); the count actually run is printed.
 
+use ergoscan_core::io::stl::write_binary_stl;
 use ergoscan_core::io::{
     self, IoError, MeshFormat, PlyEncoding, PointCloud,
     pcd::{PcdData, write_pcd},
     ply::write_cloud_ply,
 };
-use ergoscan_core::io::stl::write_binary_stl;
 use ergoscan_tests::example::beam_mesh;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -60,8 +60,14 @@ fn mutate(seed: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
                     let e = (s..b.len())
                         .find(|&i| !b[i].is_ascii_digit())
                         .unwrap_or(b.len());
-                    const NUMS: &[&[u8]] =
-                        &[b"0", b"1", b"4294967295", b"18446744073709551616", b"-1", b"99999999"];
+                    const NUMS: &[&[u8]] = &[
+                        b"0",
+                        b"1",
+                        b"4294967295",
+                        b"18446744073709551616",
+                        b"-1",
+                        b"99999999",
+                    ];
                     b.splice(s..e, NUMS[rng.random_range(0..NUMS.len())].iter().copied());
                 }
             }
@@ -167,12 +173,24 @@ fn readers_never_panic_on_mutated_files() {
         ("m.obj", obj(&beam)),
         ("ma.ply", ply_mesh(&beam, false)),
         ("mb.ply", ply_mesh(&beam, true)),
-        ("ca.ply", write_cloud_ply(&cloud(6), PlyEncoding::Ascii, false)),
-        ("cl.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryLittleEndian, true)),
-        ("cb.ply", write_cloud_ply(&cloud(6), PlyEncoding::BinaryBigEndian, false)),
+        (
+            "ca.ply",
+            write_cloud_ply(&cloud(6), PlyEncoding::Ascii, false),
+        ),
+        (
+            "cl.ply",
+            write_cloud_ply(&cloud(6), PlyEncoding::BinaryLittleEndian, true),
+        ),
+        (
+            "cb.ply",
+            write_cloud_ply(&cloud(6), PlyEncoding::BinaryBigEndian, false),
+        ),
         ("pa.pcd", write_pcd(&cloud(6), PcdData::Ascii, false)),
         ("pb.pcd", write_pcd(&cloud(6), PcdData::Binary, true)),
-        ("pc.pcd", write_pcd(&cloud(40), PcdData::BinaryCompressed, false)),
+        (
+            "pc.pcd",
+            write_pcd(&cloud(40), PcdData::BinaryCompressed, false),
+        ),
     ];
     let n = iters();
     let mut rng = ChaCha8Rng::seed_from_u64(0x0e5c);

@@ -59,7 +59,10 @@ mod tests {
             for ln_l in [0.0, -3.0, -800.0, -1e6, f64::NEG_INFINITY] {
                 for c in [0.0, 0.5, 2.0] {
                     let got = bayes_update(b, ln_l, ln_l, c);
-                    assert!((got - b).abs() <= 1e-15 * b, "b={b} lnL={ln_l} c={c}: {got}");
+                    assert!(
+                        (got - b).abs() <= 1e-15 * b,
+                        "b={b} lnL={ln_l} c={c}: {got}"
+                    );
                 }
             }
         }
@@ -76,16 +79,30 @@ mod tests {
         let b = bayes_update(0.5, -1e4, -1e4 + 2f64.ln(), 0.0);
         assert!((b - 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(bayes_update(0.5, f64::NEG_INFINITY, -5.0, 0.0), 1.0);
-        assert_eq!(bayes_update(0.5, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0), 0.5);
+        assert_eq!(
+            bayes_update(0.5, f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0),
+            0.5
+        );
         assert_eq!(bayes_update(0.0, f64::NEG_INFINITY, 0.0, 0.0), 0.0);
         assert_eq!(bayes_update(0.4, f64::NAN, 0.0, 0.5), 0.4);
     }
 
     #[test]
     fn updates_commute_up_to_round_off() {
-        let obs = [(-0.1, -30.0), (-2.0, -0.5), (-1e3, -0.01), (-0.7, -0.7), (-5.0, -4.0)];
-        let forward = obs.iter().fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
-        let backward = obs.iter().rev().fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
+        let obs = [
+            (-0.1, -30.0),
+            (-2.0, -0.5),
+            (-1e3, -0.01),
+            (-0.7, -0.7),
+            (-5.0, -4.0),
+        ];
+        let forward = obs
+            .iter()
+            .fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
+        let backward = obs
+            .iter()
+            .rev()
+            .fold(0.3, |b, &(l0, l1)| bayes_update(b, l0, l1, 0.5));
         assert!((forward - backward).abs() < 1e-14);
     }
 

@@ -235,12 +235,18 @@ mod tests {
         ];
         for (x, want) in cases {
             let got = ln_gamma(x);
-            assert!((got - want).abs() <= 1e-14 * want.abs().max(1.0), "lnΓ({x}) = {got}, want {want}");
+            assert!(
+                (got - want).abs() <= 1e-14 * want.abs().max(1.0),
+                "lnΓ({x}) = {got}, want {want}"
+            );
         }
         // ln Γ(n) = ln (n−1)! on both sides of the Lanczos/Stirling switch.
         let mut ln_fact = 0.0;
         for n in 1..40 {
-            assert!((ln_gamma(n as f64) - ln_fact).abs() < 1e-13 * ln_fact.max(1.0), "n = {n}");
+            assert!(
+                (ln_gamma(n as f64) - ln_fact).abs() < 1e-13 * ln_fact.max(1.0),
+                "n = {n}"
+            );
             ln_fact += (n as f64).ln();
         }
         assert!(ln_gamma(0.0).is_nan() && ln_gamma(-1.0).is_nan());
@@ -314,7 +320,11 @@ mod tests {
                 let got = ln_chi2_sf(2.0 * m as f64, x);
                 // The closed form computes −x/2 + ln Σ: it carries an absolute error ~ε·x/2.
                 let tol = 1e-12 * want.abs() + 1e-14 * (x / 2.0).max(1.0);
-                assert!((got - want).abs() < tol, "ν={} x={x}: {got} vs {want}", 2 * m);
+                assert!(
+                    (got - want).abs() < tol,
+                    "ν={} x={x}: {got} vs {want}",
+                    2 * m
+                );
             }
         }
     }

@@ -107,7 +107,10 @@ mod tests {
     fn spd3_accepts_covariances_and_rejects_the_rest() {
         let good = [[2.0, 0.5, 0.1], [0.5, 1.0, 0.2], [0.1, 0.2, 0.5]];
         assert_eq!(check_spd3(&good), Ok(()));
-        assert_eq!(check_spd3(&[[1e6, 0.0, 0.0], [0.0, 1e-6, 0.0], [0.0, 0.0, 1.0]]), Ok(()));
+        assert_eq!(
+            check_spd3(&[[1e6, 0.0, 0.0], [0.0, 1e-6, 0.0], [0.0, 0.0, 1.0]]),
+            Ok(())
+        );
         let mut nan = good;
         nan[1][2] = f64::NAN;
         assert_eq!(check_spd3(&nan), Err(SpdFailure::NonFinite));
@@ -118,8 +121,14 @@ mod tests {
         let singular = [[1.0, 1.0, 0.0], [1.0, 2.0, 1.0], [0.0, 1.0, 1.0]];
         assert_eq!(check_spd3(&singular), Err(SpdFailure::NotPositiveDefinite));
         let indefinite = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
-        assert_eq!(check_spd3(&indefinite), Err(SpdFailure::NotPositiveDefinite));
-        assert_eq!(check_spd3(&[[0.0; 3]; 3]), Err(SpdFailure::NotPositiveDefinite));
+        assert_eq!(
+            check_spd3(&indefinite),
+            Err(SpdFailure::NotPositiveDefinite)
+        );
+        assert_eq!(
+            check_spd3(&[[0.0; 3]; 3]),
+            Err(SpdFailure::NotPositiveDefinite)
+        );
     }
 
     #[test]

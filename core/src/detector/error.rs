@@ -92,7 +92,10 @@ pub enum DetectorError {
     #[error("the scan has {points} points but {covariances} per-point covariances")]
     CovarianceCount { points: usize, covariances: usize },
     #[error("{of} is not symmetric positive definite: {failure}")]
-    NotSpd { of: CovarianceOf, failure: SpdFailure },
+    NotSpd {
+        of: CovarianceOf,
+        failure: SpdFailure,
+    },
     #[error(
         "the variance of scan point {index} along its reference normal is {value}; it must be finite and > 0"
     )]

@@ -77,8 +77,18 @@ mod tests {
 
     /// The paper's route: solve the KKT system of `min (p−μ)ᵀΣ⁻¹(p−μ) s.t. n·μ = b`, then
     /// evaluate the distance (0 when `p` already lies in the halfspace `n·x ≤ b`).
-    fn lagrange_distance_to_halfspace(p: Vector3<f64>, n: Vector3<f64>, b: f64, cov: Matrix3<f64>, below: bool) -> f64 {
-        let inside = if below { n.dot(&p) <= b } else { n.dot(&p) >= b };
+    fn lagrange_distance_to_halfspace(
+        p: Vector3<f64>,
+        n: Vector3<f64>,
+        b: f64,
+        cov: Matrix3<f64>,
+        below: bool,
+    ) -> f64 {
+        let inside = if below {
+            n.dot(&p) <= b
+        } else {
+            n.dot(&p) >= b
+        };
         if inside {
             return 0.0;
         }
@@ -108,8 +118,16 @@ mod tests {
             let b = n.dot(&Vector3::from(mu));
             let d0 = lagrange_distance_to_halfspace(p, n, b, c, true);
             let d1 = lagrange_distance_to_halfspace(p, n, b + eps, c, false);
-            assert!((got.d0 - d0).abs() < 1e-9 * d0.max(1.0), "offset {offset}: {} vs {d0}", got.d0);
-            assert!((got.d1 - d1).abs() < 1e-9 * d1.max(1.0), "offset {offset}: {} vs {d1}", got.d1);
+            assert!(
+                (got.d0 - d0).abs() < 1e-9 * d0.max(1.0),
+                "offset {offset}: {} vs {d0}",
+                got.d0
+            );
+            assert!(
+                (got.d1 - d1).abs() < 1e-9 * d1.max(1.0),
+                "offset {offset}: {} vs {d1}",
+                got.d1
+            );
         }
     }
 
@@ -117,12 +135,15 @@ mod tests {
     fn isotropic_values() {
         // σ = 0.5 along any normal: s = 0.25. A point 1 outside: D0 = 4, D1 = (3 − 1)² / 0.25 = 16.
         let cov = [[0.25, 0.0, 0.0], [0.0, 0.25, 0.0], [0.0, 0.0, 0.25]];
-        let d = halfspace_distances([5.0, 7.0, 1.0], [5.2, 6.9, 0.0], [0.0, 0.0, 2.0], &cov, 3.0).unwrap();
+        let d = halfspace_distances([5.0, 7.0, 1.0], [5.2, 6.9, 0.0], [0.0, 0.0, 2.0], &cov, 3.0)
+            .unwrap();
         assert_eq!(d, HalfspaceDistances { d0: 4.0, d1: 16.0 });
-        let behind = halfspace_distances([0.0, 0.0, -1.0], [0.0; 3], [0.0, 0.0, 1.0], &cov, 3.0).unwrap();
+        let behind =
+            halfspace_distances([0.0, 0.0, -1.0], [0.0; 3], [0.0, 0.0, 1.0], &cov, 3.0).unwrap();
         assert_eq!(behind.d0, 0.0);
         assert_eq!(behind.d1, 64.0);
-        let far = halfspace_distances([0.0, 0.0, 4.0], [0.0; 3], [0.0, 0.0, 1.0], &cov, 3.0).unwrap();
+        let far =
+            halfspace_distances([0.0, 0.0, 4.0], [0.0; 3], [0.0, 0.0, 1.0], &cov, 3.0).unwrap();
         assert_eq!(far.d1, 0.0);
     }
 
@@ -141,7 +162,10 @@ mod tests {
         let singular = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]];
         assert!(matches!(
             halfspace_distances([0.0; 3], [0.0; 3], z, &singular, 1.0),
-            Err(DetectorError::NotSpd { of: CovarianceOf::Point, .. })
+            Err(DetectorError::NotSpd {
+                of: CovarianceOf::Point,
+                ..
+            })
         ));
         let mut nan = cov;
         nan[0][0] = f64::NAN;

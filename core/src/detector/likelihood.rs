@@ -72,7 +72,12 @@ pub fn point_evidence(
                 .nearest_one::<SquaredEuclidean<f64>>()
                 .execute()
                 .item;
-            let (s, d) = offset_and_variance(model.points[r as usize], model.normals[r as usize], p, scan.covariance.of(i));
+            let (s, d) = offset_and_variance(
+                model.points[r as usize],
+                model.normals[r as usize],
+                p,
+                scan.covariance.of(i),
+            );
             if !(s.is_finite() && s > 0.0) {
                 first_bad.fetch_min(i, Ordering::Relaxed);
                 continue;
@@ -88,8 +93,16 @@ pub fn point_evidence(
     let bad = first_bad.into_inner();
     if bad != usize::MAX {
         let r = index.nearest(&scan.points[bad]);
-        let (s, _) = offset_and_variance(model.points[r], model.normals[r], &scan.points[bad], scan.covariance.of(bad));
-        return Err(DetectorError::BadNormalVariance { index: bad, value: s });
+        let (s, _) = offset_and_variance(
+            model.points[r],
+            model.normals[r],
+            &scan.points[bad],
+            scan.covariance.of(bad),
+        );
+        return Err(DetectorError::BadNormalVariance {
+            index: bad,
+            value: s,
+        });
     }
     Ok(out)
 }

@@ -99,7 +99,10 @@ mod tests {
         let d = DetectorParams::default();
         for eps in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             let p = DetectorParams { epsilon: eps, ..d };
-            assert!(matches!(p.validate(), Err(DetectorError::InvalidEpsilon(_))));
+            assert!(matches!(
+                p.validate(),
+                Err(DetectorError::InvalidEpsilon(_))
+            ));
             assert!(p.validate().unwrap_err().to_string().contains("epsilon"));
         }
         let p = DetectorParams { k: 0, ..d };
@@ -108,10 +111,25 @@ mod tests {
             let p = DetectorParams { smoothing: c, ..d };
             assert!(p.validate().unwrap_err().to_string().contains("smoothing"));
         }
-        assert_eq!(DetectorParams { smoothing: 0.0, ..d }.validate(), Ok(()));
+        assert_eq!(
+            DetectorParams {
+                smoothing: 0.0,
+                ..d
+            }
+            .validate(),
+            Ok(())
+        );
         for dof in [0.0, -3.0, f64::NAN] {
-            let p = DetectorParams { dof_per_point: dof, ..d };
-            assert!(p.validate().unwrap_err().to_string().contains("dof_per_point"));
+            let p = DetectorParams {
+                dof_per_point: dof,
+                ..d
+            };
+            assert!(
+                p.validate()
+                    .unwrap_err()
+                    .to_string()
+                    .contains("dof_per_point")
+            );
         }
     }
 

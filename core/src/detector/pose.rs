@@ -73,7 +73,10 @@ pub fn propagate_2d(
     let sp = Matrix2::from_fn(|i, k| point_cov[i][k]);
     let cov = jm * sx * jm.transpose() + rm * sp * rm.transpose();
     let off = 0.5 * (cov[(0, 1)] + cov[(1, 0)]);
-    (pose.transform_point(p), [[cov[(0, 0)], off], [off, cov[(1, 1)]]])
+    (
+        pose.transform_point(p),
+        [[cov[(0, 0)], off], [off, cov[(1, 1)]]],
+    )
 }
 
 /// Where a pose perturbation `ξ = (ρ, φ)` acts (SPEC 1.1 **[choice]**).
@@ -110,7 +113,10 @@ impl Pose3 {
 
     /// From a rotation matrix (row-major) and a translation. The matrix must be orthonormal with
     /// determinant +1 to within `1e-6`; it is re-orthonormalised.
-    pub fn from_matrix(rotation: [[f64; 3]; 3], translation: [f64; 3]) -> Result<Self, DetectorError> {
+    pub fn from_matrix(
+        rotation: [[f64; 3]; 3],
+        translation: [f64; 3],
+    ) -> Result<Self, DetectorError> {
         check_finite(&translation)?;
         if rotation.iter().flatten().any(|v| !v.is_finite()) {
             return Err(DetectorError::BadPose("rotation has a non-finite entry"));
@@ -120,7 +126,9 @@ impl Pose3 {
             return Err(DetectorError::BadPose("rotation matrix is not orthonormal"));
         }
         if m.determinant() < 0.0 {
-            return Err(DetectorError::BadPose("rotation matrix is a reflection (det < 0)"));
+            return Err(DetectorError::BadPose(
+                "rotation matrix is a reflection (det < 0)",
+            ));
         }
         let rotation = Rotation3::from_matrix_eps(&m, 1e-15, 100, Rotation3::identity());
         Ok(Pose3 {
@@ -200,16 +208,24 @@ impl Pose3 {
     }
 
     /// Rotation about a unit axis (normalised here) by `angle` radians, then `translation`.
-    pub fn from_axis_angle(axis: [f64; 3], angle: f64, translation: [f64; 3]) -> Result<Self, DetectorError> {
+    pub fn from_axis_angle(
+        axis: [f64; 3],
+        angle: f64,
+        translation: [f64; 3],
+    ) -> Result<Self, DetectorError> {
         check_finite(&translation)?;
         let a = Vector3::from(axis);
         if !angle.is_finite() || a.iter().any(|v| !v.is_finite()) {
             return Err(DetectorError::BadPose("axis or angle is not finite"));
         }
         if angle == 0.0 {
-            return Ok(Pose3 { rotation: Rotation3::identity(), translation: translation.into() });
+            return Ok(Pose3 {
+                rotation: Rotation3::identity(),
+                translation: translation.into(),
+            });
         }
-        let axis = Unit::try_new(a, 1e-12).ok_or(DetectorError::BadPose("rotation axis is zero"))?;
+        let axis =
+            Unit::try_new(a, 1e-12).ok_or(DetectorError::BadPose("rotation axis is zero"))?;
         Ok(Pose3 {
             rotation: Rotation3::from_axis_angle(&axis, angle),
             translation: translation.into(),
@@ -239,12 +255,15 @@ impl Pose3 {
         match convention {
             Perturbation::Right => {
                 j.fixed_view_mut::<3, 3>(0, 0).copy_from(r);
-                j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r * p.cross_matrix()));
+                j.fixed_view_mut::<3, 3>(0, 3)
+                    .copy_from(&(-r * p.cross_matrix()));
             }
             Perturbation::Left => {
-                j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+                j.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&Matrix3::identity());
                 let w = r * p + self.translation;
-                j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-w.cross_matrix()));
+                j.fixed_view_mut::<3, 3>(0, 3)
+                    .copy_from(&(-w.cross_matrix()));
             }
         }
         j
@@ -356,7 +375,11 @@ mod tests {
 
     #[test]
     fn jacobian_2d_matches_finite_differences() {
-        let x = Pose2 { x: 0.4, y: -1.2, theta: 0.83 };
+        let x = Pose2 {
+            x: 0.4,
+            y: -1.2,
+            theta: 0.83,
+        };
         let p = [2.5, -0.7];
         let j = x.jacobian(p);
         let h = 1e-6;
@@ -364,18 +387,36 @@ mod tests {
             let mut plus = x;
             let mut minus = x;
             match k {
-                0 => { plus.x += h; minus.x -= h; }
-                1 => { plus.y += h; minus.y -= h; }
-                _ => { plus.theta += h; minus.theta -= h; }
+                0 => {
+                    plus.x += h;
+                    minus.x -= h;
+                }
+                1 => {
+                    plus.y += h;
+                    minus.y -= h;
+                }
+                _ => {
+                    plus.theta += h;
+                    minus.theta -= h;
+                }
             }
             let (a, b) = (plus.transform_point(p), minus.transform_point(p));
             for i in 0..2 {
                 let fd = (a[i] - b[i]) / (2.0 * h);
-                assert!((fd - j[i][k]).abs() < 1e-8, "J[{i}][{k}] = {} vs {fd}", j[i][k]);
+                assert!(
+                    (fd - j[i][k]).abs() < 1e-8,
+                    "J[{i}][{k}] = {} vs {fd}",
+                    j[i][k]
+                );
             }
         }
         // The point is (p_x, p_y, 1), not (cos p_x, sin p_y, 1): at θ = 0 it is a translation.
-        let t = Pose2 { x: 1.0, y: 2.0, theta: 0.0 }.transform_point([3.0, 4.0]);
+        let t = Pose2 {
+            x: 1.0,
+            y: 2.0,
+            theta: 0.0,
+        }
+        .transform_point([3.0, 4.0]);
         assert_eq!(t, [4.0, 6.0]);
     }
 
@@ -383,14 +424,22 @@ mod tests {
     fn propagation_2d_closed_form() {
         // Pure heading uncertainty σ_θ² on a point at distance r along x from a pose at θ = 0:
         // the world covariance is σ_θ² r² along y, plus the rotated point covariance.
-        let x = Pose2 { x: 0.0, y: 0.0, theta: 0.0 };
+        let x = Pose2 {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        };
         let pose_cov = [[0.0; 3], [0.0; 3], [0.0, 0.0, 0.01]];
         let (w, c) = propagate_2d(&x, &pose_cov, [10.0, 0.0], &[[0.04, 0.0], [0.0, 0.09]]);
         assert_eq!(w, [10.0, 0.0]);
         assert!((c[0][0] - 0.04).abs() < 1e-15 && (c[1][1] - (1.0 + 0.09)).abs() < 1e-12);
         assert!(c[0][1].abs() < 1e-15);
         // At θ = 90° the point covariance's axes swap.
-        let x = Pose2 { x: 0.0, y: 0.0, theta: std::f64::consts::FRAC_PI_2 };
+        let x = Pose2 {
+            x: 0.0,
+            y: 0.0,
+            theta: std::f64::consts::FRAC_PI_2,
+        };
         let (_, c) = propagate_2d(&x, &[[0.0; 3]; 3], [1.0, 0.0], &[[0.04, 0.0], [0.0, 0.09]]);
         assert!((c[0][0] - 0.09).abs() < 1e-15 && (c[1][1] - 0.04).abs() < 1e-15);
     }
@@ -410,7 +459,11 @@ mod tests {
                 let b = x.perturbed(xi, conv).transform_point(p);
                 for i in 0..3 {
                     let fd = (a[i] - b[i]) / (2.0 * h);
-                    assert!((fd - j[i][k]).abs() < 1e-8, "{conv:?} J[{i}][{k}] = {} vs {fd}", j[i][k]);
+                    assert!(
+                        (fd - j[i][k]).abs() < 1e-8,
+                        "{conv:?} J[{i}][{k}] = {} vs {fd}",
+                        j[i][k]
+                    );
                 }
             }
         }
@@ -425,14 +478,19 @@ mod tests {
         let t = Vector3::from(x.translation());
         let mut ad = nalgebra::Matrix6::zeros();
         ad.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
-        ad.fixed_view_mut::<3, 3>(0, 3).copy_from(&(t.cross_matrix() * r));
+        ad.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(t.cross_matrix() * r));
         ad.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
         let a = nalgebra::Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 * 0.01);
         let sr = a * a.transpose() + nalgebra::Matrix6::identity() * 1e-3;
         let sl = ad * sr * ad.transpose();
         let arr = |m: &nalgebra::Matrix6<f64>| {
             let mut o = [[0.0; 6]; 6];
-            for i in 0..6 { for j in 0..6 { o[i][j] = m[(i, j)]; } }
+            for i in 0..6 {
+                for j in 0..6 {
+                    o[i][j] = m[(i, j)];
+                }
+            }
             o
         };
         let pc = [[0.01, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.03]];
@@ -452,18 +510,36 @@ mod tests {
         let mut pose_cov = [[0.0; 6]; 6];
         pose_cov[5][5] = 0.0004;
         let pc = [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4]];
-        let (w, c) = propagate_3d(&Pose3::identity(), &pose_cov, [5.0, 0.0, 0.0], &pc, Perturbation::Right);
+        let (w, c) = propagate_3d(
+            &Pose3::identity(),
+            &pose_cov,
+            [5.0, 0.0, 0.0],
+            &pc,
+            Perturbation::Right,
+        );
         assert_eq!(w, [5.0, 0.0, 0.0]);
         assert!((c[1][1] - (0.0004 * 25.0 + 1e-4)).abs() < 1e-15);
         assert!((c[0][0] - 1e-4).abs() < 1e-18 && (c[2][2] - 1e-4).abs() < 1e-18);
         // Translation uncertainty alone, right convention: R Σ_t Rᵀ.
         let x = pose();
         let mut pose_cov = [[0.0; 6]; 6];
-        for i in 0..3 { pose_cov[i][i] = [0.01, 0.02, 0.03][i]; }
-        let (_, c) = propagate_3d(&x, &pose_cov, [0.3, 0.2, 0.1], &[[0.0; 3]; 3], Perturbation::Right);
+        for i in 0..3 {
+            pose_cov[i][i] = [0.01, 0.02, 0.03][i];
+        }
+        let (_, c) = propagate_3d(
+            &x,
+            &pose_cov,
+            [0.3, 0.2, 0.1],
+            &[[0.0; 3]; 3],
+            Perturbation::Right,
+        );
         let r = matrix3(&x.rotation());
         let want = r * Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03)) * r.transpose();
-        for i in 0..3 { for j in 0..3 { assert!((c[i][j] - want[(i, j)]).abs() < 1e-15); } }
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((c[i][j] - want[(i, j)]).abs() < 1e-15);
+            }
+        }
     }
 
     #[test]
@@ -472,24 +548,47 @@ mod tests {
         let pts = vec![[1.0, 0.0, 0.0], [0.0, 2.0, 1.0]];
         let sensor = ScanCovariance::Shared([[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]]);
         let mut pose_cov = [[0.0; 6]; 6];
-        for (i, row) in pose_cov.iter_mut().enumerate() { row[i] = 1e-3 * (i + 1) as f64; }
+        for (i, row) in pose_cov.iter_mut().enumerate() {
+            row[i] = 1e-3 * (i + 1) as f64;
+        }
         let scan = scan_to_world(&pts, &sensor, &x, &pose_cov, Perturbation::Right).unwrap();
         assert_eq!(scan.points.len(), 2);
-        let ScanCovariance::PerPoint(cs) = &scan.covariance else { panic!("per point") };
+        let ScanCovariance::PerPoint(cs) = &scan.covariance else {
+            panic!("per point")
+        };
         for (i, &p) in pts.iter().enumerate() {
             assert_eq!(scan.points[i], x.transform_point(p));
-            let (_, want) = propagate_3d(&x, &pose_cov, p, &[[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]], Perturbation::Right);
+            let (_, want) = propagate_3d(
+                &x,
+                &pose_cov,
+                p,
+                &[[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 4e-4]],
+                Perturbation::Right,
+            );
             assert_eq!(cs[i], want);
             assert_eq!(check_spd3(&cs[i]), Ok(()));
         }
         let bad = [[f64::NAN; 6]; 6];
         assert!(matches!(
             scan_to_world(&pts, &sensor, &x, &bad, Perturbation::Right),
-            Err(DetectorError::NotSpd { of: CovarianceOf::Pose, .. })
+            Err(DetectorError::NotSpd {
+                of: CovarianceOf::Pose,
+                ..
+            })
         ));
-        let err = scan_to_world(&[[0.0, f64::NAN, 0.0]], &sensor, &x, &pose_cov, Perturbation::Right).unwrap_err();
+        let err = scan_to_world(
+            &[[0.0, f64::NAN, 0.0]],
+            &sensor,
+            &x,
+            &pose_cov,
+            Perturbation::Right,
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("scan point 0"), "{err}");
-        let per = ScanCovariance::PerPoint(vec![[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [[0.0; 3]; 3]]);
+        let per = ScanCovariance::PerPoint(vec![
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            [[0.0; 3]; 3],
+        ]);
         let err = scan_to_world(&pts, &per, &x, &pose_cov, Perturbation::Right).unwrap_err();
         assert!(err.to_string().contains("scan point 1"), "{err}");
     }
@@ -506,13 +605,33 @@ mod tests {
         assert!((p[0]).abs() < 1e-15 && (p[1] - 1.0).abs() < 1e-15);
         let m = Pose3::from_matrix(q.rotation(), [0.0; 3]).unwrap();
         assert!((m.transform_point([1.0, 0.0, 0.0])[1] - 1.0).abs() < 1e-15);
-        assert!(Pose3::from_matrix([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]], [0.0; 3]).is_err());
-        assert!(Pose3::from_matrix([[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.0; 3]).is_err());
-        assert!(Pose3::from_matrix([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [f64::NAN; 3]).is_err());
+        assert!(
+            Pose3::from_matrix(
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+                [0.0; 3]
+            )
+            .is_err()
+        );
+        assert!(
+            Pose3::from_matrix(
+                [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                [0.0; 3]
+            )
+            .is_err()
+        );
+        assert!(
+            Pose3::from_matrix(
+                [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                [f64::NAN; 3]
+            )
+            .is_err()
+        );
         assert!(Pose3::from_axis_angle([0.0; 3], 1.0, [0.0; 3]).is_err());
         // exp/scaled_axis round trip
         let e = Pose3::exp([0.1, 0.2, 0.3, 0.4, -0.5, 0.6]);
         let a = e.scaled_axis();
-        assert!((a[0] - 0.4).abs() < 1e-14 && (a[1] + 0.5).abs() < 1e-14 && (a[2] - 0.6).abs() < 1e-14);
+        assert!(
+            (a[0] - 0.4).abs() < 1e-14 && (a[1] + 0.5).abs() < 1e-14 && (a[2] - 0.6).abs() < 1e-14
+        );
     }
 }

@@ -216,7 +216,13 @@ mod tests {
         ));
         let mut m = grid(3);
         m.normals.pop();
-        assert!(matches!(ReferenceIndex::new(m), Err(DetectorError::NormalCount { points: 9, normals: 8 })));
+        assert!(matches!(
+            ReferenceIndex::new(m),
+            Err(DetectorError::NormalCount {
+                points: 9,
+                normals: 8
+            })
+        ));
         let mut m = grid(3);
         m.points[4][1] = f64::NAN;
         let e = ReferenceIndex::new(m).unwrap_err();
@@ -258,7 +264,10 @@ mod tests {
         let again = idx.self_neighbours(5);
         assert!(Arc::ptr_eq(&t, &again));
         // duplicated points: the row still starts with the point itself
-        let m = ReferenceModel { points: vec![[0.0; 3]; 4], normals: vec![[0.0, 0.0, 1.0]; 4] };
+        let m = ReferenceModel {
+            points: vec![[0.0; 3]; 4],
+            normals: vec![[0.0, 0.0, 1.0]; 4],
+        };
         let idx = ReferenceIndex::new(m).unwrap();
         let t = idx.self_neighbours(2);
         for i in 0..4 {

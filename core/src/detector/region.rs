@@ -51,7 +51,11 @@ pub struct AllRegionsKnown;
 /// NaN or negative entropies (which [`region_entropy`] never returns) count as maximal (`ln 2`),
 /// so a bad value can only draw the robot to that region, never hide it.
 pub fn target_distribution(entropies: &[f64], w_min: f64) -> Result<Vec<f64>, AllRegionsKnown> {
-    let w_min = if w_min.is_finite() { w_min.max(0.0) } else { 0.0 };
+    let w_min = if w_min.is_finite() {
+        w_min.max(0.0)
+    } else {
+        0.0
+    };
     let clean = |h: f64| if h >= 0.0 { h } else { std::f64::consts::LN_2 };
     if entropies.iter().all(|&h| clean(h) <= w_min) {
         return Err(AllRegionsKnown);
@@ -106,7 +110,10 @@ mod tests {
     #[test]
     fn all_regions_known_is_a_value() {
         assert_eq!(target_distribution(&[0.0, 0.0], 1e-3), Err(AllRegionsKnown));
-        assert_eq!(target_distribution(&[1e-4, 0.0005], 1e-3), Err(AllRegionsKnown));
+        assert_eq!(
+            target_distribution(&[1e-4, 0.0005], 1e-3),
+            Err(AllRegionsKnown)
+        );
         assert_eq!(target_distribution(&[], 1e-3), Err(AllRegionsKnown));
         assert_eq!(target_distribution(&[0.0, 0.0], 0.0), Err(AllRegionsKnown));
         let w = target_distribution(&[0.0, 1e-9], 0.0).unwrap();

@@ -95,7 +95,9 @@ impl Scan {
                     None => Ok(()),
                     Some(i) => Err(DetectorError::NotSpd {
                         of: CovarianceOf::ScanPoint(i),
-                        failure: check_spd3(&cs[i]).err().unwrap_or(super::SpdFailure::NonFinite),
+                        failure: check_spd3(&cs[i])
+                            .err()
+                            .unwrap_or(super::SpdFailure::NonFinite),
                     }),
                 }
             }
@@ -110,26 +112,52 @@ mod tests {
 
     #[test]
     fn validation_names_the_point() {
-        let good = Scan::new(vec![[0.0; 3], [1.0, 2.0, 3.0]], ScanCovariance::isotropic(0.1));
+        let good = Scan::new(
+            vec![[0.0; 3], [1.0, 2.0, 3.0]],
+            ScanCovariance::isotropic(0.1),
+        );
         assert_eq!(good.validate(), Ok(()));
-        assert_eq!(Scan::new(vec![], ScanCovariance::isotropic(0.1)).validate(), Err(DetectorError::EmptyScan));
+        assert_eq!(
+            Scan::new(vec![], ScanCovariance::isotropic(0.1)).validate(),
+            Err(DetectorError::EmptyScan)
+        );
         let mut s = good.clone();
         s.points[1][2] = f64::INFINITY;
         let e = s.validate().unwrap_err();
-        assert!(e.to_string().starts_with("scan point 1 has a non-finite"), "{e}");
+        assert!(
+            e.to_string().starts_with("scan point 1 has a non-finite"),
+            "{e}"
+        );
         let s = Scan::new(good.points.clone(), ScanCovariance::isotropic(0.0));
         let e = s.validate().unwrap_err();
         assert!(e.to_string().contains("shared scan covariance"), "{e}");
         let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut asym = id;
         asym[0][2] = 0.5;
-        let s = Scan::new(good.points.clone(), ScanCovariance::PerPoint(vec![id, asym]));
+        let s = Scan::new(
+            good.points.clone(),
+            ScanCovariance::PerPoint(vec![id, asym]),
+        );
         assert_eq!(
             s.validate(),
-            Err(DetectorError::NotSpd { of: CovarianceOf::ScanPoint(1), failure: SpdFailure::NotSymmetric })
+            Err(DetectorError::NotSpd {
+                of: CovarianceOf::ScanPoint(1),
+                failure: SpdFailure::NotSymmetric
+            })
         );
-        assert!(s.validate().unwrap_err().to_string().contains("scan point 1"));
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("scan point 1")
+        );
         let s = Scan::new(good.points.clone(), ScanCovariance::PerPoint(vec![id]));
-        assert_eq!(s.validate(), Err(DetectorError::CovarianceCount { points: 2, covariances: 1 }));
+        assert_eq!(
+            s.validate(),
+            Err(DetectorError::CovarianceCount {
+                points: 2,
+                covariances: 1
+            })
+        );
     }
 }

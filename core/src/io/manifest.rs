@@ -33,8 +33,8 @@ use nalgebra::DMatrix;
 use serde::Deserialize;
 
 use super::cloud::check_covariance;
-use crate::detector::Perturbation;
 use super::error::{IoError, Location};
+use crate::detector::Perturbation;
 
 /// The `format` value every scan manifest carries.
 pub const MANIFEST_FORMAT: &str = "ergoscan-scan";

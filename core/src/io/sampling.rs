@@ -10,9 +10,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::cloud::PointCloud;
-use crate::detector::ReferenceModel;
 use super::error::{IoError, Location};
 use super::mesh::Mesh;
+use crate::detector::ReferenceModel;
 
 /// What a mesh looked like to the sampler (for the summary the CLI prints).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -83,7 +83,8 @@ pub fn scan_from_manifest(
     match &manifest.frame {
         ScanFrame::World => {
             let scan = Scan::new(cloud.points, cov);
-            scan.validate().map_err(|e| detector_error(points_name, e))?;
+            scan.validate()
+                .map_err(|e| detector_error(points_name, e))?;
             Ok(scan)
         }
         ScanFrame::Sensor {
@@ -178,7 +179,11 @@ mod tests {
             y: -2.0,
             theta: 0.7,
         };
-        let pc = [[0.04, 0.01, 0.002], [0.01, 0.09, -0.003], [0.002, -0.003, 0.0025]];
+        let pc = [
+            [0.04, 0.01, 0.002],
+            [0.01, 0.09, -0.003],
+            [0.002, -0.003, 0.0025],
+        ];
         for (i, p) in pts.iter().enumerate() {
             let s2 = [[sensor[0][0], sensor[0][1]], [sensor[1][0], sensor[1][1]]];
             let (w, c) = propagate_2d(&pose, &pc, [p[0], p[1]], &s2);
@@ -210,7 +215,12 @@ mod tests {
         bare.covariances = None;
         let s = scan_from_cloud(bare.clone(), shared, "s.ply").unwrap();
         assert!(matches!(s.covariance, ScanCovariance::Shared(_)));
-        let e = scan_from_cloud(bare, None, "s.ply").unwrap_err().to_string();
-        assert!(e.starts_with("s.ply: the scan has no covariance: give --sigma"), "{e}");
+        let e = scan_from_cloud(bare, None, "s.ply")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("s.ply: the scan has no covariance: give --sigma"),
+            "{e}"
+        );
     }
 }

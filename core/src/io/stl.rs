@@ -314,7 +314,11 @@ pub fn write_binary_stl(mesh: &Mesh, header: &str) -> Vec<u8> {
     for (t, tri) in mesh.triangles.iter().enumerate() {
         let c = mesh.triangle_cross(t);
         let len = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-        let n = if len > 0.0 { c.map(|x| x / len) } else { [0.0; 3] };
+        let n = if len > 0.0 {
+            c.map(|x| x / len)
+        } else {
+            [0.0; 3]
+        };
         for x in n {
             out.extend_from_slice(&(x as f32).to_le_bytes());
         }

@@ -223,6 +223,11 @@ mod tests {
         assert_eq!(s.clusters[1].max_belief, 0.99);
         assert!((s.mean - (16.0 * 0.1 + 3.0 * 0.95 + 0.99) / 20.0).abs() < 1e-12);
         // A wider link joins them.
-        assert_eq!(belief_summary(&index, &beliefs, 20, 0.9, 6.5).clusters.len(), 1);
+        assert_eq!(
+            belief_summary(&index, &beliefs, 20, 0.9, 6.5)
+                .clusters
+                .len(),
+            1
+        );
     }
 }

@@ -177,7 +177,10 @@ fn check_flags(a: &Args) -> Result<(DetectorParams, Option<[[f64; 3]; 3]>), CliE
     if a.points == Some(0) {
         return Err(CliError::new("--points must be at least 1, got 0"));
     }
-    if a.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
+    if a.out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
         != Some("ply".into())
     {
         return Err(CliError::new(format!(
@@ -288,8 +291,8 @@ fn read_scan(
         ScanFrame::World => "world",
         ScanFrame::Sensor { .. } => "sensor",
     };
-    let scan = io::scan_from_manifest(&manifest, cloud, sigma, &name, &points_name)
-        .map_err(io_err)?;
+    let scan =
+        io::scan_from_manifest(&manifest, cloud, sigma, &name, &points_name).map_err(io_err)?;
     Ok((scan, frame.into()))
 }
 
@@ -310,7 +313,8 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         .map_err(|e| fail("create a temporary file beside it", e))?;
     tmp.write_all(bytes).map_err(|e| fail("write", e))?;
     tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
-    tmp.persist(path).map_err(|e| fail("rename the temporary file onto it", e.error))?;
+    tmp.persist(path)
+        .map_err(|e| fail("rename the temporary file onto it", e.error))?;
     Ok(())
 }
 
@@ -334,9 +338,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     );
     let members = match &regions {
         None => None,
-        Some((r, name)) => Some(
-            region_members(r, &index.model().points, name).map_err(io_err)?,
-        ),
+        Some((r, name)) => Some(region_members(r, &index.model().points, name).map_err(io_err)?),
     };
     let mut detector = Detector::with_prior(Arc::clone(&index), args.prior, params)
         .map_err(|e| CliError::new(e.to_string()))?;
@@ -412,7 +414,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if args.json {
         println!("{json}");
     } else {
-        print_human(&summary, args.summary.as_deref(), start.elapsed().as_secs_f64());
+        print_human(
+            &summary,
+            args.summary.as_deref(),
+            start.elapsed().as_secs_f64(),
+        );
     }
     Ok(())
 }
@@ -471,7 +477,13 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
         println!("  ... and {} smaller clusters", b.clusters.len() - 10);
     }
     if !s.regions.is_empty() {
-        let w = s.regions.iter().map(|r| r.name.len()).max().unwrap_or(6).max(6);
+        let w = s
+            .regions
+            .iter()
+            .map(|r| r.name.len())
+            .max()
+            .unwrap_or(6)
+            .max(6);
         println!(
             "  {:<w$}  {:>7}  {:>11}  {:>11}  {:>11}  {:>7}",
             "region", "points", "anomaly P", "max H (nat)", "mean belief", "flagged"
