@@ -192,6 +192,18 @@ fn readers_never_panic_on_mutated_files() {
             write_pcd(&cloud(40), PcdData::BinaryCompressed, false),
         ),
     ];
+    // `ERGOSCAN_FUZZ_CORPUS=DIR` also writes the seeds as a cargo-fuzz corpus (fuzz/README.md).
+    if let Some(dir) = std::env::var_os("ERGOSCAN_FUZZ_CORPUS") {
+        for (name, seed) in &seeds {
+            let target = match name.rsplit_once('.').map(|x| x.1) {
+                Some(ext) => ext,
+                None => continue,
+            };
+            let d = std::path::Path::new(&dir).join(target);
+            std::fs::create_dir_all(&d).unwrap();
+            std::fs::write(d.join(name), seed).unwrap();
+        }
+    }
     let n = iters();
     let mut rng = ChaCha8Rng::seed_from_u64(0x0e5c);
     let (mut tried, mut accepted) = (0usize, 0usize);

@@ -79,12 +79,12 @@ pub fn check_covariance(c: &[[f64; 3]; 3]) -> Result<(), String> {
         return Err("an entry is NaN or infinite".into());
     }
     let scale = c.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    for i in 0..3 {
-        for j in 0..i {
-            if (c[i][j] - c[j][i]).abs() > 1e-9 * scale {
+    for (i, row) in c.iter().enumerate() {
+        for (j, &cij) in row.iter().enumerate().take(i) {
+            if (cij - c[j][i]).abs() > 1e-9 * scale {
                 return Err(format!(
-                    "entry ({i},{j}) = {} differs from ({j},{i}) = {}",
-                    c[i][j], c[j][i]
+                    "entry ({i},{j}) = {cij} differs from ({j},{i}) = {}",
+                    c[j][i]
                 ));
             }
         }
@@ -92,7 +92,8 @@ pub fn check_covariance(c: &[[f64; 3]; 3]) -> Result<(), String> {
     let m = Matrix3::from_fn(|i, j| c[i][j]);
     let eig = m.symmetric_eigenvalues();
     let min = eig.min();
-    if !(min > 0.0) || m.cholesky().is_none() {
+    // `min > 0` is false for NaN as well.
+    if min.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || m.cholesky().is_none() {
         return Err(format!(
             "eigenvalues {:.3e}, {:.3e}, {:.3e} (all must be > 0)",
             eig[0], eig[1], eig[2]

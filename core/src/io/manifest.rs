@@ -27,6 +27,7 @@
 //!   semidefinite.
 //! - `point_covariance` (optional): one 3×3 sensor-frame covariance for all points, symmetric positive
 //!   definite. Without it the points file's per-point `cxx … czz` are used, else `--sigma`.
+//!
 //! Unknown fields are refused, so a typo is an error and not a silently ignored setting.
 
 use nalgebra::DMatrix;

@@ -341,7 +341,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         Some((r, name)) => Some(region_members(r, &index.model().points, name).map_err(io_err)?),
     };
     let mut detector = Detector::with_prior(Arc::clone(&index), args.prior, params)
-        .map_err(|e| CliError::new(e.to_string()))?;
+        .map_err(|e| CliError::new(format!("{}: {e}", show(&args.reference))))?;
     let mut observed = vec![false; index.len()];
     let mut scans = Vec::new();
     for path in &args.scan {
