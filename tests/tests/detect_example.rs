@@ -113,7 +113,7 @@ fn detect_on_the_example_finds_the_cube() {
     // Far from it (> 150 mm): no point flagged, and all but a few of the points the scans reached
     // end below the prior (0.5). About 3 % are never any scan point's nearest reference point (the
     // detector updates nearest points only; random sampling leaves some Voronoi cells small).
-    let far_above = far.iter().filter(|&&b| b >= 0.5 && b != 0.5).count();
+    let far_above = far.iter().filter(|&&b| b > 0.5).count();
     let far_unseen = far.iter().filter(|&&b| b == 0.5).count();
     println!(
         "example: {} points under the cube, min belief {min_under:.4}; {} far points, {} above \

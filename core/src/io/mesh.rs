@@ -39,7 +39,8 @@ impl Mesh {
         let longest = d2(a, b).max(d2(b, c)).max(d2(c, a));
         let n = self.triangle_cross(t);
         let cross = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        !(cross > 1e-12 * longest) // also true for NaN
+        // Degenerate unless clearly larger; a NaN compares as unordered, so it is degenerate too.
+        cross.partial_cmp(&(1e-12 * longest)) != Some(std::cmp::Ordering::Greater)
     }
 
     /// Total area of the non-degenerate triangles.

@@ -54,7 +54,7 @@ pub fn sample_mesh(
         tris.push(t);
         normals.push([c[0] / len, c[1] / len, c[2] / len]);
     }
-    if tris.is_empty() || !(total > 0.0) || !total.is_finite() {
+    if tris.is_empty() || !total.is_finite() || total <= 0.0 {
         return Err(IoError::NoTriangles {
             file: name.to_owned(),
             triangles: mesh.triangles.len(),

@@ -139,9 +139,9 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
         }
     }
     let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for s in 0..flagged.len() {
+    for (s, &i) in flagged.iter().enumerate() {
         let r = find(&mut parent, s);
-        groups.entry(r).or_default().push(flagged[s]);
+        groups.entry(r).or_default().push(i);
     }
     let mut out: Vec<Cluster> = groups
         .into_values()
@@ -168,7 +168,7 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
             }
         })
         .collect();
-    out.sort_by(|a, b| b.points.cmp(&a.points));
+    out.sort_by_key(|c| std::cmp::Reverse(c.points));
     out
 }
 

@@ -28,6 +28,7 @@ use super::error::CliError;
 
 const DEFAULT_POINTS: usize = 100_000;
 
+/// The flags of `ergoscan detect` (boxed: they are many, and `main`'s subcommand enum stays small).
 #[derive(clap::Args)]
 #[command(
     allow_negative_numbers = true,
@@ -42,6 +43,12 @@ are the paper's millimetre-scale values; for a model in metres use e.g. --epsilo
 --regions examples/beam-regions.json --out out/beliefs.ply --summary out/summary.json"
 )]
 pub struct Args {
+    #[command(flatten)]
+    flags: Box<Flags>,
+}
+
+#[derive(clap::Args)]
+pub struct Flags {
     /// Reference model: a mesh (.stl binary or ASCII, .obj, .ply with faces), sampled uniformly by
     /// area, or a point cloud with normals nx ny nz (.ply without faces, .pcd), used as it is.
     #[arg(long, value_name = "FILE")]
@@ -152,7 +159,10 @@ fn io_err(e: io::IoError) -> CliError {
 }
 
 /// Checks the flags that need no file, with the flag's name in the message.
-fn check_flags(a: &Args) -> Result<(DetectorParams, Option<[[f64; 3]; 3]>), CliError> {
+/// A shared sensor covariance (3×3), as `--sigma` gives it.
+type Covariance = [[f64; 3]; 3];
+
+fn check_flags(a: &Flags) -> Result<(DetectorParams, Option<Covariance>), CliError> {
     let bad = |flag: &str, what: &str, v: f64| {
         Err(CliError::new(format!("--{flag} must be {what}, got {v}")))
     };
@@ -212,7 +222,7 @@ fn check_flags(a: &Args) -> Result<(DetectorParams, Option<[[f64; 3]; 3]>), CliE
 }
 
 /// Reads the reference: a mesh (sampled) or a point cloud with normals.
-fn read_reference(a: &Args) -> Result<(ReferenceModel, ReferenceSummary), CliError> {
+fn read_reference(a: &Flags) -> Result<(ReferenceModel, ReferenceSummary), CliError> {
     let name = show(&a.reference);
     let bytes = read(&a.reference)?;
     let ext = a
@@ -319,6 +329,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
+    let args = *args.flags;
     let start = Instant::now();
     let (params, sigma) = check_flags(&args)?;
     // The region file is checked before the heavy work, so a typo fails fast.
