@@ -155,6 +155,17 @@ impl IoError {
             Some(i) => text[..i].to_owned(),
             None => text,
         };
+        // serde quotes the offending value, which may hold newlines: keep the error one line.
+        let message: String = message
+            .chars()
+            .flat_map(|c| {
+                if c.is_control() {
+                    c.escape_default().collect::<Vec<_>>()
+                } else {
+                    vec![c]
+                }
+            })
+            .collect();
         IoError::Json {
             file: file.to_owned(),
             line: err.line(),
