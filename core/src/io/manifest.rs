@@ -501,6 +501,9 @@ mod tests {
         // A quoted value with a newline in it stays on one line (found by fuzzing).
         let t = SE3.replace("\"sensor\"", "\"sen\\nsor\"");
         let msg = parse_manifest(&t, "m.json").unwrap_err().to_string();
-        assert!(msg.contains("unknown variant `sen\\nsor`") && !msg.contains('\n'), "{msg}");
+        assert!(
+            msg.contains("unknown variant `sen\\nsor`") && !msg.contains('\n'),
+            "{msg}"
+        );
     }
 }

@@ -54,6 +54,12 @@ pub struct ScanSummary {
     pub reference_points_updated: usize,
     /// Bayes updates applied.
     pub updates: usize,
+    /// Wall-clock seconds spent reading the scan (and moving it to the world frame) and in the
+    /// detector's update (measured by the caller; 0 where not measured).
+    #[serde(default)]
+    pub read_seconds: f64,
+    #[serde(default)]
+    pub update_seconds: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

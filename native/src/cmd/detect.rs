@@ -356,10 +356,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let mut observed = vec![false; index.len()];
     let mut scans = Vec::new();
     for path in &args.scan {
+        let t0 = Instant::now();
         let (scan, frame) = read_scan(path, sigma)?;
+        let t1 = Instant::now();
         let report = detector
             .update(&scan)
             .map_err(|e| CliError::new(format!("{}: {e}", show(path))))?;
+        let t2 = Instant::now();
         for &i in &report.updated {
             observed[i] = true;
         }
@@ -369,6 +372,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
             points: scan.points.len(),
             reference_points_updated: report.updated.len(),
             updates: report.updates,
+            read_seconds: (t1 - t0).as_secs_f64(),
+            update_seconds: (t2 - t1).as_secs_f64(),
         });
     }
     let beliefs = detector.beliefs().to_vec();
@@ -449,8 +454,14 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
     }
     for sc in &s.scans {
         println!(
-            "scan {} ({} frame): {} points, {} reference points updated",
-            sc.file, sc.frame, sc.points, sc.reference_points_updated
+            "scan {} ({} frame): {} points, {} reference points updated (read {:.2} s, detector \
+             {:.2} s)",
+            sc.file,
+            sc.frame,
+            sc.points,
+            sc.reference_points_updated,
+            sc.read_seconds,
+            sc.update_seconds
         );
     }
     let b = &s.beliefs;
