@@ -118,11 +118,11 @@ impl PropertyAccess for FaceRec {
         property: Property,
     ) -> ply_rs_bw::ply::PropertyAccessResult {
         use ply_rs_bw::ply::PropertyAccessResult as R;
-        if name == "vertex_indices" || name == "vertex_index" {
-            if let Some(c) = list_i64(property) {
-                self.corners = c;
-                return R::Set;
-            }
+        if (name == "vertex_indices" || name == "vertex_index")
+            && let Some(c) = list_i64(property)
+        {
+            self.corners = c;
+            return R::Set;
         }
         R::Ignored
     }
