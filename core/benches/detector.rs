@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use ergoscan_core::detector::{
     ChiSquareTail, Detector, DetectorParams, Neighbourhood, ReferenceIndex, ReferenceModel, Scan,
     ScanCovariance, likelihood,
@@ -22,7 +22,14 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-const N: usize = 1_000_000;
+/// Points in the reference and in the scan; `ERGOSCAN_BENCH_POINTS` overrides it (e.g. 100000
+/// to compare variants under `valgrind --tool=callgrind`, which is ~50× slower).
+fn points() -> usize {
+    std::env::var("ERGOSCAN_BENCH_POINTS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1_000_000)
+}
 const SIZE: [f64; 3] = [10.0, 5.0, 3.0];
 const SIGMA: f64 = 0.003;
 
@@ -48,10 +55,10 @@ fn wall_point(rng: &mut ChaCha8Rng) -> ([f64; 3], [f64; 3]) {
     }
 }
 
-fn reference() -> ReferenceModel {
+fn reference(n: usize) -> ReferenceModel {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut m = ReferenceModel::default();
-    for _ in 0..N {
+    for _ in 0..n {
         let (p, n) = wall_point(&mut rng);
         m.points.push(p);
         m.normals.push(n);
@@ -59,11 +66,11 @@ fn reference() -> ReferenceModel {
     m
 }
 
-fn scan() -> Scan {
+fn scan(n: usize) -> Scan {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let noise = Normal::new(0.0, SIGMA).unwrap();
-    let mut points = Vec::with_capacity(N);
-    for _ in 0..N {
+    let mut points = Vec::with_capacity(n);
+    for _ in 0..n {
         let (p, n) = wall_point(&mut rng);
         // a 10 cm box on the floor near (5, 2.5)
         let on_box = n[2] == 1.0 && (p[0] - 5.0).abs() < 0.05 && (p[1] - 2.5).abs() < 0.05;
@@ -74,8 +81,9 @@ fn scan() -> Scan {
 }
 
 fn bench(c: &mut Criterion) {
-    let index = Arc::new(ReferenceIndex::new(reference()).expect("valid reference"));
-    let scan = scan();
+    let n = points();
+    let index = Arc::new(ReferenceIndex::new(reference(n)).expect("valid reference"));
+    let scan = scan(n);
     let params = DetectorParams {
         epsilon: 0.02,
         ..DetectorParams::default()
@@ -84,7 +92,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .measurement_time(Duration::from_secs(12))
         .warm_up_time(Duration::from_secs(2))
-        .throughput(Throughput::Elements(N as u64));
+        .throughput(Throughput::Elements(n as u64));
 
     let mut det = Detector::with_prior(index.clone(), 0.5, params).expect("valid params");
     g.bench_function("update_scan_mode", |b| {
@@ -121,4 +129,28 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+/// `ERGOSCAN_BENCH_UPDATES=u` skips criterion: it builds the same case, runs `u` scan-mode
+/// updates and exits, so that `valgrind --tool=callgrind` can count the instructions of an
+/// update as the difference between `u = 2` and `u = 0`, independent of the machine's load.
+fn main() {
+    if let Some(updates) = std::env::var("ERGOSCAN_BENCH_UPDATES")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        let n = points();
+        let index = Arc::new(ReferenceIndex::new(reference(n)).expect("valid reference"));
+        let scan = scan(n);
+        let params = DetectorParams {
+            epsilon: 0.02,
+            ..DetectorParams::default()
+        };
+        let mut det = Detector::with_prior(index, 0.5, params).expect("valid params");
+        for _ in 0..updates {
+            black_box(det.update(&scan).expect("valid scan"));
+        }
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

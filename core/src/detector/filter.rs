@@ -109,11 +109,11 @@ impl Detector {
 
     /// SPEC 1.3 scan mode: one update per observed point, in scan order.
     fn update_scan_mode(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
-        let n = obs.order.len();
+        let n = obs.evidence.len();
         let c = self.params.smoothing;
         let rank = obs.rank();
         let lls =
-            scan_neighbourhood_sorted(&obs.tree_points, &obs.evidence, self.params.k, &self.tail)?;
+            scan_neighbourhood_sorted(&obs.tree, &obs.evidence, self.params.k, &self.tail)?;
         // The weights of every update, gathered into scan order in parallel …
         let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
         for_each_chunk(&mut steps, 4096, |start, chunk| {

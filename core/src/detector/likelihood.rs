@@ -18,19 +18,18 @@
 //!   reference point (that point included); a reference point that received `count`
 //!   contributions gets `P(χ²_{dof·count} > Σ D)`.
 
-use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-use kiddo::SquaredEuclidean;
 
 use super::chi2::ChiSquareTail;
 use super::halfspace::distances_from_offset;
+use super::kdtree::search::Neighbours;
+use super::kdtree::{KdTree, LEAF};
 use super::parallel::for_each_chunk;
-use super::reference::{PointTree, ReferenceIndex};
-use super::spatial::{morton_order, to_tree_frame};
+use super::reference::ReferenceIndex;
 use super::{DetectorError, Scan};
 
-const CHUNK: usize = 2048;
+/// Points per parallel task: whole leaves, so that each task searches leaf by leaf.
+const CHUNK: usize = LEAF * 256;
 
 /// What one observed point says on its own.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -52,79 +51,71 @@ pub struct LogLikelihoods {
     pub ln_l1: f64,
 }
 
-/// A validated scan laid out for neighbour queries (see [`super::spatial`]): its points in
-/// Morton order, rotated into the tree frame, with their evidence in the same order.
+/// A validated scan laid out for neighbour queries: its k-d tree (whose order is the
+/// processing order, see [`super::kdtree`]) and every point's evidence in that order.
 pub(crate) struct Observations {
-    /// `order[j]`: the scan index of the `j`-th point in Morton order.
-    pub order: Vec<u32>,
-    /// `tree_points[j]`: scan point `order[j]` in the tree frame.
-    pub tree_points: Vec<[f64; 3]>,
-    /// `evidence[j]`: the evidence of scan point `order[j]`.
+    /// The scan's tree; `tree.id(t)` is the scan index of tree position `t`.
+    pub tree: KdTree,
+    /// `evidence[t]`: the evidence of scan point `tree.id(t)`.
     pub evidence: Vec<PointEvidence>,
 }
 
 impl Observations {
-    /// `rank[i]`: the position of scan point `i` in Morton order (the inverse of `order`).
+    /// `rank[i]`: the tree position of scan point `i` (the inverse of `tree.ids()`).
     pub fn rank(&self) -> Vec<u32> {
-        let mut rank = vec![0u32; self.order.len()];
-        for (j, &i) in self.order.iter().enumerate() {
-            rank[i as usize] = j as u32;
+        let mut rank = vec![0u32; self.evidence.len()];
+        for (t, &i) in self.tree.ids().iter().enumerate() {
+            rank[i as usize] = t as u32;
         }
         rank
     }
 }
 
-/// Lays out a validated scan and computes each point's evidence: one nearest-reference query
-/// per point, then `D0`, `D1` in the world frame (parallel with the `parallel` feature). Fails,
-/// naming the first such point, if a point's variance along its reference normal is not finite
-/// and positive (possible only for covariances near overflow).
+/// Lays out a validated scan and computes each point's evidence: its nearest reference point
+/// (searched leaf by leaf of the scan's tree), then `D0`, `D1` in the world frame (parallel
+/// with the `parallel` feature). Fails, naming the first such point, if a point's variance
+/// along its reference normal is not finite and positive (possible only for covariances near
+/// overflow).
 pub(crate) fn observe(
     index: &ReferenceIndex,
     scan: &Scan,
     epsilon: f64,
 ) -> Result<Observations, DetectorError> {
-    let model = index.model();
-    let tree = index.tree();
-    let order = morton_order(&scan.points);
-    let mut tree_points = vec![[0.0; 3]; order.len()];
-    for_each_chunk(&mut tree_points, CHUNK, |start, chunk| {
-        for (off, t) in chunk.iter_mut().enumerate() {
-            *t = to_tree_frame(&scan.points[order[start + off] as usize]);
-        }
-    });
-    let mut evidence = vec![PointEvidence::default(); order.len()];
+    let tree = KdTree::new(&scan.points);
+    let mut evidence = vec![PointEvidence::default(); tree.len()];
     let first_bad = AtomicUsize::new(usize::MAX);
+    let reference = index.tree();
     for_each_chunk(&mut evidence, CHUNK, |start, chunk| {
-        for (off, ev) in chunk.iter_mut().enumerate() {
-            let j = start + off;
-            let i = order[j] as usize;
-            let s_ref = tree
-                .query(&tree_points[j])
-                .nearest_one::<SquaredEuclidean<f64>>()
-                .execute()
-                .item;
-            let surface = index.surface(s_ref);
-            let (s, d) = offset_and_variance(
-                surface.point,
-                surface.normal,
-                &scan.points[i],
-                scan.covariance.of(i),
-            );
-            if !(s.is_finite() && s > 0.0) {
-                first_bad.fetch_min(i, Ordering::Relaxed);
-                continue;
+        let mut nb = Neighbours::new(1);
+        for leaf in start / LEAF..(start + chunk.len()).div_ceil(LEAF) {
+            nb.of_leaf(&tree, leaf, reference, false);
+            for (j, t) in tree.leaf_range(leaf).enumerate() {
+                let i = tree.id(t) as usize;
+                let s_ref = nb.row(j)[0];
+                let surface = index.surface(s_ref);
+                let (s, d) = offset_and_variance(
+                    surface.point,
+                    surface.normal,
+                    &scan.points[i],
+                    scan.covariance.of(i),
+                );
+                if !(s.is_finite() && s > 0.0) {
+                    first_bad.fetch_min(i, Ordering::Relaxed);
+                    continue;
+                }
+                let dist = distances_from_offset(d, s, epsilon);
+                chunk[t - start] = PointEvidence {
+                    nearest: reference.id(s_ref as usize),
+                    d0: dist.d0,
+                    d1: dist.d1,
+                };
             }
-            let dist = distances_from_offset(d, s, epsilon);
-            *ev = PointEvidence {
-                nearest: index.model_index(s_ref),
-                d0: dist.d0,
-                d1: dist.d1,
-            };
         }
     });
     let bad = first_bad.into_inner();
     if bad != usize::MAX {
         let r = index.nearest(&scan.points[bad]);
+        let model = index.model();
         let (s, _) = offset_and_variance(
             model.points[r],
             model.normals[r],
@@ -136,11 +127,7 @@ pub(crate) fn observe(
             value: s,
         });
     }
-    Ok(Observations {
-        order,
-        tree_points,
-        evidence,
-    })
+    Ok(Observations { tree, evidence })
 }
 
 /// The evidence of every point of a validated scan, in scan order.
@@ -150,9 +137,9 @@ pub fn point_evidence(
     epsilon: f64,
 ) -> Result<Vec<PointEvidence>, DetectorError> {
     let obs = observe(index, scan, epsilon)?;
-    let mut out = vec![PointEvidence::default(); obs.order.len()];
-    for (j, &i) in obs.order.iter().enumerate() {
-        out[i as usize] = obs.evidence[j];
+    let mut out = vec![PointEvidence::default(); obs.evidence.len()];
+    for (t, &i) in obs.tree.ids().iter().enumerate() {
+        out[i as usize] = obs.evidence[t];
     }
     Ok(out)
 }
@@ -171,69 +158,69 @@ fn offset_and_variance(mu: [f64; 3], n: [f64; 3], p: &[f64; 3], c: &[[f64; 3]; 3
 }
 
 /// [`Neighbourhood::Scan`](super::Neighbourhood::Scan): the log-likelihoods of every observed
-/// point from its `k` nearest scan points (itself included), in scan order. `evidence` is in
-/// scan order, `k` must be `1..=points.len()` and `tail` the χ² tail with `dof_per_point · k`
-/// degrees of freedom.
+/// point from its `k` nearest scan points (itself included), in scan order. `points` must be
+/// finite, `evidence` is in scan order, `k` must be `1..=points.len()` and `tail` the χ² tail
+/// with `dof_per_point · k` degrees of freedom.
+///
+/// The neighbourhood of point `i` is `i` itself and the `k − 1` other points nearest to it by
+/// `(dx² + dy²) + dz²` in the world frame, ties by the lower scan index; the sums add `i`'s own
+/// `D` first, then the others nearest first.
 pub fn scan_neighbourhood(
     points: &[[f64; 3]],
     evidence: &[PointEvidence],
     k: usize,
     tail: &ChiSquareTail,
 ) -> Result<Vec<LogLikelihoods>, DetectorError> {
-    let order = morton_order(points);
-    let tree_points: Vec<[f64; 3]> = order
-        .iter()
-        .map(|&i| to_tree_frame(&points[i as usize]))
-        .collect();
-    let sorted: Vec<PointEvidence> = order.iter().map(|&i| evidence[i as usize]).collect();
-    let lls = scan_neighbourhood_sorted(&tree_points, &sorted, k, tail)?;
+    check_k(k, points.len())?;
+    let tree = KdTree::new(points);
+    let sorted: Vec<PointEvidence> = tree.ids().iter().map(|&i| evidence[i as usize]).collect();
+    let lls = scan_neighbourhood_sorted(&tree, &sorted, k, tail)?;
     let mut out = vec![LogLikelihoods::default(); points.len()];
-    for (j, &i) in order.iter().enumerate() {
-        out[i as usize] = lls[j];
+    for (t, &i) in tree.ids().iter().enumerate() {
+        out[i as usize] = lls[t];
     }
     Ok(out)
 }
 
-/// The scan-mode likelihoods of laid-out points (tree frame, any fixed order), in that order.
+fn check_k(k: usize, n: usize) -> Result<(), DetectorError> {
+    match k {
+        0 => Err(DetectorError::ZeroK),
+        k if k > n => Err(DetectorError::KLargerThanScan { k, points: n }),
+        _ => Ok(()),
+    }
+}
+
+/// The scan-mode likelihoods of the points of `tree`, with `evidence` in tree order, in tree
+/// order. The `k`-nearest-neighbour search runs leaf by leaf (an all-kNN search: one traversal
+/// per leaf of [`LEAF`] points).
 pub(crate) fn scan_neighbourhood_sorted(
-    tree_points: &[[f64; 3]],
+    tree: &KdTree,
     evidence: &[PointEvidence],
     k: usize,
     tail: &ChiSquareTail,
 ) -> Result<Vec<LogLikelihoods>, DetectorError> {
-    let n = tree_points.len();
-    let kk = match NonZeroUsize::new(k) {
-        Some(kk) if k <= n => kk,
-        Some(_) => return Err(DetectorError::KLargerThanScan { k, points: n }),
-        None => return Err(DetectorError::ZeroK),
-    };
-    let tree =
-        PointTree::new_from_slice(tree_points).map_err(|_| DetectorError::ScanTooLarge(n))?;
-    let mut out = vec![LogLikelihoods::default(); n];
+    check_k(k, tree.len())?;
+    let mut out = vec![LogLikelihoods::default(); tree.len()];
     for_each_chunk(&mut out, CHUNK, |start, chunk| {
-        for (off, ll) in chunk.iter_mut().enumerate() {
-            let i = start + off;
-            let found = tree
-                .query(&tree_points[i])
-                .nearest_n::<SquaredEuclidean<f64>>(kk)
-                .execute();
-            // p itself first, then the others nearest first; if duplicates of p pushed p out of
-            // the k found, the farthest found one gives way.
-            let mut s0 = evidence[i].d0;
-            let mut s1 = evidence[i].d1;
-            let mut taken = 1;
-            for q in &found {
-                let j = q.item as usize;
-                if j != i && taken < k {
-                    s0 += evidence[j].d0;
-                    s1 += evidence[j].d1;
-                    taken += 1;
-                }
+        let mut nb = Neighbours::new(k - 1);
+        for leaf in start / LEAF..(start + chunk.len()).div_ceil(LEAF) {
+            if k > 1 {
+                nb.of_leaf(tree, leaf, tree, true);
             }
-            *ll = LogLikelihoods {
-                ln_l0: tail.ln_sf(s0),
-                ln_l1: tail.ln_sf(s1),
-            };
+            for (j, t) in tree.leaf_range(leaf).enumerate() {
+                let mut s0 = evidence[t].d0;
+                let mut s1 = evidence[t].d1;
+                if k > 1 {
+                    for &u in nb.row(j) {
+                        s0 += evidence[u as usize].d0;
+                        s1 += evidence[u as usize].d1;
+                    }
+                }
+                chunk[t - start] = LogLikelihoods {
+                    ln_l0: tail.ln_sf(s0),
+                    ln_l1: tail.ln_sf(s1),
+                };
+            }
         }
     });
     Ok(out)

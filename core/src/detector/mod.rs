@@ -22,6 +22,7 @@ pub mod chi2;
 mod covariance;
 mod error;
 mod filter;
+mod kdtree;
 pub mod halfspace;
 pub mod likelihood;
 mod parallel;
@@ -30,7 +31,6 @@ pub mod pose;
 mod reference;
 pub mod region;
 mod scan;
-mod spatial;
 
 pub use bayes::bayes_update;
 pub use chi2::{ChiSquareTail, ln_chi2_sf, ln_gamma};

@@ -1,23 +1,18 @@
 //! The reference model (points with unit normals, sampled from CAD) and its k-d tree.
 //!
-//! The tree is kiddo's `ImmutableKdTree` (`f64`, 3-D): built once, queried by every detector that
-//! shares the [`ReferenceIndex`] through an `Arc` (a study runs hundreds of trials on one
-//! reference). kiddo's mutable tree is not used: it drops points on coplanar CAD data. The tree
-//! holds the points in the rotated "tree frame" of [`super::spatial`] (kiddo splits on the axes in
-//! turn, which is slow on axis-aligned planes); queries are rotated the same way.
+//! The tree ([`super::kdtree`]) is built once and queried by every detector that shares the
+//! [`ReferenceIndex`] through an `Arc` (a study runs hundreds of trials on one reference). Its
+//! searches are exact in the world frame, ties going to the lower model index.
 
 use std::fmt;
-use std::num::NonZeroUsize;
 use std::sync::{Arc, Mutex};
 
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use serde::{Deserialize, Serialize};
 
 use super::DetectorError;
+use super::kdtree::search::Neighbours;
+use super::kdtree::{KdTree, LEAF};
 use super::parallel::for_each_chunk;
-use super::spatial::{morton_order, to_tree_frame};
-
-pub(crate) type PointTree = ImmutableKdTree<f64, 3>;
 
 /// A reference model: points on the CAD surface and the unit normal of the face each came from.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -36,16 +31,14 @@ pub(crate) struct SurfacePoint {
 
 /// A validated [`ReferenceModel`] with its k-d tree. Build once, share with `Arc`.
 ///
-/// Inside, the points are kept a second time in Morton order (see the module `spatial`): the tree's
-/// items are positions in that order, so that the points a run of nearby queries lands on are
-/// also close in memory. Every public method speaks in model indices.
+/// Inside, the points and normals are kept a second time in the tree's order, so that a run of
+/// nearby queries reads nearby memory. Every public method speaks in model indices.
 pub struct ReferenceIndex {
     model: ReferenceModel,
-    tree: PointTree,
-    /// Points and normals in Morton order (the tree's item order).
-    sorted: Vec<SurfacePoint>,
-    /// `model_index[s]`: the model index of the `s`-th point in Morton order.
-    model_index: Vec<u32>,
+    /// Over the model's points; its ids are model indices.
+    tree: KdTree,
+    /// Points and normals in tree order.
+    surface: Vec<SurfacePoint>,
     /// `k` nearest reference points of every reference point, per `k` asked for so far
     /// ([`super::Neighbourhood::Reference`] mode).
     self_neighbours: Mutex<Vec<(usize, Arc<[u32]>)>>,
@@ -99,22 +92,19 @@ impl ReferenceIndex {
                 *v /= len;
             }
         }
-        let model_index = morton_order(&model.points);
-        let sorted: Vec<SurfacePoint> = model_index
+        let tree = KdTree::new(&model.points);
+        let surface = tree
+            .ids()
             .iter()
             .map(|&m| SurfacePoint {
                 point: model.points[m as usize],
                 normal: model.normals[m as usize],
             })
             .collect();
-        let rotated: Vec<[f64; 3]> = sorted.iter().map(|s| to_tree_frame(&s.point)).collect();
-        let tree =
-            PointTree::new_from_slice(&rotated).map_err(|_| DetectorError::ReferenceTooLarge(n))?;
         Ok(ReferenceIndex {
             model,
             tree,
-            sorted,
-            model_index,
+            surface,
             self_neighbours: Mutex::new(Vec::new()),
         })
     }
@@ -134,66 +124,53 @@ impl ReferenceIndex {
         self.model.points.is_empty()
     }
 
-    /// Index of the reference point nearest to `p` (ties: kiddo's deterministic order).
-    #[inline]
+    /// Index of the reference point nearest to `p` (exact; ties: the lower index). `p` must be
+    /// finite.
     pub fn nearest(&self, p: &[f64; 3]) -> usize {
-        let s = self
-            .tree
-            .query(&to_tree_frame(p))
-            .nearest_one::<SquaredEuclidean<f64>>()
-            .execute()
-            .item;
-        self.model_index[s as usize] as usize
+        let mut nb = Neighbours::new(1);
+        nb.of_points(std::slice::from_ref(p), &self.tree);
+        self.tree.id(nb.row(0)[0] as usize) as usize
     }
 
-    /// Indices of the `n` reference points nearest to `p`, nearest first (fewer if the model is
-    /// smaller; none for `n = 0`).
+    /// Indices of the `n` reference points nearest to `p`, nearest first, ties by index (fewer
+    /// if the model is smaller; none for `n = 0`).
     pub fn nearest_n(&self, p: &[f64; 3], n: usize) -> Vec<usize> {
-        let Some(n) = NonZeroUsize::new(n.min(self.len())) else {
+        let n = n.min(self.len());
+        if n == 0 {
             return Vec::new();
-        };
-        self.tree
-            .query(&to_tree_frame(p))
-            .nearest_n::<SquaredEuclidean<f64>>(n)
-            .execute()
-            .into_iter()
-            .map(|r| self.model_index[r.item as usize] as usize)
+        }
+        let mut nb = Neighbours::new(n);
+        nb.of_points(std::slice::from_ref(p), &self.tree);
+        nb.row(0)
+            .iter()
+            .map(|&t| self.tree.id(t as usize) as usize)
             .collect()
     }
 
-    /// Reference points within distance `radius` of `p` (unordered; a point at exactly `radius`
-    /// may fall either side by round-off, as the tree works in a rotated frame).
+    /// Reference points within distance `radius` of `p`, i.e. with
+    /// `(dx² + dy²) + dz² ≤ radius²` (unordered).
     pub fn within(&self, p: &[f64; 3], radius: f64) -> Vec<usize> {
         self.tree
-            .query(&to_tree_frame(p))
-            .within::<SquaredEuclidean<f64>>(radius * radius)
-            .unsorted()
-            .execute()
+            .within(p, radius * radius)
             .into_iter()
-            .map(|r| self.model_index[r.item as usize] as usize)
+            .map(|t| self.tree.id(t) as usize)
             .collect()
     }
 
-    /// The tree, over the points in the tree frame (query with rotated points); its items are
-    /// positions `s` in Morton order.
-    pub(crate) fn tree(&self) -> &PointTree {
+    /// The tree over the model's points (ids are model indices).
+    pub(crate) fn tree(&self) -> &KdTree {
         &self.tree
     }
 
-    /// The point and normal at Morton position `s` (a tree item).
+    /// The point and normal at tree position `t`.
     #[inline]
-    pub(crate) fn surface(&self, s: u32) -> &SurfacePoint {
-        &self.sorted[s as usize]
+    pub(crate) fn surface(&self, t: u32) -> &SurfacePoint {
+        &self.surface[t as usize]
     }
 
-    /// The model index of Morton position `s` (a tree item).
-    #[inline]
-    pub(crate) fn model_index(&self, s: u32) -> u32 {
-        self.model_index[s as usize]
-    }
-
-    /// The `k` nearest reference points of every reference point (itself first), `k` per row,
-    /// computed once per `k` and cached. `k` must be `1..=len()`.
+    /// The `k` nearest reference points of every reference point (itself first, then the
+    /// others nearest first, ties by index), `k` per row, computed once per `k` and cached.
+    /// `k` must be `1..=len()`.
     pub(crate) fn self_neighbours(&self, k: usize) -> Arc<[u32]> {
         let mut cache = match self.self_neighbours.lock() {
             Ok(guard) => guard,
@@ -202,19 +179,12 @@ impl ReferenceIndex {
         if let Some((_, table)) = cache.iter().find(|(kk, _)| *kk == k) {
             return Arc::clone(table);
         }
-        // Rows are computed in Morton order (fast), then moved to model order with model indices.
-        let rotated: Vec<[f64; 3]> = self
-            .sorted
-            .iter()
-            .map(|s| to_tree_frame(&s.point))
-            .collect();
-        let by_position = neighbour_table(&self.tree, &rotated, k);
+        // Rows are computed leaf by leaf in tree order, then moved to model order.
+        let by_position = neighbour_table(&self.tree, k);
         let mut table = vec![0u32; by_position.len()];
-        for (s, row) in by_position.chunks_exact(k).enumerate() {
-            let m = self.model_index[s] as usize;
-            for (out, &item) in table[m * k..(m + 1) * k].iter_mut().zip(row) {
-                *out = self.model_index[item as usize];
-            }
+        for (t, row) in by_position.chunks_exact(k).enumerate() {
+            let m = self.tree.id(t) as usize;
+            table[m * k..(m + 1) * k].copy_from_slice(row);
         }
         let table: Arc<[u32]> = table.into();
         cache.push((k, Arc::clone(&table)));
@@ -222,32 +192,29 @@ impl ReferenceIndex {
     }
 }
 
-/// For every point `i` of `points` (the points `tree` was built from, in the tree's frame), its `k` nearest points,
-/// with `i` itself guaranteed to be among them (first), the rest nearest first.
-pub(crate) fn neighbour_table(tree: &PointTree, points: &[[f64; 3]], k: usize) -> Vec<u32> {
-    let mut table = vec![0u32; points.len() * k];
-    let Some(kk) = NonZeroUsize::new(k) else {
+/// For every tree position `t`, the ids of its `k` nearest points of `tree`: its own id first,
+/// then the `k − 1` nearest others (ties by id). `k` must be `1..=tree.len()`.
+fn neighbour_table(tree: &KdTree, k: usize) -> Vec<u32> {
+    let mut table = vec![0u32; tree.len() * k];
+    if k == 0 {
         return table;
-    };
-    for_each_chunk(&mut table, k * 1024, |row0, rows| {
+    }
+    for_each_chunk(&mut table, k * LEAF * 64, |row0, rows| {
+        let mut nb = Neighbours::new(k - 1);
         let first = row0 / k;
-        for (r, row) in rows.chunks_exact_mut(k).enumerate() {
-            let i = first + r;
-            let found = tree
-                .query(&points[i])
-                .nearest_n::<SquaredEuclidean<f64>>(kk)
-                .execute();
-            row[0] = i as u32;
-            let mut j = 1;
-            for item in found.iter().map(|q| q.item) {
-                if item as usize != i && j < k {
-                    row[j] = item;
-                    j += 1;
+        for leaf in first / LEAF..(first + rows.len() / k).div_ceil(LEAF) {
+            if k > 1 {
+                nb.of_leaf(tree, leaf, tree, true);
+            }
+            for (j, t) in tree.leaf_range(leaf).enumerate() {
+                let row = &mut rows[(t - first) * k..(t - first + 1) * k];
+                row[0] = tree.id(t);
+                if k > 1 {
+                    for (out, &u) in row[1..].iter_mut().zip(nb.row(j)) {
+                        *out = tree.id(u as usize);
+                    }
                 }
             }
-            // When duplicates of `i` pushed `i` itself out of the k found, the first k − 1
-            // of the others fill the row; either way it is full (k ≤ points.len()).
-            debug_assert_eq!(j, k);
         }
     });
     table

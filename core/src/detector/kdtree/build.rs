@@ -1,0 +1,107 @@
+//! Building the tree: median splits on the widest axis, then the node boxes bottom-up.
+
+use std::cmp::Ordering;
+
+use super::{Aabb, KdTree, LEAF};
+use crate::detector::parallel::for_each_chunk;
+
+/// A point being placed, with its index in the caller's slice.
+#[derive(Debug, Clone, Copy)]
+struct Item {
+    p: [f64; 3],
+    id: u32,
+}
+
+/// Subtrees with fewer points than this are built on one thread.
+#[cfg(feature = "parallel")]
+const PARALLEL_MIN: usize = 1 << 14;
+
+impl KdTree {
+    /// Builds the tree over `points` (finite, at most `u32::MAX`; may be empty). The result
+    /// depends on the points alone, never on the thread count.
+    pub fn new(points: &[[f64; 3]]) -> KdTree {
+        let n = points.len();
+        let leaves = n.div_ceil(LEAF).max(1);
+        let depth = leaves.next_power_of_two().trailing_zeros();
+        let mut items: Vec<Item> = points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| Item { p, id: i as u32 })
+            .collect();
+        place(&mut items, depth);
+        let mut tree = KdTree {
+            x: items.iter().map(|it| it.p[0]).collect(),
+            y: items.iter().map(|it| it.p[1]).collect(),
+            z: items.iter().map(|it| it.p[2]).collect(),
+            ids: items.iter().map(|it| it.id).collect(),
+            boxes: vec![Aabb::EMPTY; 2 << depth],
+            depth,
+        };
+        drop(items);
+        tree.compute_boxes();
+        tree
+    }
+
+    fn compute_boxes(&mut self) {
+        let first_leaf = 1usize << self.depth;
+        let (x, y, z) = (&self.x, &self.y, &self.z);
+        let n = x.len();
+        let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
+        for_each_chunk(leaves, 1024, |start, chunk| {
+            for (off, b) in chunk.iter_mut().enumerate() {
+                let j = start + off;
+                for t in j * LEAF..((j + 1) * LEAF).min(n) {
+                    b.grow([x[t], y[t], z[t]]);
+                }
+            }
+        });
+        // Inner nodes from the deepest level up; node i's children are 2i and 2i + 1.
+        for i in (1..first_leaf).rev() {
+            let child = |c: usize| {
+                if c >= first_leaf {
+                    &leaves[c - first_leaf]
+                } else {
+                    &inner[c]
+                }
+            };
+            let u = child(2 * i).union(child(2 * i + 1));
+            inner[i] = u;
+        }
+    }
+}
+
+/// Orders `items`, the points of a subtree whose leaves are `levels` levels below it, so that
+/// the first `LEAF << (levels − 1)` of them (the left subtree, filled first) are those with the
+/// smallest coordinate along the widest axis of the subtree's points.
+fn place(items: &mut [Item], levels: u32) {
+    if levels == 0 || items.len() <= LEAF {
+        return;
+    }
+    let left = LEAF << (levels - 1);
+    if items.len() <= left {
+        return place(items, levels - 1);
+    }
+    let mut b = Aabb::EMPTY;
+    for it in items.iter() {
+        b.grow(it.p);
+    }
+    let ext = [b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]];
+    let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+        0
+    } else if ext[1] >= ext[2] {
+        1
+    } else {
+        2
+    };
+    items.select_nth_unstable_by(left, |a, b| {
+        a.p[axis].partial_cmp(&b.p[axis]).unwrap_or(Ordering::Equal)
+    });
+    let (a, b) = items.split_at_mut(left);
+    #[cfg(feature = "parallel")]
+    if a.len() + b.len() >= PARALLEL_MIN {
+        rayon::join(|| place(a, levels - 1), || place(b, levels - 1));
+        return;
+    }
+    place(a, levels - 1);
+    place(b, levels - 1);
+}

@@ -1,0 +1,158 @@
+//! The detector's k-d tree: exact nearest-neighbour searches in the world frame, with ties broken
+//! by point index, and the batched ("leaf against tree") searches a scan needs.
+//!
+//! **Why hand-rolled.** The field's crate, kiddo (`ImmutableKdTree`), was used first. It has no
+//! all-k-nearest-neighbours search (the scan mode's "the `k` nearest scan points of every scan
+//! point"), so each point paid a full independent query (1.0 µs of the 2.2 µs a point cost, with
+//! another 0.3-0.7 µs in the nearest-reference query); it splits on x, y, z in turn, which is ~20×
+//! slower on the axis-aligned planes CAD models are made of, so points had to be rotated into a
+//! "tree frame" (and neighbours could then differ from the world-frame ones in near-ties); and it
+//! breaks exact ties in "unspecified traversal order". This tree
+//! - splits at the median of the **widest** axis of each node's points, so planes of any
+//!   orientation cost the same and no rotation is needed;
+//! - stores each node's tight bounding box and prunes with box distances computed in the same
+//!   floating-point operations as point distances, so a search is **exact**: it returns what a
+//!   brute-force scan of `(dx² + dy²) + dz²` returns, ties by the lower point index;
+//! - answers queries for a whole leaf of query points at once ([`search`]), sharing one
+//!   traversal between neighbouring points. A scan's own tree doubles as its processing order:
+//!   consecutive points of a leaf are close, so their searches touch the same memory.
+//!
+//! Layout: an implicit, left-balanced binary tree over leaves of [`LEAF`] consecutive points in
+//! tree order (a heap: node 1 is the root, node `i` has children `2i`, `2i + 1`, and leaf `j` is
+//! node `2^depth + j`); the points are stored in tree order, coordinates as separate arrays.
+
+mod build;
+pub(crate) mod search;
+
+#[cfg(test)]
+mod tests;
+
+/// Points per leaf. 8 measured fastest for the detector's k = 5 (see the README's speed notes).
+pub(crate) const LEAF: usize = 8;
+
+/// An axis-aligned bounding box; the empty box has `lo = +∞`, `hi = −∞`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Aabb {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+}
+
+impl Aabb {
+    pub const EMPTY: Aabb = Aabb {
+        lo: [f64::INFINITY; 3],
+        hi: [f64::NEG_INFINITY; 3],
+    };
+
+    #[inline]
+    pub fn grow(&mut self, p: [f64; 3]) {
+        for a in 0..3 {
+            self.lo[a] = self.lo[a].min(p[a]);
+            self.hi[a] = self.hi[a].max(p[a]);
+        }
+    }
+
+    #[inline]
+    pub fn union(&self, o: &Aabb) -> Aabb {
+        let mut u = *self;
+        for a in 0..3 {
+            u.lo[a] = u.lo[a].min(o.lo[a]);
+            u.hi[a] = u.hi[a].max(o.hi[a]);
+        }
+        u
+    }
+
+    /// A lower bound on the computed squared distance from `p` to any point in the box (`+∞`
+    /// for the empty box). Each per-axis gap is no larger than the rounded difference to any
+    /// point inside (rounding is monotone), so `dist2_to_point(p) ≤ dist2(p, q)` holds for the
+    /// floating-point values themselves, not just the exact ones.
+    #[inline]
+    pub fn dist2_to_point(&self, p: &[f64; 3]) -> f64 {
+        let gx = (self.lo[0] - p[0]).max(p[0] - self.hi[0]).max(0.0);
+        let gy = (self.lo[1] - p[1]).max(p[1] - self.hi[1]).max(0.0);
+        let gz = (self.lo[2] - p[2]).max(p[2] - self.hi[2]).max(0.0);
+        gx * gx + gy * gy + gz * gz
+    }
+
+    /// A lower bound on the computed squared distance between any point of `self` and any point
+    /// of `o` (same argument as [`Aabb::dist2_to_point`]).
+    #[inline]
+    pub fn dist2_to_box(&self, o: &Aabb) -> f64 {
+        let gx = (o.lo[0] - self.hi[0]).max(self.lo[0] - o.hi[0]).max(0.0);
+        let gy = (o.lo[1] - self.hi[1]).max(self.lo[1] - o.hi[1]).max(0.0);
+        let gz = (o.lo[2] - self.hi[2]).max(self.lo[2] - o.hi[2]).max(0.0);
+        gx * gx + gy * gy + gz * gz
+    }
+}
+
+/// The squared distance every search (and every brute-force check) uses: `(dx² + dy²) + dz²`.
+#[inline]
+pub(crate) fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let dx = a[0] - b[0];
+    let dy = a[1] - b[1];
+    let dz = a[2] - b[2];
+    dx * dx + dy * dy + dz * dz
+}
+
+/// A k-d tree over a fixed set of finite points (at most `u32::MAX`).
+#[derive(Debug, Clone)]
+pub(crate) struct KdTree {
+    /// Coordinates in tree order.
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    /// `ids[t]`: the index (in the caller's slice) of the point at tree position `t`.
+    ids: Vec<u32>,
+    /// Node boxes in heap order (index 0 unused); `2^(depth + 1)` of them.
+    boxes: Vec<Aabb>,
+    /// Leaves are the nodes at this depth.
+    depth: u32,
+}
+
+impl KdTree {
+    /// Number of points.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Number of (non-empty) leaves.
+    #[inline]
+    pub fn leaves(&self) -> usize {
+        self.len().div_ceil(LEAF)
+    }
+
+    /// The caller's index of the point at tree position `t`.
+    #[inline]
+    pub fn id(&self, t: usize) -> u32 {
+        self.ids[t]
+    }
+
+    /// The caller's index of every tree position.
+    #[inline]
+    pub fn ids(&self) -> &[u32] {
+        &self.ids
+    }
+
+    /// The point at tree position `t`.
+    #[inline]
+    pub fn point(&self, t: usize) -> [f64; 3] {
+        [self.x[t], self.y[t], self.z[t]]
+    }
+
+    /// Tree positions of leaf `j`.
+    #[inline]
+    pub fn leaf_range(&self, j: usize) -> std::ops::Range<usize> {
+        j * LEAF..((j + 1) * LEAF).min(self.len())
+    }
+
+    #[inline]
+    fn leaf_node(&self, j: usize) -> usize {
+        (1usize << self.depth) + j
+    }
+
+    /// The bounding box of leaf `j`.
+    #[inline]
+    pub fn leaf_box(&self, j: usize) -> &Aabb {
+        &self.boxes[self.leaf_node(j)]
+    }
+}

@@ -1,0 +1,204 @@
+//! Exact searches: the `c` nearest points of a tree for a group of up to [`LEAF`] query points
+//! (one traversal for the group), and the points within a radius.
+//!
+//! Order: by squared distance [`dist2`], ties by the point's index in the caller's slice (the
+//! tree's `id`), lowest first. Pruning drops a node only when its box's lower bound is strictly
+//! greater than the current `c`-th distance, so a tie with a lower index is never missed.
+
+use super::{Aabb, KdTree, LEAF, dist2};
+
+/// Enough for any tree of at most `u32::MAX` points: a depth-first search holds at most one
+/// pending sibling per level plus the node being expanded.
+const STACK: usize = 64;
+
+/// The `c` nearest target points of each query point of a group (reused between groups).
+#[derive(Debug, Clone)]
+pub(crate) struct Neighbours {
+    c: usize,
+    m: usize,
+    q: [[f64; 3]; LEAF],
+    /// Target position each query point skips (itself, when the target is its own tree).
+    skip: [usize; LEAF],
+    len: [usize; LEAF],
+    /// The `c`-th distance found so far (`+∞` until `c` are found).
+    worst: [f64; LEAF],
+    /// Per query point, `c` slots sorted by `(d2, key)`.
+    d2: Vec<f64>,
+    key: Vec<u32>,
+    pos: Vec<u32>,
+}
+
+impl Neighbours {
+    /// Searches for `c ≥ 1` neighbours per query point.
+    pub fn new(c: usize) -> Self {
+        let c = c.max(1);
+        Neighbours {
+            c,
+            m: 0,
+            q: [[0.0; 3]; LEAF],
+            skip: [usize::MAX; LEAF],
+            len: [0; LEAF],
+            worst: [f64::INFINITY; LEAF],
+            d2: vec![0.0; LEAF * c],
+            key: vec![0; LEAF * c],
+            pos: vec![0; LEAF * c],
+        }
+    }
+
+    /// The neighbours in `target` of the points of leaf `leaf` of `queries`. With `same`
+    /// (`target` is `queries`), each point's own position is skipped.
+    pub fn of_leaf(&mut self, queries: &KdTree, leaf: usize, target: &KdTree, same: bool) {
+        let range = queries.leaf_range(leaf);
+        self.m = range.len();
+        for (j, t) in range.enumerate() {
+            self.q[j] = queries.point(t);
+            self.skip[j] = if same { t } else { usize::MAX };
+        }
+        self.run(queries.leaf_box(leaf), target);
+    }
+
+    /// The neighbours in `target` of up to [`LEAF`] arbitrary points.
+    pub fn of_points(&mut self, points: &[[f64; 3]], target: &KdTree) {
+        assert!(points.len() <= LEAF, "at most LEAF query points");
+        self.m = points.len();
+        let mut b = Aabb::EMPTY;
+        for (j, p) in points.iter().enumerate() {
+            self.q[j] = *p;
+            self.skip[j] = usize::MAX;
+            b.grow(*p);
+        }
+        self.run(&b, target);
+    }
+
+    /// Target tree positions of query point `j`'s neighbours, nearest first (fewer than `c`
+    /// only when the target has fewer points).
+    #[inline]
+    pub fn row(&self, j: usize) -> &[u32] {
+        &self.pos[j * self.c..j * self.c + self.len[j]]
+    }
+
+    fn run(&mut self, group: &Aabb, target: &KdTree) {
+        self.len[..self.m].fill(0);
+        self.worst[..self.m].fill(f64::INFINITY);
+        if target.len() == 0 || self.m == 0 {
+            return;
+        }
+        let first_leaf = 1usize << target.depth;
+        let boxes = &target.boxes;
+        let mut stack = [(0usize, 0.0f64); STACK];
+        stack[0] = (1, group.dist2_to_box(&boxes[1]));
+        let mut sp = 1;
+        let mut bound = f64::INFINITY;
+        while sp > 0 {
+            sp -= 1;
+            let (node, lb) = stack[sp];
+            if lb > bound {
+                continue;
+            }
+            if node >= first_leaf {
+                self.scan_leaf(target, node - first_leaf);
+                bound = self.worst[..self.m].iter().fold(0.0, |a, &w| a.max(w));
+                continue;
+            }
+            let (l, r) = (2 * node, 2 * node + 1);
+            let (dl, dr) = (
+                group.dist2_to_box(&boxes[l]),
+                group.dist2_to_box(&boxes[r]),
+            );
+            // The nearer child goes on top, so it is searched first.
+            let (near, dn, far, df) = if dl <= dr {
+                (l, dl, r, dr)
+            } else {
+                (r, dr, l, dl)
+            };
+            if df <= bound {
+                stack[sp] = (far, df);
+                sp += 1;
+            }
+            if dn <= bound {
+                stack[sp] = (near, dn);
+                sp += 1;
+            }
+        }
+    }
+
+    #[inline]
+    fn scan_leaf(&mut self, target: &KdTree, leaf: usize) {
+        let b = target.leaf_box(leaf);
+        let range = target.leaf_range(leaf);
+        for j in 0..self.m {
+            let q = self.q[j];
+            if b.dist2_to_point(&q) > self.worst[j] {
+                continue;
+            }
+            for t in range.clone() {
+                let d = dist2(&target.point(t), &q);
+                if d <= self.worst[j] && t != self.skip[j] {
+                    self.offer(j, d, t, target.ids[t]);
+                }
+            }
+        }
+    }
+
+    /// Inserts a candidate (known to be no farther than the current worst) in order.
+    #[inline]
+    fn offer(&mut self, j: usize, d: f64, t: usize, id: u32) {
+        let c = self.c;
+        let base = j * c;
+        let mut n = self.len[j];
+        if n == c {
+            let last = base + c - 1;
+            if d == self.d2[last] && id > self.key[last] {
+                return;
+            }
+            n = c - 1;
+        }
+        let mut i = base + n;
+        while i > base && (self.d2[i - 1] > d || (self.d2[i - 1] == d && self.key[i - 1] > id)) {
+            self.d2[i] = self.d2[i - 1];
+            self.key[i] = self.key[i - 1];
+            self.pos[i] = self.pos[i - 1];
+            i -= 1;
+        }
+        self.d2[i] = d;
+        self.key[i] = id;
+        self.pos[i] = t as u32;
+        self.len[j] = n + 1;
+        if n + 1 == c {
+            self.worst[j] = self.d2[base + c - 1];
+        }
+    }
+}
+
+impl KdTree {
+    /// Tree positions of the points within squared distance `r2` of `p` (unordered).
+    pub fn within(&self, p: &[f64; 3], r2: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        if self.len() == 0 {
+            return out;
+        }
+        let first_leaf = 1usize << self.depth;
+        let mut stack = [0usize; STACK];
+        stack[0] = 1;
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = stack[sp];
+            if self.boxes[node].dist2_to_point(p) > r2 {
+                continue;
+            }
+            if node >= first_leaf {
+                for t in self.leaf_range(node - first_leaf) {
+                    if dist2(&self.point(t), p) <= r2 {
+                        out.push(t);
+                    }
+                }
+            } else {
+                stack[sp] = 2 * node;
+                stack[sp + 1] = 2 * node + 1;
+                sp += 2;
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,179 @@
+//! The tree against brute force, on inputs with many exact ties (grids, duplicates, planes).
+
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::search::Neighbours;
+use super::{KdTree, LEAF, dist2};
+
+/// Brute force: the `c` nearest of `pts` to `q` by `(dist2, index)`, skipping index `skip`.
+fn brute(pts: &[[f64; 3]], q: &[f64; 3], c: usize, skip: Option<usize>) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..pts.len()).filter(|&i| Some(i) != skip).collect();
+    // a stable sort keeps equal distances in index order
+    idx.sort_by(|&a, &b| dist2(&pts[a], q).total_cmp(&dist2(&pts[b], q)));
+    idx.truncate(c);
+    idx
+}
+
+fn ids(tree: &KdTree, row: &[u32]) -> Vec<usize> {
+    row.iter().map(|&t| tree.id(t as usize) as usize).collect()
+}
+
+/// Every point's `c` nearest other points (all-kNN through leaf groups) and the `c` nearest
+/// points of a second set, both against brute force.
+fn check(pts: &[[f64; 3]], queries: &[[f64; 3]], c: usize) {
+    let tree = KdTree::new(pts);
+    assert_eq!(tree.len(), pts.len());
+    let mut seen: Vec<u32> = tree.ids().to_vec();
+    seen.sort_unstable();
+    assert_eq!(seen, (0..pts.len() as u32).collect::<Vec<_>>());
+    for t in 0..tree.len() {
+        assert_eq!(tree.point(t), pts[tree.id(t) as usize]);
+    }
+    let mut nb = Neighbours::new(c);
+    for leaf in 0..tree.leaves() {
+        nb.of_leaf(&tree, leaf, &tree, true);
+        for (j, t) in tree.leaf_range(leaf).enumerate() {
+            let i = tree.id(t) as usize;
+            assert_eq!(
+                ids(&tree, nb.row(j)),
+                brute(pts, &pts[i], c, Some(i)),
+                "all-kNN of point {i}"
+            );
+        }
+    }
+    let qtree = KdTree::new(queries);
+    for leaf in 0..qtree.leaves() {
+        nb.of_leaf(&qtree, leaf, &tree, false);
+        for (j, t) in qtree.leaf_range(leaf).enumerate() {
+            let q = queries[qtree.id(t) as usize];
+            assert_eq!(ids(&tree, nb.row(j)), brute(pts, &q, c, None), "query {q:?}");
+        }
+    }
+    for q in queries.iter().take(50) {
+        nb.of_points(std::slice::from_ref(q), &tree);
+        assert_eq!(ids(&tree, nb.row(0)), brute(pts, q, c, None));
+        let r2 = 0.3;
+        let mut got: Vec<usize> = tree
+            .within(q, r2)
+            .into_iter()
+            .map(|t| tree.id(t) as usize)
+            .collect();
+        got.sort_unstable();
+        let want: Vec<usize> = (0..pts.len())
+            .filter(|&i| dist2(&pts[i], q) <= r2)
+            .collect();
+        assert_eq!(got, want);
+    }
+}
+
+fn grid(n: usize, step: f64) -> Vec<[f64; 3]> {
+    let mut v = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            v.push([i as f64 * step, j as f64 * step, 0.0]);
+        }
+    }
+    v
+}
+
+#[test]
+fn random_cloud_matches_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let pts: Vec<[f64; 3]> = (0..700)
+        .map(|_| {
+            [
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ]
+        })
+        .collect();
+    let qs: Vec<[f64; 3]> = (0..300)
+        .map(|_| {
+            [
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.5..1.5),
+            ]
+        })
+        .collect();
+    for c in [1, 4, 9] {
+        check(&pts, &qs, c);
+    }
+}
+
+#[test]
+fn grids_break_ties_by_index() {
+    // A planar grid: every interior point has 4 neighbours at exactly the same distance, and
+    // the queries at cell centres and on grid points tie 4 and 5 ways.
+    let pts = grid(23, 0.5);
+    let mut qs = Vec::new();
+    for i in 0..12 {
+        for j in 0..12 {
+            qs.push([i as f64 + 0.25, j as f64 + 0.25, 0.0]);
+            qs.push([i as f64, j as f64 * 0.5, 0.0]);
+            qs.push([i as f64 * 0.5, j as f64 * 0.5, 0.7]);
+        }
+    }
+    for c in [1, 2, 4, 5, 8] {
+        check(&pts, &qs, c);
+    }
+    // a 3-D lattice, tilted so that no axis is special
+    let mut lat = Vec::new();
+    for i in 0..9 {
+        for j in 0..9 {
+            for k in 0..9 {
+                let (a, b, c) = (i as f64, j as f64, k as f64);
+                lat.push([a + 0.5 * b, b - 0.25 * c, c]);
+            }
+        }
+    }
+    check(&lat, &qs, 6);
+}
+
+#[test]
+fn duplicates_and_tiny_sets() {
+    let dup = vec![[1.0, 2.0, 3.0]; 30];
+    check(&dup, &[[1.0, 2.0, 3.0], [0.0; 3]], 4);
+    let mut mixed = vec![[0.0; 3]; 9];
+    mixed.extend(grid(4, 1.0));
+    mixed.extend(vec![[1.0, 1.0, 0.0]; 5]);
+    check(&mixed, &[[1.0, 1.0, 0.0], [0.5, 0.5, 0.0]], 7);
+    for n in [0usize, 1, 2, LEAF - 1, LEAF, LEAF + 1, 3 * LEAF + 2] {
+        let pts: Vec<[f64; 3]> = (0..n).map(|i| [i as f64, (i % 3) as f64, 0.0]).collect();
+        check(&pts, &[[0.2, 0.1, 0.0], [5.0, 5.0, 5.0]], 3);
+    }
+}
+
+#[test]
+fn thin_planes_of_any_orientation() {
+    // Noisy axis-aligned and tilted walls, the geometry CAD scans are made of.
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut pts = Vec::new();
+    for _ in 0..400 {
+        let (s, t): (f64, f64) = (rng.random_range(0.0..2.0), rng.random_range(0.0..1.0));
+        let e = rng.random_range(-1e-3..1e-3);
+        pts.push([s, t, e]);
+        pts.push([e, s, t]);
+        pts.push([s, s + e, t]);
+    }
+    let qs: Vec<[f64; 3]> = pts.iter().step_by(7).map(|p| [p[0], p[1], p[2] + 0.01]).collect();
+    check(&pts, &qs, 4);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn small_integer_clouds_match_brute_force(
+        raw in prop::collection::vec(prop::array::uniform3(-3i8..4), 1..120),
+        qraw in prop::collection::vec(prop::array::uniform3(-4i8..5), 1..20),
+        c in 1usize..12,
+    ) {
+        // integer coordinates: ties everywhere
+        let pts: Vec<[f64; 3]> = raw.iter().map(|p| p.map(|v| v as f64)).collect();
+        let qs: Vec<[f64; 3]> = qraw.iter().map(|p| p.map(|v| v as f64 * 0.5)).collect();
+        check(&pts, &qs, c);
+    }
+}
