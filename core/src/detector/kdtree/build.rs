@@ -2,7 +2,7 @@
 
 use std::cmp::Ordering;
 
-use super::{Aabb, KdTree, LEAF};
+use super::{Aabb, KdTree, LEAF, LeafBlock};
 use crate::detector::parallel::for_each_chunk;
 
 /// A point being placed, with its index in the caller's slice.
@@ -29,10 +29,17 @@ impl KdTree {
             .map(|(i, &p)| Item { p, id: i as u32 })
             .collect();
         place(&mut items, depth);
+        let mut blocks = vec![LeafBlock::default(); n.div_ceil(LEAF)];
+        for (b, chunk) in blocks.iter_mut().zip(items.chunks(LEAF)) {
+            for (i, it) in chunk.iter().enumerate() {
+                b.x[i] = it.p[0];
+                b.y[i] = it.p[1];
+                b.z[i] = it.p[2];
+                b.id[i] = it.id;
+            }
+        }
         let mut tree = KdTree {
-            x: items.iter().map(|it| it.p[0]).collect(),
-            y: items.iter().map(|it| it.p[1]).collect(),
-            z: items.iter().map(|it| it.p[2]).collect(),
+            blocks,
             ids: items.iter().map(|it| it.id).collect(),
             boxes: vec![Aabb::EMPTY; 2 << depth],
             depth,
@@ -44,14 +51,15 @@ impl KdTree {
 
     fn compute_boxes(&mut self) {
         let first_leaf = 1usize << self.depth;
-        let (x, y, z) = (&self.x, &self.y, &self.z);
-        let n = x.len();
+        let blocks = &self.blocks;
+        let n = self.ids.len();
         let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
         for_each_chunk(leaves, 1024, |start, chunk| {
             for (off, b) in chunk.iter_mut().enumerate() {
                 let j = start + off;
                 for t in j * LEAF..((j + 1) * LEAF).min(n) {
-                    b.grow([x[t], y[t], z[t]]);
+                    let (blk, i) = (&blocks[j], t % LEAF);
+                    b.grow([blk.x[i], blk.y[i], blk.z[i]]);
                 }
             }
         });

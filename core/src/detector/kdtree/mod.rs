@@ -37,6 +37,25 @@ pub(crate) struct Aabb {
     pub hi: [f64; 3],
 }
 
+/// `max(a, b)` for numbers that are never NaN here (finite coordinates, `±∞` box bounds), in
+/// one instruction (`f64::max` also handles NaN).
+#[inline]
+fn max(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// `min(a, b)`, the same way.
+#[inline]
+pub(crate) fn min(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// The gap from `p` to `[lo, hi]` along one axis (0 inside).
+#[inline]
+fn gap(lo: f64, hi: f64, p: f64) -> f64 {
+    max(max(lo - p, p - hi), 0.0)
+}
+
 impl Aabb {
     pub const EMPTY: Aabb = Aabb {
         lo: [f64::INFINITY; 3],
@@ -46,8 +65,8 @@ impl Aabb {
     #[inline]
     pub fn grow(&mut self, p: [f64; 3]) {
         for a in 0..3 {
-            self.lo[a] = self.lo[a].min(p[a]);
-            self.hi[a] = self.hi[a].max(p[a]);
+            self.lo[a] = min(self.lo[a], p[a]);
+            self.hi[a] = max(self.hi[a], p[a]);
         }
     }
 
@@ -55,8 +74,8 @@ impl Aabb {
     pub fn union(&self, o: &Aabb) -> Aabb {
         let mut u = *self;
         for a in 0..3 {
-            u.lo[a] = u.lo[a].min(o.lo[a]);
-            u.hi[a] = u.hi[a].max(o.hi[a]);
+            u.lo[a] = min(u.lo[a], o.lo[a]);
+            u.hi[a] = max(u.hi[a], o.hi[a]);
         }
         u
     }
@@ -67,9 +86,9 @@ impl Aabb {
     /// floating-point values themselves, not just the exact ones.
     #[inline]
     pub fn dist2_to_point(&self, p: &[f64; 3]) -> f64 {
-        let gx = (self.lo[0] - p[0]).max(p[0] - self.hi[0]).max(0.0);
-        let gy = (self.lo[1] - p[1]).max(p[1] - self.hi[1]).max(0.0);
-        let gz = (self.lo[2] - p[2]).max(p[2] - self.hi[2]).max(0.0);
+        let gx = gap(self.lo[0], self.hi[0], p[0]);
+        let gy = gap(self.lo[1], self.hi[1], p[1]);
+        let gz = gap(self.lo[2], self.hi[2], p[2]);
         gx * gx + gy * gy + gz * gz
     }
 
@@ -77,9 +96,8 @@ impl Aabb {
     /// of `o` (same argument as [`Aabb::dist2_to_point`]).
     #[inline]
     pub fn dist2_to_box(&self, o: &Aabb) -> f64 {
-        let gx = (o.lo[0] - self.hi[0]).max(self.lo[0] - o.hi[0]).max(0.0);
-        let gy = (o.lo[1] - self.hi[1]).max(self.lo[1] - o.hi[1]).max(0.0);
-        let gz = (o.lo[2] - self.hi[2]).max(self.lo[2] - o.hi[2]).max(0.0);
+        let g = |a: usize| max(max(o.lo[a] - self.hi[a], self.lo[a] - o.hi[a]), 0.0);
+        let (gx, gy, gz) = (g(0), g(1), g(2));
         gx * gx + gy * gy + gz * gz
     }
 }
@@ -93,13 +111,38 @@ pub(crate) fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     dx * dx + dy * dy + dz * dz
 }
 
+/// The points of one leaf, coordinates as separate arrays (three cache lines) so that the
+/// distances from a query to all of them vectorise, then their ids. Slots past the leaf's
+/// length hold 0.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+pub(crate) struct LeafBlock {
+    pub x: [f64; LEAF],
+    pub y: [f64; LEAF],
+    pub z: [f64; LEAF],
+    pub id: [u32; LEAF],
+}
+
+impl LeafBlock {
+    /// The squared distances ([`dist2`]) from `q` to every slot.
+    #[inline]
+    pub fn dist2(&self, q: &[f64; 3]) -> [f64; LEAF] {
+        let mut d = [0.0; LEAF];
+        for i in 0..LEAF {
+            let dx = self.x[i] - q[0];
+            let dy = self.y[i] - q[1];
+            let dz = self.z[i] - q[2];
+            d[i] = dx * dx + dy * dy + dz * dz;
+        }
+        d
+    }
+}
+
 /// A k-d tree over a fixed set of finite points (at most `u32::MAX`).
 #[derive(Debug, Clone)]
 pub(crate) struct KdTree {
-    /// Coordinates in tree order.
-    x: Vec<f64>,
-    y: Vec<f64>,
-    z: Vec<f64>,
+    /// The points in tree order, [`LEAF`] per block.
+    blocks: Vec<LeafBlock>,
     /// `ids[t]`: the index (in the caller's slice) of the point at tree position `t`.
     ids: Vec<u32>,
     /// Node boxes in heap order (index 0 unused); `2^(depth + 1)` of them.
@@ -118,7 +161,7 @@ impl KdTree {
     /// Number of (non-empty) leaves.
     #[inline]
     pub fn leaves(&self) -> usize {
-        self.len().div_ceil(LEAF)
+        self.blocks.len()
     }
 
     /// The caller's index of the point at tree position `t`.
@@ -136,7 +179,9 @@ impl KdTree {
     /// The point at tree position `t`.
     #[inline]
     pub fn point(&self, t: usize) -> [f64; 3] {
-        [self.x[t], self.y[t], self.z[t]]
+        let b = &self.blocks[t / LEAF];
+        let i = t % LEAF;
+        [b.x[i], b.y[i], b.z[i]]
     }
 
     /// Tree positions of leaf `j`.
@@ -145,14 +190,15 @@ impl KdTree {
         j * LEAF..((j + 1) * LEAF).min(self.len())
     }
 
+    /// The points of leaf `j`.
     #[inline]
-    fn leaf_node(&self, j: usize) -> usize {
-        (1usize << self.depth) + j
+    pub fn leaf_block(&self, j: usize) -> &LeafBlock {
+        &self.blocks[j]
     }
 
     /// The bounding box of leaf `j`.
     #[inline]
     pub fn leaf_box(&self, j: usize) -> &Aabb {
-        &self.boxes[self.leaf_node(j)]
+        &self.boxes[(1usize << self.depth) + j]
     }
 }

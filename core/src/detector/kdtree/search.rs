@@ -5,7 +5,7 @@
 //! tree's `id`), lowest first. Pruning drops a node only when its box's lower bound is strictly
 //! greater than the current `c`-th distance, so a tie with a lower index is never missed.
 
-use super::{Aabb, KdTree, LEAF, dist2};
+use super::{Aabb, KdTree, LEAF, LeafBlock, dist2};
 
 /// Enough for any tree of at most `u32::MAX` points: a depth-first search holds at most one
 /// pending sibling per level plus the node being expanded.
@@ -16,7 +16,10 @@ const STACK: usize = 64;
 pub(crate) struct Neighbours {
     c: usize,
     m: usize,
-    q: [[f64; 3]; LEAF],
+    /// Query coordinates (slots past `m` are unused).
+    qx: [f64; LEAF],
+    qy: [f64; LEAF],
+    qz: [f64; LEAF],
     /// Target position each query point skips (itself, when the target is its own tree).
     skip: [usize; LEAF],
     len: [usize; LEAF],
@@ -35,7 +38,9 @@ impl Neighbours {
         Neighbours {
             c,
             m: 0,
-            q: [[0.0; 3]; LEAF],
+            qx: [0.0; LEAF],
+            qy: [0.0; LEAF],
+            qz: [0.0; LEAF],
             skip: [usize::MAX; LEAF],
             len: [0; LEAF],
             worst: [f64::INFINITY; LEAF],
@@ -45,14 +50,20 @@ impl Neighbours {
         }
     }
 
+    fn set_query(&mut self, j: usize, p: [f64; 3], skip: usize) {
+        self.qx[j] = p[0];
+        self.qy[j] = p[1];
+        self.qz[j] = p[2];
+        self.skip[j] = skip;
+    }
+
     /// The neighbours in `target` of the points of leaf `leaf` of `queries`. With `same`
     /// (`target` is `queries`), each point's own position is skipped.
     pub fn of_leaf(&mut self, queries: &KdTree, leaf: usize, target: &KdTree, same: bool) {
         let range = queries.leaf_range(leaf);
         self.m = range.len();
         for (j, t) in range.enumerate() {
-            self.q[j] = queries.point(t);
-            self.skip[j] = if same { t } else { usize::MAX };
+            self.set_query(j, queries.point(t), if same { t } else { usize::MAX });
         }
         self.run(queries.leaf_box(leaf), target);
     }
@@ -63,8 +74,7 @@ impl Neighbours {
         self.m = points.len();
         let mut b = Aabb::EMPTY;
         for (j, p) in points.iter().enumerate() {
-            self.q[j] = *p;
-            self.skip[j] = usize::MAX;
+            self.set_query(j, *p, usize::MAX);
             b.grow(*p);
         }
         self.run(&b, target);
@@ -79,16 +89,16 @@ impl Neighbours {
 
     fn run(&mut self, group: &Aabb, target: &KdTree) {
         self.len[..self.m].fill(0);
-        self.worst[..self.m].fill(f64::INFINITY);
+        self.worst = [f64::INFINITY; LEAF];
         if target.len() == 0 || self.m == 0 {
             return;
         }
         let first_leaf = 1usize << target.depth;
         let boxes = &target.boxes;
+        let mut bound = f64::INFINITY;
         let mut stack = [(0usize, 0.0f64); STACK];
         stack[0] = (1, group.dist2_to_box(&boxes[1]));
         let mut sp = 1;
-        let mut bound = f64::INFINITY;
         while sp > 0 {
             sp -= 1;
             let (node, lb) = stack[sp];
@@ -96,8 +106,11 @@ impl Neighbours {
                 continue;
             }
             if node >= first_leaf {
-                self.scan_leaf(target, node - first_leaf);
-                bound = self.worst[..self.m].iter().fold(0.0, |a, &w| a.max(w));
+                // (padding leaves past the last point are empty)
+                if node - first_leaf < target.leaves() {
+                    self.scan_leaf(target, node - first_leaf);
+                    bound = self.bound();
+                }
                 continue;
             }
             let (l, r) = (2 * node, 2 * node + 1);
@@ -122,21 +135,74 @@ impl Neighbours {
         }
     }
 
+    /// The largest `c`-th distance of the group.
+    #[inline]
+    fn bound(&self) -> f64 {
+        let mut b = 0.0;
+        for &w in &self.worst[..self.m] {
+            b = if w > b { w } else { b };
+        }
+        b
+    }
+
     #[inline]
     fn scan_leaf(&mut self, target: &KdTree, leaf: usize) {
         let b = target.leaf_box(leaf);
-        let range = target.leaf_range(leaf);
+        // the box test of all query slots at once (it vectorises)
+        let mut near = [0.0; LEAF];
+        for (j, n) in near.iter_mut().enumerate() {
+            *n = b.dist2_to_point(&[self.qx[j], self.qy[j], self.qz[j]]);
+        }
+        let block = target.leaf_block(leaf);
+        let first = leaf * LEAF;
+        let len = target.leaf_range(leaf).len();
         for j in 0..self.m {
-            let q = self.q[j];
-            if b.dist2_to_point(&q) > self.worst[j] {
+            if near[j] > self.worst[j] {
                 continue;
             }
-            for t in range.clone() {
-                let d = dist2(&target.point(t), &q);
-                if d <= self.worst[j] && t != self.skip[j] {
-                    self.offer(j, d, t, target.ids[t]);
+            let d = block.dist2(&[self.qx[j], self.qy[j], self.qz[j]]);
+            if self.c == 1 {
+                self.offer_best(j, &d[..len], block, first);
+                continue;
+            }
+            let mut dmin = f64::INFINITY;
+            for &di in &d[..len] {
+                dmin = super::min(dmin, di);
+            }
+            if dmin > self.worst[j] {
+                continue;
+            }
+            for (i, &di) in d[..len].iter().enumerate() {
+                let t = first + i;
+                if di <= self.worst[j] && t != self.skip[j] {
+                    self.offer(j, di, t, block.id[i]);
                 }
             }
+        }
+    }
+
+    /// `c = 1`: keeps the better of the best so far and the best of this leaf (lowest id
+    /// among equal distances).
+    #[inline]
+    fn offer_best(&mut self, j: usize, d: &[f64], block: &LeafBlock, first: usize) {
+        let (mut bd, mut bk) = if self.len[j] == 1 {
+            (self.d2[j], self.key[j])
+        } else {
+            (f64::INFINITY, u32::MAX)
+        };
+        let mut bi = usize::MAX;
+        for (i, &di) in d.iter().enumerate() {
+            let id = block.id[i];
+            if (di < bd || (di == bd && id < bk)) && first + i != self.skip[j] {
+                (bd, bk, bi) = (di, id, i);
+            }
+        }
+        if bi != usize::MAX {
+            self.d2[j] = bd;
+            self.key[j] = bk;
+            self.pos[j] = (first + bi) as u32;
+            self.len[j] = 1;
+            self.worst[j] = bd;
         }
     }
 
