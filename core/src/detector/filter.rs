@@ -112,8 +112,7 @@ impl Detector {
         let n = obs.evidence.len();
         let c = self.params.smoothing;
         let rank = obs.rank();
-        let lls =
-            scan_neighbourhood_sorted(&obs.tree, &obs.evidence, self.params.k, &self.tail)?;
+        let lls = scan_neighbourhood_sorted(&obs.tree, &obs.evidence, self.params.k, &self.tail)?;
         // The weights of every update, gathered into scan order in parallel …
         let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
         for_each_chunk(&mut steps, 4096, |start, chunk| {

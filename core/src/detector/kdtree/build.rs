@@ -29,7 +29,7 @@ impl KdTree {
             .map(|(i, &p)| Item { p, id: i as u32 })
             .collect();
         place(&mut items, depth);
-        let mut blocks = vec![LeafBlock::default(); n.div_ceil(LEAF)];
+        let mut blocks = vec![LeafBlock::PADDING; n.div_ceil(LEAF)];
         for (b, chunk) in blocks.iter_mut().zip(items.chunks(LEAF)) {
             for (i, it) in chunk.iter().enumerate() {
                 b.x[i] = it.p[0];

@@ -113,8 +113,9 @@ pub(crate) fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 
 /// The points of one leaf, coordinates as separate arrays (three cache lines) so that the
 /// distances from a query to all of them vectorise, then their ids. Slots past the leaf's
-/// length hold 0.
-#[derive(Debug, Clone, Copy, Default)]
+/// length hold NaN coordinates (so their distances are NaN, which every comparison of the
+/// searches rejects) and id `u32::MAX`.
+#[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
 pub(crate) struct LeafBlock {
     pub x: [f64; LEAF],
@@ -124,6 +125,14 @@ pub(crate) struct LeafBlock {
 }
 
 impl LeafBlock {
+    /// A block of padding slots only.
+    pub const PADDING: LeafBlock = LeafBlock {
+        x: [f64::NAN; LEAF],
+        y: [f64::NAN; LEAF],
+        z: [f64::NAN; LEAF],
+        id: [u32::MAX; LEAF],
+    };
+
     /// The squared distances ([`dist2`]) from `q` to every slot.
     #[inline]
     pub fn dist2(&self, q: &[f64; 3]) -> [f64; LEAF] {

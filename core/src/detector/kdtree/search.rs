@@ -25,6 +25,10 @@ pub(crate) struct Neighbours {
     len: [usize; LEAF],
     /// The `c`-th distance found so far (`+∞` until `c` are found).
     worst: [f64; LEAF],
+    /// A target leaf to scan before the traversal (`usize::MAX`: none): the group's own leaf
+    /// in an all-kNN search, else the leaf of the previous group's first answer. Scanning it
+    /// first gives the traversal a tight bound from the start; it changes no result.
+    hint: usize,
     /// Per query point, `c` slots sorted by `(d2, key)`.
     d2: Vec<f64>,
     key: Vec<u32>,
@@ -44,6 +48,7 @@ impl Neighbours {
             skip: [usize::MAX; LEAF],
             len: [0; LEAF],
             worst: [f64::INFINITY; LEAF],
+            hint: usize::MAX,
             d2: vec![0.0; LEAF * c],
             key: vec![0; LEAF * c],
             pos: vec![0; LEAF * c],
@@ -64,6 +69,9 @@ impl Neighbours {
         self.m = range.len();
         for (j, t) in range.enumerate() {
             self.set_query(j, queries.point(t), if same { t } else { usize::MAX });
+        }
+        if same {
+            self.hint = leaf;
         }
         self.run(queries.leaf_box(leaf), target);
     }
@@ -96,6 +104,11 @@ impl Neighbours {
         let first_leaf = 1usize << target.depth;
         let boxes = &target.boxes;
         let mut bound = f64::INFINITY;
+        let hint = self.hint;
+        if hint < target.leaves() {
+            self.scan_leaf(target, hint);
+            bound = self.bound();
+        }
         let mut stack = [(0usize, 0.0f64); STACK];
         stack[0] = (1, group.dist2_to_box(&boxes[1]));
         let mut sp = 1;
@@ -107,17 +120,15 @@ impl Neighbours {
             }
             if node >= first_leaf {
                 // (padding leaves past the last point are empty)
-                if node - first_leaf < target.leaves() {
-                    self.scan_leaf(target, node - first_leaf);
+                let leaf = node - first_leaf;
+                if leaf < target.leaves() && leaf != hint {
+                    self.scan_leaf(target, leaf);
                     bound = self.bound();
                 }
                 continue;
             }
             let (l, r) = (2 * node, 2 * node + 1);
-            let (dl, dr) = (
-                group.dist2_to_box(&boxes[l]),
-                group.dist2_to_box(&boxes[r]),
-            );
+            let (dl, dr) = (group.dist2_to_box(&boxes[l]), group.dist2_to_box(&boxes[r]));
             // The nearer child goes on top, so it is searched first.
             let (near, dn, far, df) = if dl <= dr {
                 (l, dl, r, dr)
@@ -132,6 +143,9 @@ impl Neighbours {
                 stack[sp] = (near, dn);
                 sp += 1;
             }
+        }
+        if self.len[0] > 0 {
+            self.hint = self.pos[0] as usize / LEAF;
         }
     }
 
@@ -155,55 +169,68 @@ impl Neighbours {
         }
         let block = target.leaf_block(leaf);
         let first = leaf * LEAF;
-        let len = target.leaf_range(leaf).len();
         for j in 0..self.m {
             if near[j] > self.worst[j] {
                 continue;
             }
-            let d = block.dist2(&[self.qx[j], self.qy[j], self.qz[j]]);
-            if self.c == 1 {
-                self.offer_best(j, &d[..len], block, first);
-                continue;
+            // Padding slots have NaN distances; so does the query's own slot. NaN fails every
+            // comparison below, so neither is ever taken.
+            let mut d = block.dist2(&[self.qx[j], self.qy[j], self.qz[j]]);
+            if let Some(own) = self.skip[j].checked_sub(first)
+                && own < LEAF
+            {
+                d[own] = f64::NAN;
             }
+            // the nearest slot's distance (NaN slots never win `<`)
             let mut dmin = f64::INFINITY;
-            for &di in &d[..len] {
-                dmin = super::min(dmin, di);
+            for &di in &d {
+                dmin = if di < dmin { di } else { dmin };
             }
             if dmin > self.worst[j] {
                 continue;
             }
-            for (i, &di) in d[..len].iter().enumerate() {
-                let t = first + i;
-                if di <= self.worst[j] && t != self.skip[j] {
-                    self.offer(j, di, t, block.id[i]);
+            if self.c == 1 {
+                self.offer_best(j, &d, dmin, block, first);
+                continue;
+            }
+            for (i, &di) in d.iter().enumerate() {
+                if di <= self.worst[j] {
+                    self.offer(j, di, first + i, block.id[i]);
                 }
             }
         }
     }
 
-    /// `c = 1`: keeps the better of the best so far and the best of this leaf (lowest id
-    /// among equal distances).
+    /// `c = 1`: keeps the better of the best so far and the best of this leaf, `dmin` away
+    /// (lowest id among equal distances).
     #[inline]
-    fn offer_best(&mut self, j: usize, d: &[f64], block: &LeafBlock, first: usize) {
-        let (mut bd, mut bk) = if self.len[j] == 1 {
-            (self.d2[j], self.key[j])
-        } else {
-            (f64::INFINITY, u32::MAX)
-        };
-        let mut bi = usize::MAX;
+    fn offer_best(
+        &mut self,
+        j: usize,
+        d: &[f64; LEAF],
+        dmin: f64,
+        block: &LeafBlock,
+        first: usize,
+    ) {
+        // the lowest id among the slots at `dmin` (none when every slot is NaN)
+        let mut bi = LEAF;
+        let mut bk = u32::MAX;
         for (i, &di) in d.iter().enumerate() {
-            let id = block.id[i];
-            if (di < bd || (di == bd && id < bk)) && first + i != self.skip[j] {
-                (bd, bk, bi) = (di, id, i);
-            }
+            let take = di == dmin && block.id[i] <= bk;
+            bi = if take { i } else { bi };
+            bk = if take { block.id[i] } else { bk };
         }
-        if bi != usize::MAX {
-            self.d2[j] = bd;
-            self.key[j] = bk;
-            self.pos[j] = (first + bi) as u32;
-            self.len[j] = 1;
-            self.worst[j] = bd;
+        if bi == LEAF {
+            return;
         }
+        if self.len[j] == 1 && !(dmin < self.d2[j] || (dmin == self.d2[j] && bk < self.key[j])) {
+            return;
+        }
+        self.d2[j] = dmin;
+        self.key[j] = bk;
+        self.pos[j] = (first + bi) as u32;
+        self.len[j] = 1;
+        self.worst[j] = dmin;
     }
 
     /// Inserts a candidate (known to be no farther than the current worst) in order.

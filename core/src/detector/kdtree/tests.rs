@@ -48,7 +48,11 @@ fn check(pts: &[[f64; 3]], queries: &[[f64; 3]], c: usize) {
         nb.of_leaf(&qtree, leaf, &tree, false);
         for (j, t) in qtree.leaf_range(leaf).enumerate() {
             let q = queries[qtree.id(t) as usize];
-            assert_eq!(ids(&tree, nb.row(j)), brute(pts, &q, c, None), "query {q:?}");
+            assert_eq!(
+                ids(&tree, nb.row(j)),
+                brute(pts, &q, c, None),
+                "query {q:?}"
+            );
         }
     }
     for q in queries.iter().take(50) {
@@ -159,7 +163,11 @@ fn thin_planes_of_any_orientation() {
         pts.push([e, s, t]);
         pts.push([s, s + e, t]);
     }
-    let qs: Vec<[f64; 3]> = pts.iter().step_by(7).map(|p| [p[0], p[1], p[2] + 0.01]).collect();
+    let qs: Vec<[f64; 3]> = pts
+        .iter()
+        .step_by(7)
+        .map(|p| [p[0], p[1], p[2] + 0.01])
+        .collect();
     check(&pts, &qs, 4);
 }
 
