@@ -4,8 +4,7 @@ use std::sync::Arc;
 
 use super::bayes::{apply_weights, bayes_update, update_weights};
 use super::chi2::ChiSquareTail;
-use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_sorted};
-use super::parallel::for_each_chunk;
+use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_map};
 use super::params::validate_prior;
 use super::region::point_entropy;
 use super::{DetectorError, DetectorParams, Neighbourhood, ReferenceIndex, Scan};
@@ -111,25 +110,25 @@ impl Detector {
     fn update_scan_mode(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
         let n = obs.evidence.len();
         let c = self.params.smoothing;
-        let rank = obs.rank();
-        let lls = scan_neighbourhood_sorted(&obs.tree, &obs.evidence, self.params.k, &self.tail)?;
-        // The weights of every update, gathered into scan order in parallel …
-        let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
-        for_each_chunk(&mut steps, 4096, |start, chunk| {
-            for (off, step) in chunk.iter_mut().enumerate() {
-                let j = rank[start + off] as usize;
-                let ll = &lls[j];
-                *step = (
-                    obs.evidence[j].nearest,
+        // The weights of every update, in tree order (where the likelihoods are computed) …
+        let steps: Vec<(u32, Option<(f64, f64)>)> = scan_neighbourhood_map(
+            &obs.tree,
+            &obs.evidence,
+            self.params.k,
+            &self.tail,
+            |t, ll| {
+                (
+                    obs.evidence[t].nearest,
                     update_weights(ll.ln_l0, ll.ln_l1, c),
-                );
-            }
-        });
+                )
+            },
+        )?;
         // … then applied one by one, in scan order.
         let dense = n * 8 >= self.beliefs.len();
         let mut touched = vec![false; if dense { self.beliefs.len() } else { 0 }];
         let mut updated = Vec::new();
-        for &(m, w) in &steps {
+        for &t in &obs.rank() {
+            let (m, w) = steps[t as usize];
             let m = m as usize;
             self.beliefs[m] = apply_weights(self.beliefs[m], w);
             if dense {

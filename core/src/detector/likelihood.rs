@@ -93,10 +93,11 @@ pub(crate) fn observe(
                 let i = tree.id(t) as usize;
                 let s_ref = nb.row(j)[0];
                 let surface = index.surface(s_ref);
+                // the point from the tree (in order in memory), not `scan.points[i]`
                 let (s, d) = offset_and_variance(
                     surface.point,
                     surface.normal,
-                    &scan.points[i],
+                    &tree.point(t),
                     scan.covariance.of(i),
                 );
                 if !(s.is_finite() && s > 0.0) {
@@ -199,8 +200,24 @@ pub(crate) fn scan_neighbourhood_sorted(
     k: usize,
     tail: &ChiSquareTail,
 ) -> Result<Vec<LogLikelihoods>, DetectorError> {
+    scan_neighbourhood_map(tree, evidence, k, tail, |_, ll| ll)
+}
+
+/// [`scan_neighbourhood_sorted`], with `f(t, log-likelihoods)` of every tree position `t`
+/// stored instead (so that the detector computes its update weights in the same pass).
+pub(crate) fn scan_neighbourhood_map<T, F>(
+    tree: &KdTree,
+    evidence: &[PointEvidence],
+    k: usize,
+    tail: &ChiSquareTail,
+    f: F,
+) -> Result<Vec<T>, DetectorError>
+where
+    T: Clone + Default + Send,
+    F: Fn(usize, LogLikelihoods) -> T + Sync + Send,
+{
     check_k(k, tree.len())?;
-    let mut out = vec![LogLikelihoods::default(); tree.len()];
+    let mut out = vec![T::default(); tree.len()];
     for_each_chunk(&mut out, CHUNK, |start, chunk| {
         let mut nb = Neighbours::new(k - 1);
         for leaf in start / LEAF..(start + chunk.len()).div_ceil(LEAF) {
@@ -216,10 +233,13 @@ pub(crate) fn scan_neighbourhood_sorted(
                         s1 += evidence[u as usize].d1;
                     }
                 }
-                chunk[t - start] = LogLikelihoods {
-                    ln_l0: tail.ln_sf(s0),
-                    ln_l1: tail.ln_sf(s1),
-                };
+                chunk[t - start] = f(
+                    t,
+                    LogLikelihoods {
+                        ln_l0: tail.ln_sf(s0),
+                        ln_l1: tail.ln_sf(s1),
+                    },
+                );
             }
         }
     });

@@ -5,10 +5,12 @@ use std::cmp::Ordering;
 use super::{Aabb, KdTree, LEAF, LeafBlock};
 use crate::detector::parallel::for_each_chunk;
 
-/// A point being placed, with its index in the caller's slice.
+/// A point being placed, with its index in the caller's slice. The split positions only
+/// decide the tree's shape, never a search result (searches prune with the exact boxes of the
+/// `f64` points), so the placement runs on `f32` copies: half the memory to move.
 #[derive(Debug, Clone, Copy)]
 struct Item {
-    p: [f64; 3],
+    p: [f32; 3],
     id: u32,
 }
 
@@ -26,18 +28,25 @@ impl KdTree {
         let mut items: Vec<Item> = points
             .iter()
             .enumerate()
-            .map(|(i, &p)| Item { p, id: i as u32 })
+            .map(|(i, p)| Item {
+                p: p.map(|v| v as f32),
+                id: i as u32,
+            })
             .collect();
         place(&mut items, depth);
         let mut blocks = vec![LeafBlock::PADDING; n.div_ceil(LEAF)];
-        for (b, chunk) in blocks.iter_mut().zip(items.chunks(LEAF)) {
-            for (i, it) in chunk.iter().enumerate() {
-                b.x[i] = it.p[0];
-                b.y[i] = it.p[1];
-                b.z[i] = it.p[2];
-                b.id[i] = it.id;
+        for_each_chunk(&mut blocks, 1024, |start, chunk| {
+            for (off, b) in chunk.iter_mut().enumerate() {
+                let j = start + off;
+                for (i, it) in items[j * LEAF..((j + 1) * LEAF).min(n)].iter().enumerate() {
+                    let p = points[it.id as usize];
+                    b.x[i] = p[0];
+                    b.y[i] = p[1];
+                    b.z[i] = p[2];
+                    b.id[i] = it.id;
+                }
             }
-        }
+        });
         let mut tree = KdTree {
             blocks,
             ids: items.iter().map(|it| it.id).collect(),
@@ -89,11 +98,14 @@ fn place(items: &mut [Item], levels: u32) {
     if items.len() <= left {
         return place(items, levels - 1);
     }
-    let mut b = Aabb::EMPTY;
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
     for it in items.iter() {
-        b.grow(it.p);
+        for a in 0..3 {
+            lo[a] = if it.p[a] < lo[a] { it.p[a] } else { lo[a] };
+            hi[a] = if it.p[a] > hi[a] { it.p[a] } else { hi[a] };
+        }
     }
-    let ext = [b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]];
+    let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
         0
     } else if ext[1] >= ext[2] {
@@ -101,9 +113,15 @@ fn place(items: &mut [Item], levels: u32) {
     } else {
         2
     };
-    items.select_nth_unstable_by(left, |a, b| {
-        a.p[axis].partial_cmp(&b.p[axis]).unwrap_or(Ordering::Equal)
-    });
+    // one comparison per axis, so that each reads a fixed field (coordinates are never NaN)
+    fn by<const A: usize>(a: &Item, b: &Item) -> Ordering {
+        a.p[A].partial_cmp(&b.p[A]).unwrap_or(Ordering::Equal)
+    }
+    match axis {
+        0 => items.select_nth_unstable_by(left, by::<0>),
+        1 => items.select_nth_unstable_by(left, by::<1>),
+        _ => items.select_nth_unstable_by(left, by::<2>),
+    };
     let (a, b) = items.split_at_mut(left);
     #[cfg(feature = "parallel")]
     if a.len() + b.len() >= PARALLEL_MIN {

@@ -5,11 +5,24 @@
 //! tree's `id`), lowest first. Pruning drops a node only when its box's lower bound is strictly
 //! greater than the current `c`-th distance, so a tie with a lower index is never missed.
 
-use super::{Aabb, KdTree, LEAF, LeafBlock, dist2};
+use super::{Aabb, KdTree, LEAF, dist2};
 
 /// Enough for any tree of at most `u32::MAX` points: a depth-first search holds at most one
 /// pending sibling per level plus the node being expanded.
 const STACK: usize = 64;
+
+/// A candidate neighbour packed into one integer that orders as `(d2, id)`: the bits of the
+/// squared distance (non-negative, so its bit pattern orders like its value; `+∞` too), the
+/// point's id, then its tree position (which never decides: ids are distinct).
+#[inline]
+fn pack(d2: f64, id: u32, pos: usize) -> u128 {
+    ((d2.to_bits() as u128) << 64) | ((id as u128) << 32) | pos as u128
+}
+
+/// Above every packed candidate at a distance up to `+∞` and below every NaN one (padding
+/// slots and a query's own slot have NaN distances, whose bit patterns are larger): the
+/// threshold a candidate must be below while a query has fewer than `c`.
+const OPEN: u128 = (0x7FF0_0000_0000_0001u128) << 64;
 
 /// The `c` nearest target points of each query point of a group (reused between groups).
 #[derive(Debug, Clone)]
@@ -25,13 +38,16 @@ pub(crate) struct Neighbours {
     len: [usize; LEAF],
     /// The `c`-th distance found so far (`+∞` until `c` are found).
     worst: [f64; LEAF],
+    /// The `c`-th candidate found so far ([`OPEN`] until `c` are found): a new one must be
+    /// below it.
+    worst_key: [u128; LEAF],
     /// A target leaf to scan before the traversal (`usize::MAX`: none): the group's own leaf
     /// in an all-kNN search, else the leaf of the previous group's first answer. Scanning it
     /// first gives the traversal a tight bound from the start; it changes no result.
     hint: usize,
-    /// Per query point, `c` slots sorted by `(d2, key)`.
-    d2: Vec<f64>,
-    key: Vec<u32>,
+    /// Per query point, `c` packed candidates ([`pack`]), ascending.
+    keys: Vec<u128>,
+    /// Per query point, the tree positions of its candidates (filled when a search ends).
     pos: Vec<u32>,
 }
 
@@ -48,9 +64,9 @@ impl Neighbours {
             skip: [usize::MAX; LEAF],
             len: [0; LEAF],
             worst: [f64::INFINITY; LEAF],
+            worst_key: [OPEN; LEAF],
             hint: usize::MAX,
-            d2: vec![0.0; LEAF * c],
-            key: vec![0; LEAF * c],
+            keys: vec![0; LEAF * c],
             pos: vec![0; LEAF * c],
         }
     }
@@ -98,6 +114,7 @@ impl Neighbours {
     fn run(&mut self, group: &Aabb, target: &KdTree) {
         self.len[..self.m].fill(0);
         self.worst = [f64::INFINITY; LEAF];
+        self.worst_key = [OPEN; LEAF];
         if target.len() == 0 || self.m == 0 {
             return;
         }
@@ -144,6 +161,12 @@ impl Neighbours {
                 sp += 1;
             }
         }
+        for j in 0..self.m {
+            let base = j * self.c;
+            for i in base..base + self.len[j] {
+                self.pos[i] = self.keys[i] as u32;
+            }
+        }
         if self.len[0] > 0 {
             self.hint = self.pos[0] as usize / LEAF;
         }
@@ -173,92 +196,55 @@ impl Neighbours {
             if near[j] > self.worst[j] {
                 continue;
             }
-            // Padding slots have NaN distances; so does the query's own slot. NaN fails every
-            // comparison below, so neither is ever taken.
+            // Padding slots have NaN distances; so does the query's own slot. A NaN
+            // candidate packs above `OPEN`, so neither is ever taken.
             let mut d = block.dist2(&[self.qx[j], self.qy[j], self.qz[j]]);
             if let Some(own) = self.skip[j].checked_sub(first)
                 && own < LEAF
             {
                 d[own] = f64::NAN;
             }
-            // the nearest slot's distance (NaN slots never win `<`)
-            let mut dmin = f64::INFINITY;
-            for &di in &d {
-                dmin = if di < dmin { di } else { dmin };
-            }
-            if dmin > self.worst[j] {
-                continue;
-            }
             if self.c == 1 {
-                self.offer_best(j, &d, dmin, block, first);
+                // the best slot, then against the best so far
+                let mut best = pack(d[0], block.id[0], first);
+                for (i, &di) in d.iter().enumerate().skip(1) {
+                    let k = pack(di, block.id[i], first + i);
+                    best = if k < best { k } else { best };
+                }
+                if best < self.worst_key[j] {
+                    self.keys[j] = best;
+                    self.len[j] = 1;
+                    self.worst_key[j] = best;
+                    self.worst[j] = d[best as u32 as usize - first];
+                }
                 continue;
             }
             for (i, &di) in d.iter().enumerate() {
-                if di <= self.worst[j] {
-                    self.offer(j, di, first + i, block.id[i]);
+                let k = pack(di, block.id[i], first + i);
+                if k < self.worst_key[j] {
+                    self.offer(j, k);
                 }
             }
         }
     }
 
-    /// `c = 1`: keeps the better of the best so far and the best of this leaf, `dmin` away
-    /// (lowest id among equal distances).
+    /// Inserts a candidate known to be below the current worst, in order.
     #[inline]
-    fn offer_best(
-        &mut self,
-        j: usize,
-        d: &[f64; LEAF],
-        dmin: f64,
-        block: &LeafBlock,
-        first: usize,
-    ) {
-        // the lowest id among the slots at `dmin` (none when every slot is NaN)
-        let mut bi = LEAF;
-        let mut bk = u32::MAX;
-        for (i, &di) in d.iter().enumerate() {
-            let take = di == dmin && block.id[i] <= bk;
-            bi = if take { i } else { bi };
-            bk = if take { block.id[i] } else { bk };
-        }
-        if bi == LEAF {
-            return;
-        }
-        if self.len[j] == 1 && !(dmin < self.d2[j] || (dmin == self.d2[j] && bk < self.key[j])) {
-            return;
-        }
-        self.d2[j] = dmin;
-        self.key[j] = bk;
-        self.pos[j] = (first + bi) as u32;
-        self.len[j] = 1;
-        self.worst[j] = dmin;
-    }
-
-    /// Inserts a candidate (known to be no farther than the current worst) in order.
-    #[inline]
-    fn offer(&mut self, j: usize, d: f64, t: usize, id: u32) {
+    fn offer(&mut self, j: usize, key: u128) {
         let c = self.c;
         let base = j * c;
-        let mut n = self.len[j];
-        if n == c {
-            let last = base + c - 1;
-            if d == self.d2[last] && id > self.key[last] {
-                return;
-            }
-            n = c - 1;
-        }
+        let n = self.len[j].min(c - 1);
         let mut i = base + n;
-        while i > base && (self.d2[i - 1] > d || (self.d2[i - 1] == d && self.key[i - 1] > id)) {
-            self.d2[i] = self.d2[i - 1];
-            self.key[i] = self.key[i - 1];
-            self.pos[i] = self.pos[i - 1];
+        while i > base && self.keys[i - 1] > key {
+            self.keys[i] = self.keys[i - 1];
             i -= 1;
         }
-        self.d2[i] = d;
-        self.key[i] = id;
-        self.pos[i] = t as u32;
+        self.keys[i] = key;
         self.len[j] = n + 1;
         if n + 1 == c {
-            self.worst[j] = self.d2[base + c - 1];
+            let w = self.keys[base + c - 1];
+            self.worst_key[j] = w;
+            self.worst[j] = f64::from_bits((w >> 64) as u64);
         }
     }
 }
