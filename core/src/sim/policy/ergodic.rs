@@ -1,0 +1,264 @@
+//! `ergodic` and `ergodic-exact`: the paper's entropy-ergodic traversal (SPEC 2.4 and 3.3).
+//!
+//! At each (re)planning step the target is `w = target_distribution(h, w_min)` from the region
+//! entropies `h`. `ergodic` designs a chain with `P w = w` on the graph (any chain method; default the
+//! paper's modified upper bound), samples `rollouts` sequences of length `horizon` from the current
+//! region and keeps the one closest to `w` in TV distance; `ergodic-exact` asks the sequencer for the
+//! exact TV-optimal sequence of that length instead (no chain at all), which shows whether the chain or
+//! the target is what helps. The robot moves to the plan's second element and replans after
+//! `replan_every` moves (SPEC: 1).
+//!
+//! When every region is known (all entropies zero) there is nothing to learn: the planner says so
+//! (`all_known` in the plan record) and the policy keeps patrolling with the uniform target
+//! `w = 1/n` (**[choice]**), so the study still makes its moves.
+//!
+//! With `reuse_chain` (default on) a chain is designed only when `w` differs from the last one
+//! designed (bit for bit); the chain design is deterministic, so this gives the same numbers as
+//! designing it every time, and most steps of the paper's study leave `w` unchanged.
+
+use super::super::backend::{ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, target_distribution};
+use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
+use crate::sim::error::ScenarioError;
+use nalgebra::DMatrix;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A chain design method by its command-line name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodName {
+    /// Metropolis-Hastings.
+    Mh,
+    /// Fastest mixing reversible chain.
+    Fmrmc,
+    /// Upper bound.
+    Ub,
+    /// Modified upper bound (the paper's).
+    #[default]
+    Mub,
+}
+
+impl MethodName {
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodName::Mh => "mh",
+            MethodName::Fmrmc => "fmrmc",
+            MethodName::Ub => "ub",
+            MethodName::Mub => "mub",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<Self> {
+        Some(match text {
+            "mh" => MethodName::Mh,
+            "fmrmc" => MethodName::Fmrmc,
+            "ub" => MethodName::Ub,
+            "mub" => MethodName::Mub,
+            _ => return None,
+        })
+    }
+
+    pub fn method(self) -> ChainMethod {
+        match self {
+            MethodName::Mh => ChainMethod::MetropolisHastings,
+            MethodName::Fmrmc => ChainMethod::Fmrmc,
+            MethodName::Ub => ChainMethod::UpperBound,
+            MethodName::Mub => ChainMethod::ModifiedUpperBound,
+        }
+    }
+}
+
+/// Parameters of the ergodic policies.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErgodicOptions {
+    /// Chain design method (`ergodic` only).
+    #[serde(default)]
+    pub method: MethodName,
+    /// Plan length `K`, the current region included (SPEC: 10).
+    #[serde(default = "default_horizon")]
+    pub horizon: usize,
+    /// Rollouts `M` per plan (`ergodic` only; SPEC: 1000).
+    #[serde(default = "default_rollouts")]
+    pub rollouts: usize,
+    /// Moves between replans (SPEC: 1).
+    #[serde(default = "one")]
+    pub replan_every: usize,
+    /// Floor of the target distribution before normalising (SPEC 1.5: 1e-3).
+    #[serde(default = "default_w_min")]
+    pub w_min: f64,
+    /// Design a new chain only when `w` changed (same numbers, fewer solves).
+    #[serde(default = "yes")]
+    pub reuse_chain: bool,
+}
+
+fn default_horizon() -> usize {
+    10
+}
+fn default_rollouts() -> usize {
+    1000
+}
+fn one() -> usize {
+    1
+}
+fn default_w_min() -> f64 {
+    1e-3
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for ErgodicOptions {
+    fn default() -> Self {
+        Self {
+            method: MethodName::Mub,
+            horizon: default_horizon(),
+            rollouts: default_rollouts(),
+            replan_every: 1,
+            w_min: default_w_min(),
+            reuse_chain: true,
+        }
+    }
+}
+
+impl ErgodicOptions {
+    /// Checks the parameters for a graph of `regions` regions.
+    pub fn check(&self, regions: usize, uses_rollouts: bool) -> Result<(), ScenarioError> {
+        let bad = |field: &str, reason: String| Err(ScenarioError::invalid("policy", field, reason));
+        if self.horizon < 2 {
+            return bad(
+                "horizon",
+                format!("{} is too short: a plan holds the current region and at least one move (>= 2)", self.horizon),
+            );
+        }
+        if uses_rollouts && self.rollouts == 0 {
+            return bad("rollouts", "must be at least 1".into());
+        }
+        if self.replan_every == 0 {
+            return bad("replan_every", "must be at least 1".into());
+        }
+        if !(self.w_min.is_finite() && self.w_min > 0.0 && self.w_min * regions as f64 <= 1.0) {
+            return bad(
+                "w_min",
+                format!("{} must be positive and at most 1/n = {} for {regions} regions", self.w_min, 1.0 / regions as f64),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// How the ergodic policy turns a target into a sequence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Planner {
+    /// Chain + best of `rollouts` sampled sequences.
+    Rollouts,
+    /// The sequencer's exact TV-optimal search.
+    Exact,
+}
+
+/// The entropy-ergodic policy.
+pub struct ErgodicPolicy {
+    options: ErgodicOptions,
+    planner: Planner,
+    /// The current plan and how far along it the robot is.
+    plan: Option<(PlanRecord, usize)>,
+    /// The last chain designed and its target.
+    chain: Option<(Vec<f64>, DMatrix<f64>, f64)>,
+    stats: PolicyStats,
+}
+
+impl ErgodicPolicy {
+    pub fn new(options: ErgodicOptions, planner: Planner) -> Self {
+        Self { options, planner, plan: None, chain: None, stats: PolicyStats::default() }
+    }
+
+    fn replan(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<PlanRecord, PolicyError> {
+        let n = view.graph.len();
+        let (w, all_known) = match target_distribution(view.region_entropy, self.options.w_min) {
+            Ok(w) => (w, false),
+            Err(_) => (vec![1.0 / n as f64; n], true),
+        };
+        if all_known {
+            self.stats.all_known += 1;
+        }
+        let horizon = self.options.horizon;
+        self.stats.plans += 1;
+        match self.planner {
+            Planner::Rollouts => {
+                let reuse = self.options.reuse_chain && self.chain.as_ref().is_some_and(|(last, _, _)| *last == w);
+                if reuse {
+                    self.stats.chain_reuses += 1;
+                } else {
+                    let chain = design_chain(view.graph, &w, self.options.method.method(), &DesignOptions::default())
+                        .map_err(|e| PolicyError(format!("chain design ({}): {e}", self.options.method.name())))?;
+                    self.stats.chain_designs += 1;
+                    self.chain = Some((w.clone(), chain.p, chain.slem));
+                }
+                let Some((_, p, slem)) = self.chain.as_ref() else {
+                    return Err(PolicyError("no chain".into()));
+                };
+                let plan = rollout_plan(p, &w, view.current, horizon, self.options.rollouts, rng);
+                Ok(PlanRecord {
+                    target_w: w,
+                    chain: Some(p.clone()),
+                    slem: slem.is_finite().then_some(*slem),
+                    sequence: plan.sequence,
+                    tv: plan.tv,
+                    all_known,
+                    replanned: true,
+                })
+            }
+            Planner::Exact => {
+                let plan = exact_plan(view.graph, &w, view.current, horizon)
+                    .map_err(|e| PolicyError(format!("exact plan: {e}")))?;
+                Ok(PlanRecord {
+                    target_w: w,
+                    chain: None,
+                    slem: None,
+                    sequence: plan.sequence,
+                    tv: plan.tv,
+                    all_known,
+                    replanned: true,
+                })
+            }
+        }
+    }
+}
+
+impl Policy for ErgodicPolicy {
+    fn label(&self) -> String {
+        match self.planner {
+            Planner::Rollouts => format!("ergodic-{}", self.options.method.name()),
+            Planner::Exact => "ergodic-exact".into(),
+        }
+    }
+
+    fn choose(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<Choice, PolicyError> {
+        // Follow the current plan while it lasts and replanning is not due.
+        if let Some((plan, pos)) = self.plan.as_mut() {
+            let due = *pos >= self.options.replan_every;
+            let on_plan = plan.sequence.get(*pos) == Some(&view.current);
+            if !due && on_plan && *pos + 1 < plan.sequence.len() {
+                *pos += 1;
+                let mut record = plan.clone();
+                record.replanned = false;
+                let next = plan.sequence[*pos];
+                return Ok(Choice { next, plan: Some(record) });
+            }
+        }
+        let plan = self.replan(view, rng)?;
+        if plan.sequence.first() != Some(&view.current) || plan.sequence.len() < 2 {
+            return Err(PolicyError(format!(
+                "the planner returned {:?}, which does not start at region {} with a move",
+                plan.sequence, view.current
+            )));
+        }
+        let next = plan.sequence[1];
+        self.plan = Some((plan.clone(), 1));
+        Ok(Choice { next, plan: Some(plan) })
+    }
+
+    fn stats(&self) -> PolicyStats {
+        self.stats
+    }
+}

@@ -1,0 +1,218 @@
+//! Policies: how the robot picks its next region. One trait, one file per policy.
+//!
+//! A policy sees a [`PolicyView`] after each observation (where the robot is, the graph, what each
+//! region knows) and returns a [`Choice`]: the next region (an out-neighbour, or the current region
+//! where the graph has self-loops) and, for planners, what it planned. A policy is built fresh for
+//! every trial ([`PolicySpec::build`]) and gets its RNG from the trial seed, so trials are independent
+//! and reproducible.
+//!
+//! Adding a policy: write `policy/NAME.rs` with a type implementing [`Policy`], add a variant to
+//! [`PolicySpec`] (its name, label and `build`).
+
+mod ergodic;
+mod greedy;
+mod random;
+
+pub use ergodic::{ErgodicOptions, ErgodicPolicy, MethodName, Planner};
+pub use greedy::GreedyPolicy;
+pub use random::RandomPolicy;
+
+use super::backend::RegionGraph;
+use super::error::ScenarioError;
+use nalgebra::DMatrix;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// What a policy sees when it chooses.
+pub struct PolicyView<'a> {
+    pub graph: &'a RegionGraph,
+    /// Where the robot is (it has just observed this region).
+    pub current: usize,
+    /// Moves made so far (0 before the first move).
+    pub moves_made: usize,
+    /// Moves in the whole trial.
+    pub moves_total: usize,
+    /// Region entropy `h_i` (nats; max over the region's points).
+    pub region_entropy: &'a [f64],
+    /// Region anomaly probability (max belief over the region's points).
+    pub region_probability: &'a [f64],
+    /// Observations of each region so far.
+    pub visits: &'a [usize],
+}
+
+/// What a planner planned when it chose (recorded in episodes).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanRecord {
+    /// The target visit distribution `w`.
+    pub target_w: Vec<f64>,
+    /// The chain `P` (column-stochastic) when the plan came from one.
+    pub chain: Option<DMatrix<f64>>,
+    /// SLEM of the chain, when known.
+    pub slem: Option<f64>,
+    /// The planned sequence; `sequence[0]` is the current region.
+    pub sequence: Vec<usize>,
+    /// TV distance of `sequence` to `target_w`.
+    pub tv: f64,
+    /// Every region was known (zero entropy): the planner fell back (see the policy's docs).
+    pub all_known: bool,
+    /// Whether this step designed a new chain/plan (false: it followed or reused an earlier one).
+    pub replanned: bool,
+}
+
+/// A policy's decision.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Choice {
+    pub next: usize,
+    pub plan: Option<PlanRecord>,
+}
+
+/// A policy that could not choose (its planner failed).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct PolicyError(pub String);
+
+/// Counters a policy keeps over one trial (for the study's diagnostics).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PolicyStats {
+    /// Chains designed (SDP solves for the SDP methods).
+    pub chain_designs: usize,
+    /// Times a chain was reused because the target `w` had not changed.
+    pub chain_reuses: usize,
+    /// Plans made (rollout searches or exact searches).
+    pub plans: usize,
+    /// Times every region was known and the fallback was used.
+    pub all_known: usize,
+}
+
+/// A way of choosing the next region.
+pub trait Policy: Send {
+    /// The policy's label (also names its RNG stream): `random`, `greedy`, `ergodic-mub`, ...
+    fn label(&self) -> String;
+    /// The next region after an observation.
+    fn choose(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<Choice, PolicyError>;
+    /// Counters over the trial so far.
+    fn stats(&self) -> PolicyStats {
+        PolicyStats::default()
+    }
+}
+
+/// The policies a study can run, with their parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "policy", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PolicySpec {
+    /// Uniform over out-neighbours, never staying (SPEC 3.3).
+    Random,
+    /// The out-neighbour of highest region entropy, ties uniformly at random (SPEC 3.3).
+    Greedy,
+    /// Entropy-ergodic: chain design + rollouts (SPEC 2.4 and 3.3).
+    Ergodic(ErgodicOptions),
+    /// Entropy-ergodic with the sequencer's exact TV-optimal search instead of a chain and rollouts.
+    ErgodicExact(ErgodicOptions),
+}
+
+/// The names `--policy` accepts (besides `all` and `paper`).
+pub const POLICY_NAMES: [&str; 4] = ["random", "greedy", "ergodic", "ergodic-exact"];
+
+impl PolicySpec {
+    /// The label: `random`, `greedy`, `ergodic-<method>` or `ergodic-exact`.
+    pub fn label(&self) -> String {
+        match self {
+            PolicySpec::Random => "random".into(),
+            PolicySpec::Greedy => "greedy".into(),
+            PolicySpec::Ergodic(o) => format!("ergodic-{}", o.method.name()),
+            PolicySpec::ErgodicExact(_) => "ergodic-exact".into(),
+        }
+    }
+
+    /// A longer name for tables and plots.
+    pub fn title(&self) -> String {
+        match self {
+            PolicySpec::Random => "Random".into(),
+            PolicySpec::Greedy => "Maximum entropy (greedy)".into(),
+            PolicySpec::Ergodic(o) => format!(
+                "Entropy ergodic ({}, K = {}, M = {})",
+                o.method.name().to_uppercase(),
+                o.horizon,
+                o.rollouts
+            ),
+            PolicySpec::ErgodicExact(o) => format!("Entropy ergodic, exact TV search (K = {})", o.horizon),
+        }
+    }
+
+    /// The paper's figures for this policy on the paper's tank: (anomalous, all) of tables I and II.
+    pub fn paper_figures(&self) -> Option<(f64, f64)> {
+        match self {
+            PolicySpec::Random => Some((0.396, 0.532)),
+            PolicySpec::Greedy => Some((0.569, 0.622)),
+            PolicySpec::Ergodic(o) if o.method == MethodName::Mub => Some((0.355, 0.525)),
+            _ => None,
+        }
+    }
+
+    /// Parses `--policy`: `all` (every policy), `paper` (random, greedy, ergodic) or a comma-separated
+    /// list of [`POLICY_NAMES`]. Ergodic policies take `options`.
+    pub fn parse_list(text: &str, options: &ErgodicOptions) -> Result<Vec<PolicySpec>, ScenarioError> {
+        let mut out = Vec::new();
+        for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match name {
+                "all" => {
+                    for n in POLICY_NAMES {
+                        out.push(Self::named(n, options).unwrap_or(PolicySpec::Random));
+                    }
+                }
+                "paper" => {
+                    for n in ["random", "greedy", "ergodic"] {
+                        out.push(Self::named(n, options).unwrap_or(PolicySpec::Random));
+                    }
+                }
+                other => out.push(Self::named(other, options).ok_or_else(|| {
+                    ScenarioError::invalid(
+                        "command line",
+                        "--policy",
+                        format!("unknown policy {other:?} (expected all, paper or one of {})", POLICY_NAMES.join(", ")),
+                    )
+                })?),
+            }
+        }
+        if out.is_empty() {
+            return Err(ScenarioError::invalid("command line", "--policy", "no policy given"));
+        }
+        let mut seen = Vec::new();
+        out.retain(|p| {
+            let l = p.label();
+            let fresh = !seen.contains(&l);
+            seen.push(l);
+            fresh
+        });
+        Ok(out)
+    }
+
+    fn named(name: &str, options: &ErgodicOptions) -> Option<PolicySpec> {
+        Some(match name {
+            "random" => PolicySpec::Random,
+            "greedy" | "max-entropy" => PolicySpec::Greedy,
+            "ergodic" => PolicySpec::Ergodic(options.clone()),
+            "ergodic-exact" => PolicySpec::ErgodicExact(options.clone()),
+            _ => return None,
+        })
+    }
+
+    /// Checks the parameters against a scenario of `regions` regions; the error names the field.
+    pub fn check(&self, regions: usize) -> Result<(), ScenarioError> {
+        match self {
+            PolicySpec::Random | PolicySpec::Greedy => Ok(()),
+            PolicySpec::Ergodic(o) => o.check(regions, true),
+            PolicySpec::ErgodicExact(o) => o.check(regions, false),
+        }
+    }
+
+    /// A fresh policy for one trial.
+    pub fn build(&self) -> Box<dyn Policy> {
+        match self {
+            PolicySpec::Random => Box::new(RandomPolicy),
+            PolicySpec::Greedy => Box::new(GreedyPolicy),
+            PolicySpec::Ergodic(o) => Box::new(ErgodicPolicy::new(o.clone(), Planner::Rollouts)),
+            PolicySpec::ErgodicExact(o) => Box::new(ErgodicPolicy::new(o.clone(), Planner::Exact)),
+        }
+    }
+}

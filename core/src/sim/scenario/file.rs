@@ -1,0 +1,585 @@
+//! The scenario file format (JSON, version 1), as plain serde data. Parsing checks the `format` and
+//! `version` first, then the fields (unknown fields are errors), then the values ([`ScenarioFile::check`]).
+//! Building the runtime [`super::Scenario`] is [`super::Scenario::build`].
+
+use super::super::error::ScenarioError;
+use super::super::geometry::IBeam;
+use serde::{Deserialize, Serialize};
+
+/// The `format` field of every scenario file.
+pub const SCENARIO_FORMAT: &str = "ergoscan-scenario";
+/// The version this build reads and writes.
+pub const SCENARIO_VERSION: u32 = 1;
+
+/// A whole scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    pub format: String,
+    pub version: u32,
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Informational: the length unit of every coordinate, `epsilon` and the noise (e.g. "mm", "m").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<String>,
+    pub structure: StructureSpec,
+    pub regions: Vec<RegionSpec>,
+    pub graph: GraphSpec,
+    #[serde(default)]
+    pub detector: DetectorSpec,
+    #[serde(default)]
+    pub sensor: SensorSpec,
+    pub anomaly: AnomalySpec,
+    #[serde(default)]
+    pub trial: TrialSpec,
+    /// The region the robot starts in (SPEC: 0).
+    #[serde(default)]
+    pub start: usize,
+    /// Moves per trial after the first observation (SPEC 3.3 **[choice]**: 20).
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+}
+
+fn default_steps() -> usize {
+    20
+}
+
+/// Where the reference points come from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum StructureSpec {
+    /// One I-beam per region, its bottom face centred on the region's `position` (SPEC 3.3).
+    IBeams {
+        #[serde(default)]
+        beam: IBeam,
+        /// Reference points per beam, uniform by area with the face normals (SPEC: 500).
+        #[serde(default = "default_beam_points")]
+        points_per_region: usize,
+        /// Seed of the reference point sampling (the same in every trial).
+        #[serde(default)]
+        seed: u64,
+    },
+    /// A CAD mesh (STL, OBJ, PLY), sampled uniformly by area, cut into regions by their `bounds`.
+    Mesh {
+        /// The mesh file, relative to the scenario file (the command line's `--model` overrides it).
+        path: String,
+        /// Reference points sampled over the whole mesh before it is cut into regions.
+        #[serde(default = "default_mesh_points")]
+        points: usize,
+        #[serde(default)]
+        seed: u64,
+    },
+}
+
+fn default_beam_points() -> usize {
+    500
+}
+
+fn default_mesh_points() -> usize {
+    20_000
+}
+
+/// One region.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpec {
+    pub name: String,
+    /// Where the region is drawn (and, for I-beams, where its beam stands). Required for I-beams;
+    /// for meshes the centre of `bounds` when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 3]>,
+    /// For meshes: the axis-aligned box whose reference points make the region. A point inside
+    /// several boxes belongs to the first; points inside none are dropped from the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<Bounds>,
+}
+
+/// An axis-aligned box by its corners.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+}
+
+impl Bounds {
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        (0..3).all(|i| self.min[i] <= p[i] && p[i] <= self.max[i])
+    }
+    pub fn centre(&self) -> [f64; 3] {
+        [0, 1, 2].map(|i| 0.5 * (self.min[i] + self.max[i]))
+    }
+}
+
+/// The region graph: directed edges `[from, to]`, edges usable both ways, and self-loops.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraphSpec {
+    /// One-way edges `[from, to]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub edges: Vec<[usize; 2]>,
+    /// Two-way edges `[a, b]` (shorthand for `[a, b]` and `[b, a]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub two_way: Vec<[usize; 2]>,
+    /// Whether the chain may stay in a region (SPEC 2.1 **[choice]**: yes).
+    #[serde(default = "yes")]
+    pub self_loops: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl GraphSpec {
+    /// All directed edges (no self-loops), in file order: `edges`, then both directions of `two_way`.
+    pub fn directed_edges(&self) -> Vec<(usize, usize)> {
+        let mut out: Vec<(usize, usize)> = self.edges.iter().map(|e| (e[0], e[1])).collect();
+        for e in &self.two_way {
+            out.push((e[0], e[1]));
+            out.push((e[1], e[0]));
+        }
+        out
+    }
+}
+
+/// The detector's parameters (SPEC 1 and 3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectorSpec {
+    /// Threshold distance of `H1`, in scenario units (paper: 20).
+    #[serde(default = "default_epsilon")]
+    pub epsilon: f64,
+    /// Neighbourhood size (paper: 5).
+    #[serde(default = "default_k")]
+    pub k: usize,
+    /// Smoothing constant `c` (paper: 0.5).
+    #[serde(default = "default_smoothing")]
+    pub smoothing: f64,
+    /// Degrees of freedom per point (SPEC 1.3 **[choice]**: 3).
+    #[serde(default = "default_dof")]
+    pub dof_per_point: f64,
+    #[serde(default)]
+    pub neighbourhood: NeighbourhoodSpec,
+}
+
+fn default_epsilon() -> f64 {
+    20.0
+}
+fn default_k() -> usize {
+    5
+}
+fn default_smoothing() -> f64 {
+    0.5
+}
+fn default_dof() -> f64 {
+    3.0
+}
+
+impl Default for DetectorSpec {
+    fn default() -> Self {
+        Self {
+            epsilon: default_epsilon(),
+            k: default_k(),
+            smoothing: default_smoothing(),
+            dof_per_point: default_dof(),
+            neighbourhood: NeighbourhoodSpec::Scan,
+        }
+    }
+}
+
+/// SPEC 1.3: the paper's neighbourhood in the scan, or the seed code's in the reference model.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NeighbourhoodSpec {
+    #[default]
+    Scan,
+    Reference,
+}
+
+/// The simulated sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Per-axis noise variances (SPEC 3.3 **[choice]**: diag(40, 40, 40) read as variances).
+    /// Give this or `noise_covariance`, not both.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_variances: Option<[f64; 3]>,
+    /// A full 3×3 noise covariance (rows), symmetric positive definite.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_covariance: Option<[[f64; 3]; 3]>,
+    /// Points drawn without replacement from a region's true points at each visit (paper: 250);
+    /// all of them when the region has fewer.
+    #[serde(default = "default_points_per_visit")]
+    pub points_per_visit: usize,
+}
+
+fn default_points_per_visit() -> usize {
+    250
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        Self { noise_variances: None, noise_covariance: None, points_per_visit: default_points_per_visit() }
+    }
+}
+
+impl SensorSpec {
+    /// The covariance the spec describes (the paper's `diag(40, 40, 40)` when neither field is set).
+    pub fn covariance(&self) -> [[f64; 3]; 3] {
+        if let Some(c) = self.noise_covariance {
+            return c;
+        }
+        let v = self.noise_variances.unwrap_or([40.0; 3]);
+        [[v[0], 0.0, 0.0], [0.0, v[1], 0.0], [0.0, 0.0, v[2]]]
+    }
+}
+
+/// What an anomaly is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AnomalySpec {
+    /// SPEC 3.3: a cube resting on the top of the region's structure (the top of its reference points'
+    /// bounding box) at a uniformly random position along its longer horizontal axis, centred across.
+    CubeOnTop {
+        #[serde(default = "default_cube_size")]
+        size: f64,
+        /// Surface points of the cube, uniform by area over its faces.
+        #[serde(default = "default_anomaly_points")]
+        points: usize,
+        /// Leave out the face the cube rests on (**[choice]**: yes; nothing can see it).
+        #[serde(default = "yes")]
+        skip_bottom: bool,
+    },
+    /// Placed objects (boxes by centre and size) for real models. A region that has objects gets one
+    /// of them (uniformly at random) when it is anomalous; a region without objects is never anomalous.
+    Objects { objects: Vec<ObjectSpec> },
+    /// No anomalies at all (every region is clean).
+    None,
+}
+
+fn default_cube_size() -> f64 {
+    100.0
+}
+fn default_anomaly_points() -> usize {
+    250
+}
+
+/// One placed object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// The region it belongs to; when absent, the first region whose bounds contain its centre.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<usize>,
+    pub centre: [f64; 3],
+    pub size: [f64; 3],
+    #[serde(default = "default_anomaly_points")]
+    pub points: usize,
+    #[serde(default = "yes")]
+    pub skip_bottom: bool,
+}
+
+/// How a trial draws its truth and priors (SPEC 3.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialSpec {
+    #[serde(default)]
+    pub anomaly_probability: ProbabilitySpec,
+    #[serde(default)]
+    pub prior: PriorSpec,
+}
+
+impl Default for TrialSpec {
+    fn default() -> Self {
+        Self { anomaly_probability: ProbabilitySpec::default(), prior: PriorSpec::default() }
+    }
+}
+
+/// The per-region anomaly probability `a_i`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ProbabilitySpec {
+    /// `a_i ~ U[lo, hi]` per region and trial (SPEC: [0.25, 0.75]).
+    Range([f64; 2]),
+    /// Fixed `a_i`, one per region.
+    Values(Vec<f64>),
+}
+
+impl Default for ProbabilitySpec {
+    fn default() -> Self {
+        Self::Range([0.25, 0.75])
+    }
+}
+
+/// The prior belief given to every reference point of a region.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum PriorSpec {
+    /// `a_i + N(0, sd²)`, redrawn until in [0, 1] (SPEC: sd 0.2).
+    NoiseSd(f64),
+    /// Fixed priors, one per region.
+    Values(Vec<f64>),
+}
+
+impl Default for PriorSpec {
+    fn default() -> Self {
+        Self::NoiseSd(0.2)
+    }
+}
+
+/// Just the two fields read before anything else, so a file of another version gets a version error.
+#[derive(Deserialize)]
+struct Probe {
+    format: Option<String>,
+    version: Option<u32>,
+}
+
+impl ScenarioFile {
+    /// Parses and checks a scenario file. `source` names it in errors (e.g. its path).
+    pub fn from_json(bytes: &[u8], source: &str) -> Result<Self, ScenarioError> {
+        let parse_err = |e: serde_json::Error| ScenarioError::Parse {
+            source_name: source.to_string(),
+            message: e.to_string(),
+        };
+        let probe: Probe = serde_json::from_slice(bytes).map_err(parse_err)?;
+        match probe.format.as_deref() {
+            Some(SCENARIO_FORMAT) => {}
+            Some(other) => {
+                return Err(ScenarioError::Format { source_name: source.into(), found: other.into() });
+            }
+            None => return Err(ScenarioError::invalid(source, "format", "missing (expected \"ergoscan-scenario\")")),
+        }
+        match probe.version {
+            Some(SCENARIO_VERSION) => {}
+            Some(v) => {
+                return Err(ScenarioError::Version {
+                    source_name: source.into(),
+                    found: v,
+                    supported: SCENARIO_VERSION,
+                });
+            }
+            None => return Err(ScenarioError::invalid(source, "version", "missing")),
+        }
+        let file: ScenarioFile = serde_json::from_slice(bytes).map_err(parse_err)?;
+        file.check(source)?;
+        Ok(file)
+    }
+
+    /// Pretty JSON of the file (what `from_json` reads back).
+    pub fn to_json(&self) -> String {
+        // Serialising plain data with finite numbers cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks every value that can be checked without the geometry; the error names the field.
+    pub fn check(&self, source: &str) -> Result<(), ScenarioError> {
+        let bad = |field: String, reason: String| Err(ScenarioError::invalid(source, field, reason));
+        let n = self.regions.len();
+        if n == 0 {
+            return bad("regions".into(), "no regions (a scenario needs at least one)".into());
+        }
+        let is_beams = matches!(self.structure, StructureSpec::IBeams { .. });
+        match &self.structure {
+            StructureSpec::IBeams { beam, points_per_region, .. } => {
+                if let Err((field, reason)) = beam.check() {
+                    return bad(format!("structure.beam.{field}"), reason);
+                }
+                if *points_per_region == 0 {
+                    return bad("structure.points_per_region".into(), "must be at least 1".into());
+                }
+            }
+            StructureSpec::Mesh { path, points, .. } => {
+                if path.is_empty() {
+                    return bad("structure.path".into(), "empty".into());
+                }
+                if *points == 0 {
+                    return bad("structure.points".into(), "must be at least 1".into());
+                }
+            }
+        }
+        for (i, r) in self.regions.iter().enumerate() {
+            let field = |f: &str| format!("regions[{i}] ({}).{f}", r.name);
+            if r.name.is_empty() {
+                return bad(format!("regions[{i}].name"), "empty".into());
+            }
+            if let Some(p) = r.position {
+                if p.iter().any(|x| !x.is_finite()) {
+                    return bad(field("position"), format!("not finite: {p:?}"));
+                }
+            }
+            if is_beams {
+                if r.position.is_none() {
+                    return bad(field("position"), "required for i-beams (where the beam stands)".into());
+                }
+                if r.bounds.is_some() {
+                    return bad(field("bounds"), "only meshes are cut by bounds".into());
+                }
+            } else {
+                let Some(b) = r.bounds else {
+                    return bad(field("bounds"), "required for a mesh (the box that cuts the region)".into());
+                };
+                if (0..3).any(|k| !(b.min[k].is_finite() && b.max[k].is_finite() && b.min[k] < b.max[k])) {
+                    return bad(field("bounds"), format!("min {:?} must be below max {:?} on every axis", b.min, b.max));
+                }
+            }
+            if let Some(j) = self.regions[..i].iter().position(|o| o.name == r.name) {
+                return bad(field("name"), format!("the same name as regions[{j}]"));
+            }
+        }
+        let check_edge = |field: String, e: &[usize; 2]| -> Result<(), ScenarioError> {
+            for &v in e {
+                if v >= n {
+                    return Err(ScenarioError::invalid(
+                        source,
+                        field.clone(),
+                        format!("region {v} does not exist (the scenario has {n} regions, 0..{})", n - 1),
+                    ));
+                }
+            }
+            if e[0] == e[1] {
+                return Err(ScenarioError::invalid(source, field, "a self-loop; use graph.self_loops instead".to_string()));
+            }
+            Ok(())
+        };
+        for (i, e) in self.graph.edges.iter().enumerate() {
+            check_edge(format!("graph.edges[{i}]"), e)?;
+        }
+        for (i, e) in self.graph.two_way.iter().enumerate() {
+            check_edge(format!("graph.two_way[{i}]"), e)?;
+        }
+        if self.graph.edges.is_empty() && self.graph.two_way.is_empty() && n > 1 {
+            return bad("graph".into(), "no edges: the robot could never leave the start".into());
+        }
+        if self.start >= n {
+            return bad("start".into(), format!("region {} does not exist ({n} regions)", self.start));
+        }
+        if self.steps == 0 {
+            return bad("steps".into(), "must be at least 1 (moves after the first observation)".into());
+        }
+        let d = &self.detector;
+        if !(d.epsilon.is_finite() && d.epsilon > 0.0) {
+            return bad("detector.epsilon".into(), format!("must be positive, got {}", d.epsilon));
+        }
+        if d.k == 0 {
+            return bad("detector.k".into(), "must be at least 1".into());
+        }
+        if !(d.smoothing.is_finite() && d.smoothing >= 0.0) {
+            return bad("detector.smoothing".into(), format!("must be >= 0, got {}", d.smoothing));
+        }
+        if !(d.dof_per_point.is_finite() && d.dof_per_point > 0.0) {
+            return bad("detector.dof_per_point".into(), format!("must be positive, got {}", d.dof_per_point));
+        }
+        let s = &self.sensor;
+        if s.noise_variances.is_some() && s.noise_covariance.is_some() {
+            return bad("sensor".into(), "give noise_variances or noise_covariance, not both".into());
+        }
+        if let Some(v) = s.noise_variances {
+            for (k, x) in v.iter().enumerate() {
+                if !(x.is_finite() && *x > 0.0) {
+                    return bad(format!("sensor.noise_variances[{k}]"), format!("a variance must be positive, got {x}"));
+                }
+            }
+        }
+        if let Some(c) = s.noise_covariance {
+            if cholesky(&c).is_none() {
+                return bad(
+                    "sensor.noise_covariance".into(),
+                    format!("not symmetric positive definite: {c:?}"),
+                );
+            }
+        }
+        if s.points_per_visit == 0 {
+            return bad("sensor.points_per_visit".into(), "must be at least 1".into());
+        }
+        if d.k > s.points_per_visit {
+            return bad(
+                "detector.k".into(),
+                format!("{} is larger than the scan size {} (sensor.points_per_visit)", d.k, s.points_per_visit),
+            );
+        }
+        match &self.anomaly {
+            AnomalySpec::CubeOnTop { size, points, .. } => {
+                if !(size.is_finite() && *size > 0.0) {
+                    return bad("anomaly.size".into(), format!("must be positive, got {size}"));
+                }
+                if *points == 0 {
+                    return bad("anomaly.points".into(), "must be at least 1".into());
+                }
+            }
+            AnomalySpec::Objects { objects } => {
+                for (i, o) in objects.iter().enumerate() {
+                    if o.size.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                        return bad(format!("anomaly.objects[{i}].size"), format!("must be positive, got {:?}", o.size));
+                    }
+                    if o.centre.iter().any(|x| !x.is_finite()) {
+                        return bad(format!("anomaly.objects[{i}].centre"), format!("not finite: {:?}", o.centre));
+                    }
+                    if o.points == 0 {
+                        return bad(format!("anomaly.objects[{i}].points"), "must be at least 1".into());
+                    }
+                    if let Some(r) = o.region {
+                        if r >= n {
+                            return bad(format!("anomaly.objects[{i}].region"), format!("region {r} does not exist ({n} regions)"));
+                        }
+                    }
+                }
+            }
+            AnomalySpec::None => {}
+        }
+        let unit = |field: &str, x: f64| -> Result<(), ScenarioError> {
+            if (0.0..=1.0).contains(&x) {
+                Ok(())
+            } else {
+                Err(ScenarioError::invalid(source, field, format!("{x} is not a probability in [0, 1]")))
+            }
+        };
+        match &self.trial.anomaly_probability {
+            ProbabilitySpec::Range([lo, hi]) => {
+                unit("trial.anomaly_probability.range[0]", *lo)?;
+                unit("trial.anomaly_probability.range[1]", *hi)?;
+                if lo > hi {
+                    return bad("trial.anomaly_probability.range".into(), format!("[{lo}, {hi}] is empty"));
+                }
+            }
+            ProbabilitySpec::Values(v) => {
+                if v.len() != n {
+                    return bad("trial.anomaly_probability.values".into(), format!("{} values for {n} regions", v.len()));
+                }
+                for (i, x) in v.iter().enumerate() {
+                    unit(&format!("trial.anomaly_probability.values[{i}]"), *x)?;
+                }
+            }
+        }
+        match &self.trial.prior {
+            PriorSpec::NoiseSd(sd) => {
+                if !(sd.is_finite() && *sd >= 0.0) {
+                    return bad("trial.prior.noise_sd".into(), format!("must be >= 0, got {sd}"));
+                }
+            }
+            PriorSpec::Values(v) => {
+                if v.len() != n {
+                    return bad("trial.prior.values".into(), format!("{} values for {n} regions", v.len()));
+                }
+                for (i, x) in v.iter().enumerate() {
+                    unit(&format!("trial.prior.values[{i}]"), *x)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The lower Cholesky factor of a symmetric positive definite 3×3 matrix, or `None`.
+pub fn cholesky(c: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    for i in 0..3 {
+        for j in 0..3 {
+            if !c[i][j].is_finite() || (c[i][j] - c[j][i]).abs() > 1e-12 * (c[i][j].abs() + c[j][i].abs()) {
+                return None;
+            }
+        }
+    }
+    let m = nalgebra::Matrix3::from_fn(|i, j| c[i][j]);
+    let l = nalgebra::Cholesky::new(m)?.l();
+    Some([0, 1, 2].map(|i| [0, 1, 2].map(|j| l[(i, j)])))
+}
