@@ -6,4 +6,9 @@
 
 pub mod problem;
 
-pub use problem::{ConicProblem, ConicSolution, Lmi, LmiEntry, SolveStatus};
+#[cfg(feature = "clarabel")]
+pub mod clarabel;
+
+pub use problem::{
+    ConicProblem, ConicSolution, Equality, Lmi, LmiEntry, ProblemError, SolveStatus,
+};

@@ -65,3 +65,136 @@ pub struct ConicSolution {
     pub iterations: usize,
     pub status: SolveStatus,
 }
+
+/// A [`ConicProblem`] whose sizes or indices do not fit together.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ProblemError {
+    #[error("objective has {got} coefficients, the problem has {n_vars} variables")]
+    ObjectiveLength { got: usize, n_vars: usize },
+    #[error("{what} refers to variable {index}, the problem has {n_vars} variables")]
+    VariableOutOfRange {
+        what: &'static str,
+        index: usize,
+        n_vars: usize,
+    },
+    #[error(
+        "LMI block {block} (side {size}) has an entry at ({row}, {col}): outside the block or below the diagonal"
+    )]
+    LmiEntryOutOfRange {
+        block: usize,
+        size: usize,
+        row: usize,
+        col: usize,
+    },
+    #[error("{what} holds a non-finite number")]
+    NotFinite { what: &'static str },
+}
+
+impl Lmi {
+    /// The full symmetric matrix `C + Σ_j x_j G_j` at `x` (row-major `size × size`, both triangles).
+    pub fn matrix_at(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.size;
+        let mut m = vec![0.0; n * n];
+        let mut add = |e: &LmiEntry, scale: f64| {
+            m[e.row * n + e.col] += scale * e.value;
+            if e.row != e.col {
+                m[e.col * n + e.row] += scale * e.value;
+            }
+        };
+        for e in &self.constant {
+            add(e, 1.0);
+        }
+        for (j, entries) in &self.terms {
+            for e in entries {
+                add(e, x[*j]);
+            }
+        }
+        m
+    }
+}
+
+impl ConicProblem {
+    /// Checks that every size and index fits and every number is finite.
+    pub fn validate(&self) -> Result<(), ProblemError> {
+        let n_vars = self.n_vars;
+        if self.objective.len() != n_vars {
+            return Err(ProblemError::ObjectiveLength {
+                got: self.objective.len(),
+                n_vars,
+            });
+        }
+        if self.objective.iter().any(|v| !v.is_finite()) {
+            return Err(ProblemError::NotFinite { what: "objective" });
+        }
+        let var = |what, index: usize| {
+            if index < n_vars {
+                Ok(())
+            } else {
+                Err(ProblemError::VariableOutOfRange {
+                    what,
+                    index,
+                    n_vars,
+                })
+            }
+        };
+        for eq in &self.equalities {
+            for &(j, a) in &eq.coeffs {
+                var("an equality", j)?;
+                if !a.is_finite() {
+                    return Err(ProblemError::NotFinite {
+                        what: "an equality",
+                    });
+                }
+            }
+            if !eq.rhs.is_finite() {
+                return Err(ProblemError::NotFinite {
+                    what: "an equality",
+                });
+            }
+        }
+        for &j in &self.nonneg {
+            var("the orthant", j)?;
+        }
+        for (block, lmi) in self.lmis.iter().enumerate() {
+            let check = |e: &LmiEntry| {
+                if e.row > e.col || e.col >= lmi.size {
+                    Err(ProblemError::LmiEntryOutOfRange {
+                        block,
+                        size: lmi.size,
+                        row: e.row,
+                        col: e.col,
+                    })
+                } else if !e.value.is_finite() {
+                    Err(ProblemError::NotFinite {
+                        what: "an LMI block",
+                    })
+                } else {
+                    Ok(())
+                }
+            };
+            for e in &lmi.constant {
+                check(e)?;
+            }
+            for (j, entries) in &lmi.terms {
+                var("an LMI block", *j)?;
+                for e in entries {
+                    check(e)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `cᵀ x`.
+    pub fn objective_at(&self, x: &[f64]) -> f64 {
+        self.objective.iter().zip(x).map(|(c, v)| c * v).sum()
+    }
+
+    /// The largest `|Σ_j a_ij x_j − b_i|` over the equalities (0 when there are none).
+    pub fn max_equality_residual(&self, x: &[f64]) -> f64 {
+        self.equalities
+            .iter()
+            .map(|eq| (eq.coeffs.iter().map(|&(j, a)| a * x[j]).sum::<f64>() - eq.rhs).abs())
+            .fold(0.0, f64::max)
+    }
+}
