@@ -1,16 +1,13 @@
 //! The detector and sequencer names the simulation uses, in one place (see docs/ARCHITECTURE.md).
 
-pub use super::standin::detector::{
-    Detector, DetectorParams, Neighbourhood, ReferenceIndex,
-    ReferenceModel, Scan, ScanCovariance, region_anomaly_probability, region_entropy,
-    target_distribution,
+pub use crate::detector::{
+    Detector, DetectorParams, ReferenceIndex, ReferenceModel, Scan, ScanCovariance, UpdateReport,
+    region_anomaly_probability, region_entropy, target_distribution,
 };
-pub use super::standin::sequencer::{
-    ChainMethod, DesignOptions, RegionGraph,
-    design_chain, exact_plan, rollout_plan,
-};
+pub use crate::sequencer::{ChainMethod, DesignOptions, Region as GraphRegion, RegionGraph, design_chain};
+pub use super::standin::{exact_plan, rollout_plan};
 
-/// The reference indices a detector update changed.
-pub fn changed_indices(report: &super::standin::detector::UpdateReport) -> &[usize] {
-    &report.changed
+/// The reference indices a detector update changed (ascending, each once).
+pub fn changed_indices(report: &UpdateReport) -> &[usize] {
+    &report.updated
 }

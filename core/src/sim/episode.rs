@@ -20,7 +20,8 @@
 use super::error::{EpisodeError, SimError};
 use super::geometry::BoxShape;
 use super::policy::{PlanRecord, PolicySpec};
-use super::scenario::{DetectorSpec, Scenario};
+use super::backend::DetectorParams;
+use super::scenario::Scenario;
 use super::score::DEFAULT_BCE_CLAMP;
 use super::trial::{StepEvent, TrialOptions, run_trial};
 use serde::{Deserialize, Serialize};
@@ -71,7 +72,7 @@ pub struct EpisodeScenario {
     pub normals: Vec<[f64; 3]>,
     pub regions: Vec<EpisodeRegion>,
     pub graph: EpisodeGraph,
-    pub detector: DetectorSpec,
+    pub detector: DetectorParams,
     /// The sensor noise covariance (rows).
     pub noise_covariance: [[f64; 3]; 3],
     pub points_per_visit: usize,
@@ -198,7 +199,7 @@ pub fn record(scenario: &Scenario, policy: &PolicySpec, seed: u64, trial: usize,
                 edges: scenario.edges.iter().map(|&(a, b)| [a, b]).collect(),
                 self_loops: scenario.self_loops,
             },
-            detector: scenario.detector_spec,
+            detector: scenario.detector,
             noise_covariance: scenario.sensor.covariance,
             points_per_visit: scenario.sensor.points_per_visit,
             start: scenario.start,

@@ -1,9 +1,10 @@
 //! Built-in scenarios: the paper's tank (SPEC 3.1 and 3.3), undirected and directed.
 
 use super::file::{
-    AnomalySpec, DetectorSpec, GraphSpec, RegionSpec, SCENARIO_FORMAT, SCENARIO_VERSION, ScenarioFile,
+    AnomalySpec, GraphSpec, RegionSpec, SCENARIO_FORMAT, SCENARIO_VERSION, ScenarioFile,
     SensorSpec, StructureSpec, TrialSpec,
 };
+use crate::detector::DetectorParams;
 use crate::sim::geometry::IBeam;
 
 /// The names [`builtin`] knows.
@@ -29,8 +30,8 @@ pub fn paper_tank(directed: bool) -> ScenarioFile {
     let regions = (0..9)
         .map(|r| RegionSpec {
             name: format!("bay-{r}"),
-            // Row 0 at the top of the picture: y decreases with the row.
-            position: Some([BAY_SPACING * (r % 3) as f64, -BAY_SPACING * (r / 3) as f64, 0.0]),
+            // As the sequencer's `RegionGraph::tank_grid`: [1500 col, 1500 row, 0].
+            position: Some([BAY_SPACING * (r % 3) as f64, BAY_SPACING * (r / 3) as f64, 0.0]),
             bounds: None,
         })
         .collect();
@@ -54,7 +55,7 @@ pub fn paper_tank(directed: bool) -> ScenarioFile {
         structure: StructureSpec::IBeams { beam: IBeam::default(), points_per_region: 500, seed: 0 },
         regions,
         graph: GraphSpec { edges, two_way, self_loops: true },
-        detector: DetectorSpec::default(),
+        detector: DetectorParams::default(),
         sensor: SensorSpec { noise_variances: Some([40.0; 3]), noise_covariance: None, points_per_visit: 250 },
         anomaly: AnomalySpec::CubeOnTop { size: 100.0, points: 250, skip_bottom: true },
         trial: TrialSpec::default(),

@@ -4,6 +4,7 @@
 
 use super::super::error::ScenarioError;
 use super::super::geometry::IBeam;
+use crate::detector::DetectorParams;
 use serde::{Deserialize, Serialize};
 
 /// The `format` field of every scenario file.
@@ -26,8 +27,10 @@ pub struct ScenarioFile {
     pub structure: StructureSpec,
     pub regions: Vec<RegionSpec>,
     pub graph: GraphSpec,
+    /// The detector's parameters (SPEC 1; every field optional, SPEC's defaults: `epsilon` 20, `k` 5,
+    /// `smoothing` 0.5, `dof_per_point` 3, `neighbourhood` "scan"). `epsilon` is in scenario units.
     #[serde(default)]
-    pub detector: DetectorSpec,
+    pub detector: DetectorParams,
     #[serde(default)]
     pub sensor: SensorSpec,
     pub anomaly: AnomalySpec,
@@ -60,7 +63,7 @@ pub enum StructureSpec {
         #[serde(default)]
         seed: u64,
     },
-    /// A CAD mesh (STL, OBJ, PLY), sampled uniformly by area, cut into regions by their `bounds`.
+    /// A CAD mesh (STL, OBJ, PLY), sampled uniformly by area, cut into regions by their `box`.
     Mesh {
         /// The mesh file, relative to the scenario file (the command line's `--model` overrides it).
         path: String,
@@ -86,12 +89,12 @@ fn default_mesh_points() -> usize {
 pub struct RegionSpec {
     pub name: String,
     /// Where the region is drawn (and, for I-beams, where its beam stands). Required for I-beams;
-    /// for meshes the centre of `bounds` when absent.
+    /// for meshes the centre of `box` when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position: Option<[f64; 3]>,
     /// For meshes: the axis-aligned box whose reference points make the region. A point inside
     /// several boxes belongs to the first; points inside none are dropped from the model.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
     pub bounds: Option<Bounds>,
 }
 
@@ -141,60 +144,6 @@ impl GraphSpec {
         }
         out
     }
-}
-
-/// The detector's parameters (SPEC 1 and 3.3).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DetectorSpec {
-    /// Threshold distance of `H1`, in scenario units (paper: 20).
-    #[serde(default = "default_epsilon")]
-    pub epsilon: f64,
-    /// Neighbourhood size (paper: 5).
-    #[serde(default = "default_k")]
-    pub k: usize,
-    /// Smoothing constant `c` (paper: 0.5).
-    #[serde(default = "default_smoothing")]
-    pub smoothing: f64,
-    /// Degrees of freedom per point (SPEC 1.3 **[choice]**: 3).
-    #[serde(default = "default_dof")]
-    pub dof_per_point: f64,
-    #[serde(default)]
-    pub neighbourhood: NeighbourhoodSpec,
-}
-
-fn default_epsilon() -> f64 {
-    20.0
-}
-fn default_k() -> usize {
-    5
-}
-fn default_smoothing() -> f64 {
-    0.5
-}
-fn default_dof() -> f64 {
-    3.0
-}
-
-impl Default for DetectorSpec {
-    fn default() -> Self {
-        Self {
-            epsilon: default_epsilon(),
-            k: default_k(),
-            smoothing: default_smoothing(),
-            dof_per_point: default_dof(),
-            neighbourhood: NeighbourhoodSpec::Scan,
-        }
-    }
-}
-
-/// SPEC 1.3: the paper's neighbourhood in the scan, or the seed code's in the reference model.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum NeighbourhoodSpec {
-    #[default]
-    Scan,
-    Reference,
 }
 
 /// The simulated sensor.
@@ -269,7 +218,7 @@ fn default_anomaly_points() -> usize {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
-    /// The region it belongs to; when absent, the first region whose bounds contain its centre.
+    /// The region it belongs to; when absent, the first region whose box contains its centre.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub region: Option<usize>,
     pub centre: [f64; 3],
@@ -413,14 +362,14 @@ impl ScenarioFile {
                     return bad(field("position"), "required for i-beams (where the beam stands)".into());
                 }
                 if r.bounds.is_some() {
-                    return bad(field("bounds"), "only meshes are cut by bounds".into());
+                    return bad(field("box"), "only meshes are cut by boxes".into());
                 }
             } else {
                 let Some(b) = r.bounds else {
-                    return bad(field("bounds"), "required for a mesh (the box that cuts the region)".into());
+                    return bad(field("box"), "required for a mesh (the box that cuts the region out of it)".into());
                 };
                 if (0..3).any(|k| !(b.min[k].is_finite() && b.max[k].is_finite() && b.min[k] < b.max[k])) {
-                    return bad(field("bounds"), format!("min {:?} must be below max {:?} on every axis", b.min, b.max));
+                    return bad(field("box"), format!("min {:?} must be below max {:?} on every axis", b.min, b.max));
                 }
             }
             if let Some(j) = self.regions[..i].iter().position(|o| o.name == r.name) {

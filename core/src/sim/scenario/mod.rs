@@ -10,14 +10,11 @@ mod file;
 
 pub use builtin::{BUILTIN_NAMES, builtin, paper_tank};
 pub use file::{
-    AnomalySpec, Bounds, DetectorSpec, GraphSpec, NeighbourhoodSpec, ObjectSpec, PriorSpec,
-    ProbabilitySpec, RegionSpec, SCENARIO_FORMAT, SCENARIO_VERSION, ScenarioFile, SensorSpec,
-    StructureSpec, TrialSpec, cholesky,
+    AnomalySpec, Bounds, GraphSpec, ObjectSpec, PriorSpec, ProbabilitySpec, RegionSpec, SCENARIO_FORMAT,
+    SCENARIO_VERSION, ScenarioFile, SensorSpec, StructureSpec, TrialSpec, cholesky,
 };
 
-use super::backend::{
-    DetectorParams, Neighbourhood, ReferenceIndex, ReferenceModel, RegionGraph,
-};
+use super::backend::{DetectorParams, GraphRegion, ReferenceIndex, ReferenceModel, RegionGraph};
 use super::error::ScenarioError;
 use super::geometry::{BoxShape, sample_faces};
 use super::seeds::{Stream, rng};
@@ -102,7 +99,6 @@ pub struct Scenario {
     pub edges: Vec<(usize, usize)>,
     pub self_loops: bool,
     pub detector: DetectorParams,
-    pub detector_spec: DetectorSpec,
     pub sensor: Sensor,
     /// Per region, its possible anomalies (empty: never anomalous).
     pub candidates: Vec<Vec<Candidate>>,
@@ -130,8 +126,8 @@ pub struct TrialSetup {
     pub anomaly_box: Vec<Option<BoxShape>>,
 }
 
-/// Redraws of the prior before giving up and clamping (never reached in practice: each draw lands in
-/// [0, 1] with probability at least 0.3 for sd 0.2... see [`Scenario::draw_trial`]).
+/// Redraws of the prior before giving up and clamping to [0, 1]. Never reached in practice: for the
+/// paper's `a_i ∈ [0.25, 0.75]` and sd 0.2 a draw lands in [0, 1] with probability above 0.78.
 const MAX_PRIOR_DRAWS: usize = 100_000;
 
 impl Scenario {
@@ -174,7 +170,7 @@ impl Scenario {
                         return Err(ScenarioError::invalid(
                             source,
                             format!("regions[{r}] ({}).bounds", spec.name),
-                            format!("no reference points inside {:?}", spec.bounds),
+                            format!("no reference points inside the box {:?}", spec.bounds),
                         ));
                     }
                     let start = points.len();
@@ -216,22 +212,16 @@ impl Scenario {
                 ));
             }
         }
-        let d = file.detector;
-        let detector = DetectorParams {
-            epsilon: d.epsilon,
-            k: d.k,
-            smoothing: d.smoothing,
-            dof_per_point: d.dof_per_point,
-            neighbourhood: match d.neighbourhood {
-                NeighbourhoodSpec::Scan => Neighbourhood::Scan,
-                NeighbourhoodSpec::Reference => Neighbourhood::Reference,
-            },
-        };
-        // 3. Graph.
+        let detector = file.detector;
+        detector.validate().map_err(|e| ScenarioError::invalid(source, "detector", e.to_string()))?;
+        // 3. Graph (the sequencer checks it: known regions, no duplicate edge, strongly connected).
         let edges = file.graph.directed_edges();
-        let graph = RegionGraph::new(n, &edges, file.graph.self_loops)
+        let graph_regions = regions
+            .iter()
+            .map(|r| GraphRegion { name: Some(r.name.clone()), position: Some(r.position) })
+            .collect();
+        let graph = RegionGraph::with_regions(graph_regions, &edges, file.graph.self_loops)
             .map_err(|e| ScenarioError::invalid(source, "graph", e.to_string()))?;
-        check_strongly_connected(n, &edges, file.start).map_err(|reason| ScenarioError::invalid(source, "graph", reason))?;
         // 4. Anomalies.
         let candidates = candidates(file, source, &regions)?;
         // 5. The index, built once.
@@ -259,7 +249,6 @@ impl Scenario {
             edges,
             self_loops: file.graph.self_loops,
             detector,
-            detector_spec: file.detector,
             sensor,
             candidates,
             presence,
@@ -427,7 +416,7 @@ fn candidates(file: &ScenarioFile, source: &str, regions: &[Region]) -> Result<V
                             ScenarioError::invalid(
                                 source,
                                 format!("anomaly.objects[{i}].centre"),
-                                format!("{:?} is inside no region's bounds; give its region", o.centre),
+                                format!("{:?} is inside no region's box; give its region", o.centre),
                             )
                         })?,
                 };
@@ -441,35 +430,4 @@ fn candidates(file: &ScenarioFile, source: &str, regions: &[Region]) -> Result<V
         AnomalySpec::None => {}
     }
     Ok(out)
-}
-
-/// Every region reachable from `start` and `start` reachable from every region, or the reason.
-fn check_strongly_connected(n: usize, edges: &[(usize, usize)], start: usize) -> Result<(), String> {
-    let reach = |forward: bool| {
-        let mut seen = vec![false; n];
-        let mut stack = vec![start];
-        seen[start] = true;
-        while let Some(v) = stack.pop() {
-            for &(a, b) in edges {
-                let (from, to) = if forward { (a, b) } else { (b, a) };
-                if from == v && !seen[to] {
-                    seen[to] = true;
-                    stack.push(to);
-                }
-            }
-        }
-        seen
-    };
-    let list = |seen: &[bool]| {
-        seen.iter().enumerate().filter(|(_, s)| !**s).map(|(i, _)| i.to_string()).collect::<Vec<_>>().join(", ")
-    };
-    let fwd = reach(true);
-    if fwd.iter().any(|s| !s) {
-        return Err(format!("not strongly connected: regions {} cannot be reached from region {start}", list(&fwd)));
-    }
-    let back = reach(false);
-    if back.iter().any(|s| !s) {
-        return Err(format!("not strongly connected: region {start} cannot be reached from regions {}", list(&back)));
-    }
-    Ok(())
 }
