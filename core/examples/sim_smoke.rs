@@ -8,5 +8,5 @@ fn main() {
     let r = run_study(&scn, &cfg, &|| {}).unwrap();
     eprintln!("{:?}", t.elapsed());
     println!("{}", r.tables_markdown());
-    for p in &r.policies { println!("{} {:?}", p.label, p.by_step.iter().map(|s| (s.anomalous.mean*1000.0).round()/1000.0).collect::<Vec<_>>()); }
+    for p in &r.policies { println!("{} {:?} {:?}", p.label, p.diagnostics.totals, p.by_step.iter().map(|s| (s.anomalous.mean*1000.0).round()/1000.0).collect::<Vec<_>>()); }
 }

@@ -196,6 +196,7 @@ pub fn summarise(scenario: &Scenario, config: &StudyConfig, outcomes: &[Vec<Tria
             for o in outs {
                 totals.chain_designs += o.stats.chain_designs;
                 totals.chain_reuses += o.stats.chain_reuses;
+                totals.chain_fallbacks += o.stats.chain_fallbacks;
                 totals.plans += o.stats.plans;
                 totals.all_known += o.stats.all_known;
             }

@@ -1,10 +1,429 @@
-//! `ergoscan simulate` (not built yet; see the issue that owns it).
+//! `ergoscan simulate`: the paper's inspection study (tables I and II) on a scenario, or one recorded
+//! episode.
+//!
+//! The core does the work ([`ergoscan_core::sim`]); this file reads the scenario (a built-in name or a
+//! JSON file, and the mesh it names), runs the trials on a rayon pool of `--threads` threads with a
+//! progress bar when stderr is a terminal, and writes `tables.md`, `study.json` and `bce_by_step.png`
+//! (or the episode) through temporary files renamed into place. Every error is one line naming the
+//! file, flag or field at fault.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ergoscan_core::io::{MeshFormat, read_mesh, sample_mesh};
+use ergoscan_core::sim::scenario::{self, BUILTIN_NAMES, Scenario, ScenarioFile, StructureSpec};
+use ergoscan_core::sim::score::DEFAULT_BCE_CLAMP;
+use ergoscan_core::sim::{
+    ErgodicOptions, MethodName, PolicySpec, StudyConfig, StudyResult, episode, run_study,
+};
 
 use super::error::CliError;
 
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(
+    about = "Simulate inspections: the paper's study (tables I and II) or one recorded episode",
+    long_about = "Simulate inspections (SPEC 3.3). A robot starts in the scenario's start region, \
+observes it, then makes --steps moves chosen by a policy, observing after each; the Bayesian detector \
+updates its beliefs scan by scan. The study runs --trials trials of each policy and scores the binary \
+cross-entropy (BCE) of each region's anomaly probability against the truth after the last step: on the \
+anomalous regions (the paper's table I) and on all regions (table II).\n\n\
+Outputs in --out DIR: tables.md (the tables, with the paper's figures beside ours for the paper's \
+scenario), study.json (the same numbers, the parameters, the mean BCE after every step and route \
+statistics) and bce_by_step.png. With --record FILE, one trial (--trial) of one policy is written as \
+an episode (JSON lines) instead.",
+    after_help = "Examples:\n  ergoscan simulate --out out/study\n  \
+ergoscan simulate --scenario paper-tank-directed --policy random,ergodic --method fmrmc --trials 100 --out out/directed\n  \
+ergoscan simulate --policy ergodic --record out/episode.jsonl --trial 3\n  \
+ergoscan simulate --scenario examples/water-tank.json --model ../shared/data/water-tank/generic_water_tank.stl --out out/water-tank\n  \
+ergoscan simulate --scenario paper-tank --dump-scenario my-tank.json"
+)]
+pub struct Args {
+    /// A built-in scenario (paper-tank, paper-tank-directed) or a scenario file (.json).
+    #[arg(long, value_name = "NAME|FILE", default_value = "paper-tank")]
+    scenario: String,
 
-pub fn run(_args: Args) -> Result<(), CliError> {
-    Err(CliError::new("simulate is not built yet"))
+    /// The mesh of a mesh scenario (overrides the path in the scenario file, which is relative to it).
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+
+    /// Policies: paper (random, greedy, ergodic), all (those and ergodic-exact), or a comma-separated
+    /// list of random, greedy, ergodic, ergodic-exact.
+    #[arg(long, value_name = "LIST", default_value = "paper")]
+    policy: String,
+
+    /// Chain design of the ergodic policy: mh, fmrmc, ub or mub (the paper's modified upper bound).
+    #[arg(long, value_name = "METHOD", default_value = "mub", value_parser = parse_method)]
+    method: MethodName,
+
+    /// Plan length K of the ergodic policies (the current region included).
+    #[arg(long, value_name = "K", default_value_t = 10)]
+    horizon: usize,
+
+    /// Rollouts M per plan of the ergodic policy.
+    #[arg(long, value_name = "M", default_value_t = 1000)]
+    rollouts: usize,
+
+    /// Moves between replans of the ergodic policies.
+    #[arg(long, value_name = "R", default_value_t = 1)]
+    replan_every: usize,
+
+    /// Floor of the target distribution before normalising.
+    #[arg(long, value_name = "W", default_value_t = 1e-3)]
+    w_min: f64,
+
+    /// Design a chain at every step even when the target has not changed (same numbers, slower).
+    #[arg(long)]
+    no_chain_reuse: bool,
+
+    /// Fail when a chain design fails instead of falling back to Metropolis-Hastings for that step.
+    #[arg(long)]
+    strict_chain: bool,
+
+    /// Trials per policy.
+    #[arg(long, value_name = "N", default_value_t = 500)]
+    trials: usize,
+
+    /// Moves per trial after the first observation [default: the scenario's, 20 for the paper's].
+    #[arg(long, value_name = "S")]
+    steps: Option<usize>,
+
+    /// Seed of everything random (the same seed gives the same numbers on any thread count).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+
+    /// Probabilities are clamped to [EPS, 1 - EPS] before the BCE's logarithm.
+    #[arg(long, value_name = "EPS", default_value_t = DEFAULT_BCE_CLAMP)]
+    bce_clamp: f64,
+
+    /// Output folder of the study (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+
+    /// Record one trial of one policy as an episode (JSON lines) to FILE instead of running the study.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+
+    /// The trial to record (with --record).
+    #[arg(long, value_name = "T", default_value_t = 0)]
+    trial: usize,
+
+    /// Write the scenario as a scenario file to FILE (a starting point for your own) and stop.
+    #[arg(long, value_name = "FILE")]
+    dump_scenario: Option<PathBuf>,
+
+    /// No progress bar and no summary on stdout.
+    #[arg(long)]
+    quiet: bool,
 }
+
+fn parse_method(text: &str) -> Result<MethodName, String> {
+    MethodName::parse(text).ok_or_else(|| format!("unknown chain method {text:?} (expected mh, fmrmc, ub or mub)"))
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let (file, source, base) = load_scenario_file(&args.scenario)?;
+    if let Some(path) = &args.dump_scenario {
+        write_atomic(path, file.to_json().as_bytes())?;
+        if !args.quiet {
+            println!("wrote {}", path.display());
+        }
+        return Ok(());
+    }
+    let options = ErgodicOptions {
+        method: args.method,
+        horizon: args.horizon,
+        rollouts: args.rollouts,
+        replan_every: args.replan_every,
+        w_min: args.w_min,
+        reuse_chain: !args.no_chain_reuse,
+        fallback: if args.strict_chain { None } else { ErgodicOptions::default().fallback },
+    };
+    let policies = PolicySpec::parse_list(&args.policy, &options).map_err(err)?;
+    if args.record.is_none() && args.out.is_none() {
+        return Err(CliError::new("give --out DIR for the study (or --record FILE for one episode)"));
+    }
+    let pool = thread_pool(args.threads)?;
+    let started = Instant::now();
+    let scenario = build_scenario(&file, &source, base.as_deref(), args.model.as_deref())?;
+    let steps = args.steps.unwrap_or(scenario.steps);
+    if steps == 0 {
+        return Err(CliError::new("--steps: must be at least 1 (moves after the first observation)"));
+    }
+    let built = started.elapsed();
+
+    if let Some(path) = &args.record {
+        let [policy] = policies.as_slice() else {
+            return Err(CliError::new(format!(
+                "--record records one policy; --policy {} names {} (give one, e.g. --policy ergodic)",
+                args.policy,
+                policies.len()
+            )));
+        };
+        let ep = pool
+            .install(|| episode::record(&scenario, policy, args.seed, args.trial, steps))
+            .map_err(err)?;
+        write_atomic(path, &episode::to_bytes(&ep))?;
+        if !args.quiet {
+            let last = ep.steps.last();
+            println!(
+                "wrote {} ({} of {}, trial {}, {} steps; route {}; BCE after the last step: anomalous {}, all {:.3})",
+                path.display(),
+                policy.label(),
+                scenario.name,
+                args.trial,
+                steps,
+                ep.steps.iter().map(|s| s.region.to_string()).collect::<Vec<_>>().join(" "),
+                last.and_then(|s| s.bce_anomalous).map_or("-".into(), |v| format!("{v:.3}")),
+                last.map_or(0.0, |s| s.bce_all)
+            );
+        }
+        return Ok(());
+    }
+
+    let out = args.out.as_ref().ok_or_else(|| CliError::new("give --out DIR"))?;
+    std::fs::create_dir_all(out).map_err(|e| CliError::new(format!("{}: cannot create the folder: {e}", out.display())))?;
+    let config = StudyConfig { trials: args.trials, steps, seed: args.seed, policies, bce_clamp: args.bce_clamp };
+    config.check(&scenario).map_err(err)?;
+    let total = (config.trials * config.policies.len()) as u64;
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(total);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} trials (eta {eta})",
+        ) {
+            bar.set_style(style);
+        }
+        bar.set_prefix(format!("simulate {}", scenario.name));
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let run_started = Instant::now();
+    let result = pool.install(|| run_study(&scenario, &config, &|| bar.inc(1))).map_err(err)?;
+    bar.finish_and_clear();
+    let ran = run_started.elapsed();
+
+    let tables = result.tables_markdown();
+    write_atomic(&out.join("tables.md"), tables.as_bytes())?;
+    let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::new(format!("study.json: {e}")))?;
+    write_atomic(&out.join("study.json"), json.as_bytes())?;
+    let png = plot_bce_by_step(&result)?;
+    write_atomic(&out.join("bce_by_step.png"), &png)?;
+    if !args.quiet {
+        println!(
+            "{}: {} trials x {} policies, {} moves, seed {} ({:.1} s on {} threads; scenario built in {:.2} s)",
+            scenario.name,
+            config.trials,
+            config.policies.len(),
+            steps,
+            config.seed,
+            ran.as_secs_f64(),
+            pool.current_num_threads(),
+            built.as_secs_f64()
+        );
+        for p in &result.policies {
+            let paper = p.paper.map_or(String::new(), |f| format!("   (paper {:.3} / {:.3})", f.anomalous, f.all));
+            println!(
+                "  {:<14} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
+                p.label, p.anomalous.mean, p.anomalous.se, p.all.mean, p.all.se, paper
+            );
+            let t = p.diagnostics.totals;
+            if t.chain_fallbacks > 0 {
+                println!(
+                    "  {:<14} {} of {} chain designs failed and fell back to Metropolis-Hastings",
+                    "", t.chain_fallbacks, t.chain_designs
+                );
+            }
+        }
+        println!("wrote {}/tables.md, study.json, bce_by_step.png", out.display());
+    }
+    Ok(())
+}
+
+fn err(e: impl std::fmt::Display) -> CliError {
+    CliError::new(e.to_string())
+}
+
+/// The scenario file, its display name, and the folder relative paths in it are resolved against.
+fn load_scenario_file(name: &str) -> Result<(ScenarioFile, String, Option<PathBuf>), CliError> {
+    if let Some(file) = scenario::builtin(name) {
+        return Ok((file, format!("builtin:{name}"), None));
+    }
+    let path = Path::new(name);
+    if !path.exists() {
+        return Err(CliError::new(format!(
+            "--scenario {name}: no such built-in scenario ({}) or file",
+            BUILTIN_NAMES.join(", ")
+        )));
+    }
+    let bytes = std::fs::read(path).map_err(|e| CliError::new(format!("{name}: cannot read: {e}")))?;
+    let file = ScenarioFile::from_json(&bytes, name).map_err(err)?;
+    Ok((file, name.to_string(), path.parent().map(Path::to_path_buf)))
+}
+
+fn build_scenario(file: &ScenarioFile, source: &str, base: Option<&Path>, model: Option<&Path>) -> Result<Scenario, CliError> {
+    let mesh_model = match &file.structure {
+        StructureSpec::Mesh { path, points, seed } => {
+            let mesh_path = match model {
+                Some(m) => m.to_path_buf(),
+                None => base.map_or_else(|| PathBuf::from(path), |b| b.join(path)),
+            };
+            let name = mesh_path.display().to_string();
+            let bytes = std::fs::read(&mesh_path).map_err(|e| {
+                CliError::new(format!(
+                    "{source}: structure.path: cannot read the mesh {name}: {e} (give it with --model PATH)"
+                ))
+            })?;
+            let format = MeshFormat::detect(&name, &bytes).map_err(err)?;
+            let mesh = read_mesh(&bytes, &name, format).map_err(err)?;
+            let (reference, _report) = sample_mesh(&mesh, *points, *seed, &name).map_err(err)?;
+            Some(reference)
+        }
+        StructureSpec::IBeams { .. } => {
+            if model.is_some() {
+                return Err(CliError::new(format!(
+                    "--model: the scenario {source} builds its own I-beams; it takes no mesh"
+                )));
+            }
+            None
+        }
+    };
+    Scenario::build(file, source, mesh_model).map_err(err)
+}
+
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
+    if threads == Some(0) {
+        return Err(CliError::new("--threads: must be at least 1"));
+    }
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        builder = builder.num_threads(n);
+    }
+    builder.build().map_err(|e| CliError::new(format!("--threads: cannot start the thread pool: {e}")))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let fail = |e: &dyn std::fmt::Display| CliError::new(format!("{}: cannot write: {e}", path.display()));
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        std::fs::create_dir_all(&dir).map_err(|e| fail(&e))?;
+    }
+    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| fail(&e))?;
+    tmp.write_all(bytes).map_err(|e| fail(&e))?;
+    tmp.as_file().sync_all().map_err(|e| fail(&e))?;
+    tmp.persist(path).map_err(|e| fail(&e.error))?;
+    Ok(())
+}
+
+/// The font of the plots (DejaVu Sans, see `native/assets/DejaVuSans-LICENSE.txt`).
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// Mean BCE after every step, one line per policy (with a ±1 standard error band), anomalous regions
+/// on the left and all regions on the right. Returns the PNG bytes.
+fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
+    use plotters::prelude::*;
+    let plot_err = |e: &dyn std::fmt::Display| CliError::new(format!("bce_by_step.png: {e}"));
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| CliError::new("bce_by_step.png: the embedded font is not a font"))?;
+    let (w, h) = (1400u32, 560u32);
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(&e))?;
+        let (title, body) = root.split_vertically(50);
+        title
+            .titled(
+                &format!(
+                    "{}: mean BCE after each step ({} trials, seed {}; band: ±1 standard error{})",
+                    result.scenario,
+                    result.trials,
+                    result.seed,
+                    if result.policies.iter().any(|p| p.paper.is_some()) { "; ×: the paper's figure" } else { "" }
+                ),
+                ("sans-serif", 22),
+            )
+            .map_err(|e| plot_err(&e))?;
+        let panels = body.split_evenly((1, 2));
+        let colours = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14)];
+        for (k, panel) in panels.iter().enumerate() {
+            let pick = |s: &ergoscan_core::sim::study::StepSummary| if k == 0 { s.anomalous } else { s.all };
+            let ymax = result
+                .policies
+                .iter()
+                .flat_map(|p| p.by_step.iter().map(|s| pick(s).mean + pick(s).se))
+                .fold(0.0f64, f64::max)
+                .max(0.1)
+                * 1.08;
+            let mut chart = ChartBuilder::on(panel)
+                .caption(if k == 0 { "anomalous regions (table I)" } else { "all regions (table II)" }, ("sans-serif", 20))
+                .margin(12)
+                .x_label_area_size(45)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0f64..result.steps as f64, 0f64..ymax)
+                .map_err(|e| plot_err(&e))?;
+            let steps = result.steps;
+            chart
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .x_labels((steps + 1).min(11))
+                .x_label_formatter(&|x| format!("{}", x.round() as i64))
+                .y_label_formatter(&|y| format!("{y:.2}"))
+                .x_desc("step (0 = first observation, then one per move)")
+                .y_desc("mean BCE (nats)")
+                .label_style(("sans-serif", 15))
+                .axis_desc_style(("sans-serif", 16))
+                .draw()
+                .map_err(|e| plot_err(&e))?;
+            for (i, p) in result.policies.iter().enumerate() {
+                let c = colours[i % colours.len()];
+                let upper: Vec<(f64, f64)> = p.by_step.iter().map(|s| (s.step as f64, pick(s).mean + pick(s).se)).collect();
+                let lower: Vec<(f64, f64)> = p.by_step.iter().rev().map(|s| (s.step as f64, pick(s).mean - pick(s).se)).collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        upper.into_iter().chain(lower).collect::<Vec<_>>(),
+                        c.mix(0.18).filled(),
+                    )))
+                    .map_err(|e| plot_err(&e))?;
+                chart
+                    .draw_series(LineSeries::new(
+                        p.by_step.iter().map(|s| (s.step as f64, pick(s).mean)),
+                        c.stroke_width(3),
+                    ))
+                    .map_err(|e| plot_err(&e))?
+                    .label(p.title.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+                if let Some(f) = p.paper {
+                    let v = if k == 0 { f.anomalous } else { f.all };
+                    let x = result.steps as f64;
+                    chart
+                        .draw_series(std::iter::once(Cross::new((x, v), 7, c.stroke_width(2))))
+                        .map_err(|e| plot_err(&e))?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.4))
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| plot_err(&e))?;
+        }
+        root.present().map_err(|e| plot_err(&e))?;
+    }
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&buf, w, h, image::ExtendedColorType::Rgb8)
+        .map_err(|e| plot_err(&e))?;
+    Ok(png)
+}
+
+use image::ImageEncoder as _;

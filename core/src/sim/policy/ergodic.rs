@@ -15,6 +15,11 @@
 //! With `reuse_chain` (default on) a chain is designed only when `w` differs from the last one
 //! designed (bit for bit); the chain design is deterministic, so this gives the same numbers as
 //! designing it every time, and most steps of the paper's study leave `w` unchanged.
+//!
+//! A chain design can fail (an SDP solver that stops without an accurate answer). The policy then
+//! designs the `fallback` method's chain for the same `w` (**[choice]**: Metropolis-Hastings, closed
+//! form, same stationary distribution, slower mixing) and counts it in [`PolicyStats::chain_fallbacks`],
+//! which the study reports; with `fallback: None` the trial fails with the solver's message.
 
 use super::super::backend::{ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, target_distribution};
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
@@ -90,6 +95,14 @@ pub struct ErgodicOptions {
     /// Design a new chain only when `w` changed (same numbers, fewer solves).
     #[serde(default = "yes")]
     pub reuse_chain: bool,
+    /// When the chain design fails (a solver that stops inaccurate), design this one instead
+    /// (**[choice]**: Metropolis-Hastings, closed form) and count it; `None`: the trial fails.
+    #[serde(default = "default_fallback")]
+    pub fallback: Option<MethodName>,
+}
+
+fn default_fallback() -> Option<MethodName> {
+    Some(MethodName::Mh)
 }
 
 fn default_horizon() -> usize {
@@ -117,6 +130,7 @@ impl Default for ErgodicOptions {
             replan_every: 1,
             w_min: default_w_min(),
             reuse_chain: true,
+            fallback: default_fallback(),
         }
     }
 }
@@ -189,9 +203,20 @@ impl ErgodicPolicy {
                 if reuse {
                     self.stats.chain_reuses += 1;
                 } else {
-                    let chain = design_chain(view.graph, &w, self.options.method.method(), &DesignOptions::default())
-                        .map_err(|e| PolicyError(format!("chain design ({}): {e}", self.options.method.name())))?;
+                    let opts = DesignOptions::default();
                     self.stats.chain_designs += 1;
+                    let chain = match design_chain(view.graph, &w, self.options.method.method(), &opts) {
+                        Ok(chain) => chain,
+                        Err(first) => {
+                            let fail = |e: String| PolicyError(format!("chain design for w = {w:?}: {e}"));
+                            let Some(fallback) = self.options.fallback.filter(|f| *f != self.options.method) else {
+                                return Err(fail(first.to_string()));
+                            };
+                            self.stats.chain_fallbacks += 1;
+                            design_chain(view.graph, &w, fallback.method(), &opts)
+                                .map_err(|e| fail(format!("{first}; then the fallback {}: {e}", fallback.name())))?
+                        }
+                    };
                     self.chain = Some((w.clone(), chain.p, chain.slem));
                 }
                 let Some((_, p, slem)) = self.chain.as_ref() else {

@@ -78,6 +78,8 @@ pub struct PolicyStats {
     pub chain_designs: usize,
     /// Times a chain was reused because the target `w` had not changed.
     pub chain_reuses: usize,
+    /// Chain designs that failed and were replaced by the fallback method's chain.
+    pub chain_fallbacks: usize,
     /// Plans made (rollout searches or exact searches).
     pub plans: usize,
     /// Times every region was known and the fallback was used.
