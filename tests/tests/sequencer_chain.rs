@@ -1,8 +1,12 @@
 //! Chain designs held to known optima and to the invariants of SPEC 2.3.
 
+use ergoscan_core::sequencer::chain::check_chain;
 use ergoscan_core::sequencer::{
-    ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain,
+    Chain, ChainError, ChainMethod, DesignOptions, RegionGraph, SolverChoice, SolverUsed,
+    design_chain,
 };
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
 fn uniform(n: usize) -> Vec<f64> {
@@ -85,4 +89,217 @@ fn complete_graph_mixes_in_one_step() {
             &format!("complete {n}"),
         );
     }
+}
+
+fn random_target(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+    // SPEC 3.2: w_i ~ U[0, 1], normalised (design_chain normalises); keep away from exact 0.
+    (0..n).map(|_| rng.random::<f64>().max(1e-9)).collect()
+}
+
+fn design(graph: &RegionGraph, w: &[f64], method: ChainMethod) -> Chain {
+    design_chain(graph, w, method, &clarabel()).unwrap_or_else(|e| panic!("{method}: {e}"))
+}
+
+#[test]
+fn invariants_on_the_undirected_tank_grid() {
+    let graph = RegionGraph::tank_grid(false);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut fmrmc_sum, mut ub_sum) = (0.0, 0.0);
+    let trials = 12;
+    for _ in 0..trials {
+        let w = random_target(&mut rng, 9);
+        let mh = design(&graph, &w, ChainMethod::MetropolisHastings);
+        let fmrmc = design(&graph, &w, ChainMethod::Fmrmc);
+        let ub = design(&graph, &w, ChainMethod::UpperBound);
+        let mub = design(&graph, &w, ChainMethod::ModifiedUpperBound);
+        // FMRMC is optimal among reversible chains and its objective is its SLEM.
+        assert!((fmrmc.objective - fmrmc.slem).abs() < 1e-7);
+        assert!(
+            fmrmc.slem <= mh.slem + 1e-7,
+            "{} > MH {}",
+            fmrmc.slem,
+            mh.slem
+        );
+        // MUB relaxes FMRMC: objective no larger; SLEM bounded by its objective.
+        assert!(mub.objective <= fmrmc.objective + 1e-7);
+        assert!(mub.slem <= mub.objective + 1e-7);
+        assert!(ub.slem <= ub.objective + 1e-7);
+        // Undirected: the reversal average of a MUB solution is reversible, so the optima agree,
+        // and the interior-point solution (central path) is the reversible one: same SLEM.
+        assert!(
+            (mub.slem - fmrmc.slem).abs() < 1e-6,
+            "mub {} vs fmrmc {}",
+            mub.slem,
+            fmrmc.slem
+        );
+        assert!((mub.objective - fmrmc.objective).abs() < 1e-6);
+        fmrmc_sum += fmrmc.slem;
+        ub_sum += ub.slem;
+    }
+    assert!(
+        fmrmc_sum < ub_sum,
+        "FMRMC must beat the upper bound on average"
+    );
+}
+
+#[test]
+fn invariants_on_the_directed_tank_grid() {
+    let graph = RegionGraph::tank_grid(true);
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let (mut fmrmc_sum, mut mub_sum) = (0.0, 0.0);
+    for _ in 0..12 {
+        let w = random_target(&mut rng, 9);
+        let fmrmc = design(&graph, &w, ChainMethod::Fmrmc);
+        let mub = design(&graph, &w, ChainMethod::ModifiedUpperBound);
+        let ub = design(&graph, &w, ChainMethod::UpperBound);
+        // One-way edges cannot be balanced: FMRMC leaves them at 0.
+        assert_eq!(fmrmc.p[(4, 1)], 0.0);
+        assert_eq!(fmrmc.p[(7, 6)], 0.0);
+        assert!(mub.objective <= fmrmc.objective + 1e-7);
+        assert!(mub.slem <= mub.objective + 1e-7);
+        assert!(ub.slem <= ub.objective + 1e-7);
+        fmrmc_sum += fmrmc.slem;
+        mub_sum += mub.slem;
+    }
+    assert!(
+        mub_sum < fmrmc_sum,
+        "MUB must beat FMRMC on average on the directed grid"
+    );
+}
+
+#[test]
+fn uniform_target_makes_upper_bounds_equal() {
+    for graph in [
+        RegionGraph::tank_grid(true),
+        RegionGraph::random(8, 0.4, 0.5, 3).unwrap(),
+    ] {
+        let w = uniform(graph.len());
+        let ub = design(&graph, &w, ChainMethod::UpperBound);
+        let mub = design(&graph, &w, ChainMethod::ModifiedUpperBound);
+        assert!(
+            (ub.objective - mub.objective).abs() < 1e-6,
+            "{} vs {}",
+            ub.objective,
+            mub.objective
+        );
+    }
+}
+
+#[test]
+fn metropolis_hastings_uses_two_way_edges_only() {
+    let graph = RegionGraph::tank_grid(true);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let w = random_target(&mut rng, 9);
+    let mh = design(&graph, &w, ChainMethod::MetropolisHastings);
+    let total: f64 = w.iter().sum();
+    for j in 0..9 {
+        for i in 0..9 {
+            if i != j && mh.p[(i, j)] > 0.0 {
+                assert!(graph.is_two_way(i, j), "MH moves {j} -> {i}");
+            }
+        }
+    }
+    assert_eq!(mh.p[(4, 1)], 0.0);
+    // Closed form: P_ij = (1/d_j) min(1, w_i d_j / (w_j d_i)) on two-way edges.
+    let d = |k: usize| graph.two_way_neighbours(k).len() as f64;
+    let expected = (1.0 / d(0)) * ((w[1] * d(0)) / (w[0] * d(1))).min(1.0);
+    assert!((mh.p[(1, 0)] - expected).abs() < 1e-12);
+    for i in 0..9 {
+        let pw: f64 = (0..9).map(|j| mh.p[(i, j)] * w[j] / total).sum();
+        assert!((pw - w[i] / total).abs() < 1e-12);
+    }
+    assert_eq!(mh.solver, SolverUsed::ClosedForm);
+}
+
+#[test]
+fn designed_chains_pass_their_checks_tightly() {
+    let graph = RegionGraph::random(10, 0.3, 0.4, 9).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let w = random_target(&mut rng, 10);
+    for method in ChainMethod::ALL {
+        let chain = design(&graph, &w, method);
+        check_chain(method, &graph, &chain.target, &chain.p, 1e-12).unwrap();
+        assert!(chain.cleanup_change < 1e-6);
+        if let Some(t) = chain.solver_objective {
+            assert!(
+                (t - chain.objective).abs() < 1e-6,
+                "{method}: t {t} vs {}",
+                chain.objective
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_input_gets_clear_errors() {
+    let graph = RegionGraph::tank_grid(false);
+    let err = design_chain(&graph, &[1.0; 8], ChainMethod::Fmrmc, &clarabel()).unwrap_err();
+    assert_eq!(err.to_string(), "the target has 8 weights for 9 regions");
+    let mut w = vec![1.0; 9];
+    w[4] = -1.0;
+    let err = design_chain(&graph, &w, ChainMethod::ModifiedUpperBound, &clarabel()).unwrap_err();
+    assert_eq!(
+        err,
+        ChainError::TargetWeight {
+            index: 4,
+            value: -1.0
+        }
+    );
+    w[4] = f64::INFINITY;
+    assert!(design_chain(&graph, &w, ChainMethod::UpperBound, &clarabel()).is_err());
+
+    // MH needs self-loops unless no proposal is ever rejected.
+    let no_loops = graph.clone().with_self_loops(false);
+    let err = design_chain(
+        &no_loops,
+        &uniform(9),
+        ChainMethod::MetropolisHastings,
+        &clarabel(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, ChainError::NeedsSelfLoops { .. }), "{err}");
+
+    // A directed 3-cycle: no two-way edges; without self-loops its only chain is the rotation,
+    // whose stationary distribution is uniform.
+    let cycle = RegionGraph::new(3, &[(0, 1), (1, 2), (2, 0)], false).unwrap();
+    let err = design_chain(&cycle, &uniform(3), ChainMethod::Fmrmc, &clarabel()).unwrap_err();
+    assert!(
+        matches!(err, ChainError::NotTwoWayConnected { .. }),
+        "{err}"
+    );
+    let err = design_chain(
+        &cycle,
+        &[1.0, 2.0, 3.0],
+        ChainMethod::ModifiedUpperBound,
+        &clarabel(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, ChainError::Infeasible { .. }), "{err}");
+    let rot = design_chain(
+        &cycle,
+        &uniform(3),
+        ChainMethod::ModifiedUpperBound,
+        &clarabel(),
+    )
+    .unwrap();
+    assert!((rot.slem - 1.0).abs() < 1e-9 && (rot.p[(1, 0)] - 1.0).abs() < 1e-9);
+
+    // The 3-path without self-loops is bipartite ({0, 2} against {1}): a reversible chain
+    // alternates, so the sides need equal mass.
+    let path = RegionGraph::path(3).unwrap().with_self_loops(false);
+    let err = design_chain(&path, &uniform(3), ChainMethod::Fmrmc, &clarabel()).unwrap_err();
+    assert!(err.to_string().contains("bipartite"), "{err}");
+    let ok = design_chain(&path, &[1.0, 2.0, 1.0], ChainMethod::Fmrmc, &clarabel()).unwrap();
+    assert!((ok.p[(1, 0)] - 1.0).abs() < 1e-9 && (ok.p[(0, 1)] - 0.5).abs() < 1e-9);
+    assert!((ok.slem - 1.0).abs() < 1e-9, "periodic chain");
+}
+
+#[test]
+fn single_region() {
+    let one = RegionGraph::new(1, &[], true).unwrap();
+    let chain = design_chain(&one, &[3.0], ChainMethod::ModifiedUpperBound, &clarabel()).unwrap();
+    assert_eq!(chain.p[(0, 0)], 1.0);
+    assert_eq!(chain.slem, 0.0);
+    let stuck = one.with_self_loops(false);
+    assert!(design_chain(&stuck, &[1.0], ChainMethod::Fmrmc, &clarabel()).is_err());
 }

@@ -2,7 +2,11 @@
 //! minimise.
 //!
 //! SLEM is computed from the eigenvalues of the general (non-symmetric) matrix: nalgebra's real Schur
-//! decomposition, complex eigenvalues by modulus. Exactly one eigenvalue is dropped, the one closest to
+//! decomposition, complex eigenvalues by modulus. nalgebra's implicit double-shift QR has no
+//! exceptional shifts and stalls on some small Markov matrices (e.g. `[[0, ½, 0], [1, 0, 1],
+//! [0, ½, 0]]`, eigenvalues 1, 0, −1, where its default never returns); when it does not converge we
+//! decompose `P + σI` for a few fixed shifts `σ` instead (same Schur vectors, eigenvalues moved by
+//! exactly `σ`, which we subtract), which breaks the symmetry that stalls it. Exactly one eigenvalue is dropped, the one closest to
 //! 1 (the stationary one); a chain with 1 twice (reducible) or −1 (periodic) has SLEM 1.
 
 use nalgebra::{DMatrix, linalg::Schur};
@@ -42,16 +46,25 @@ pub fn eigenvalues(p: &DMatrix<f64>) -> Result<Vec<(f64, f64)>, SpectrumError> {
     if p.nrows() == 0 {
         return Ok(Vec::new());
     }
-    let schur = THRESHOLDS
-        .iter()
-        .find_map(|&eps| Schur::try_new(p.clone(), eps, MAX_ITERATIONS))
-        .ok_or(SpectrumError::NoConvergence("Schur decomposition"))?;
-    Ok(schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| (z.re, z.im))
-        .collect())
+    let n = p.nrows();
+    for shift in SHIFTS {
+        let shifted = p + DMatrix::identity(n, n) * shift;
+        if let Some(schur) = THRESHOLDS
+            .iter()
+            .find_map(|&eps| Schur::try_new(shifted.clone(), eps, MAX_ITERATIONS))
+        {
+            return Ok(schur
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| (z.re - shift, z.im))
+                .collect());
+        }
+    }
+    Err(SpectrumError::NoConvergence("Schur decomposition"))
 }
+
+/// Shifts `σ` tried in turn (see the module documentation); 0 first.
+const SHIFTS: [f64; 4] = [0.0, 0.1, -0.3, 0.7];
 
 /// SLEM of `p`: the largest modulus among the eigenvalues after dropping the one closest to 1.
 /// A 1×1 matrix has SLEM 0.
@@ -82,11 +95,25 @@ pub fn spectral_norm(a: &DMatrix<f64>) -> Result<f64, SpectrumError> {
     if a.is_empty() {
         return Ok(0.0);
     }
-    let svd = THRESHOLDS
+    if let Some(svd) = THRESHOLDS
         .iter()
         .find_map(|&eps| a.clone().try_svd(false, false, eps, MAX_ITERATIONS))
+    {
+        return Ok(svd.singular_values.iter().copied().fold(0.0, f64::max));
+    }
+    // Fallback: the largest eigenvalue of the symmetric AᵀA (relative accuracy ε), square-rooted.
+    let ata = a.transpose() * a;
+    let eig = THRESHOLDS
+        .iter()
+        .find_map(|&eps| ata.clone().try_symmetric_eigen(eps, MAX_ITERATIONS))
         .ok_or(SpectrumError::NoConvergence("singular value decomposition"))?;
-    Ok(svd.singular_values.iter().copied().fold(0.0, f64::max))
+    Ok(eig
+        .eigenvalues
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(0.0)
+        .sqrt())
 }
 
 /// `W^{-1/2} P W^{1/2} − q qᵀ` (`q = √w`): the matrix whose norm FMRMC and the modified upper bound
@@ -176,6 +203,19 @@ mod tests {
         let p = DMatrix::from_column_slice(6, 6, &data);
         assert!(Schur::try_new(p.clone(), f64::EPSILON, MAX_ITERATIONS).is_none());
         assert!((slem(&p).unwrap() - 0.8).abs() < 1e-9);
+    }
+
+    /// Eigenvalues 1, 0, −1: nalgebra's unshifted iteration stalls; the shifted one does not.
+    #[test]
+    fn stalling_matrix_is_handled_by_a_shift() {
+        let p = DMatrix::from_row_slice(3, 3, &[0.0, 0.5, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0]);
+        assert!(Schur::try_new(p.clone(), 1e-12, MAX_ITERATIONS).is_none());
+        let mut eig: Vec<f64> = eigenvalues(&p).unwrap().iter().map(|z| z.0).collect();
+        eig.sort_by(f64::total_cmp);
+        for (got, want) in eig.iter().zip([-1.0, 0.0, 1.0]) {
+            assert!((got - want).abs() < 1e-12, "{eig:?}");
+        }
+        assert!((slem(&p).unwrap() - 1.0).abs() < 1e-12);
     }
 
     #[test]

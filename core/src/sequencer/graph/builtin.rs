@@ -3,6 +3,8 @@
 //! All have self-loops; switch them off with [`RegionGraph::with_self_loops`].
 
 use super::{GraphError, Region, RegionGraph};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// Distance between neighbouring bay centres of the tank grid (model units, SPEC 3.1).
 pub const TANK_BAY_SPACING: f64 = 1500.0;
@@ -85,6 +87,41 @@ impl RegionGraph {
     }
 }
 
+impl RegionGraph {
+    /// A random strongly connected graph on `n` regions (seeded): a random spanning tree joined both
+    /// ways, plus every other pair with probability `density`, which is one-way (random direction)
+    /// with probability `one_way`. For tests and solver cross-checks.
+    pub fn random(n: usize, density: f64, one_way: f64, seed: u64) -> Result<Self, GraphError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut tree = std::collections::HashSet::new();
+        let mut edges = Vec::new();
+        for b in 1..n {
+            let a = rng.random_range(0..b);
+            tree.insert((a, b));
+            edges.push((a, b));
+            edges.push((b, a));
+        }
+        for a in 0..n {
+            for b in a + 1..n {
+                if tree.contains(&(a, b)) || rng.random::<f64>() >= density {
+                    continue;
+                }
+                if rng.random::<f64>() < one_way {
+                    if rng.random::<bool>() {
+                        edges.push((a, b));
+                    } else {
+                        edges.push((b, a));
+                    }
+                } else {
+                    edges.push((a, b));
+                    edges.push((b, a));
+                }
+            }
+        }
+        RegionGraph::new(n, &edges, true)
+    }
+}
+
 /// Neighbouring pairs `(a, b)`, `a < b`, of a `rows × cols` grid numbered row by row.
 fn grid_pairs(rows: usize, cols: usize) -> Vec<(usize, usize)> {
     let mut pairs = Vec::new();
@@ -162,5 +199,8 @@ mod tests {
         );
         assert_eq!(RegionGraph::path(0), Err(GraphError::Empty));
         assert_eq!(RegionGraph::path(1).unwrap().len(), 1);
+        let r = RegionGraph::random(12, 0.3, 0.5, 7).unwrap();
+        assert_eq!(r, RegionGraph::random(12, 0.3, 0.5, 7).unwrap());
+        assert!(r.edges().len() >= 22);
     }
 }
