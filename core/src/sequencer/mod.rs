@@ -2,11 +2,13 @@
 //!
 //! - [`graph`]: the directed region graph, its JSON format and built-in graphs.
 //! - [`chain`]: Metropolis-Hastings, FMRMC, upper bound and modified upper bound; [`design_chain`].
+//! - [`plan`]: sequences from a chain (rollouts) or by exact search; the TV distance.
 //! - [`slem`]: second largest eigenvalue modulus and the spectral norms.
 //! - [`sdp`]: the conic programme form and its solvers.
 
 pub mod chain;
 pub mod graph;
+pub mod plan;
 pub mod sdp;
 pub mod slem;
 
@@ -15,4 +17,5 @@ pub use chain::{
     SolverUsed, design_chain, formulate, normalise_target,
 };
 pub use graph::{GraphError, Region, RegionGraph};
+pub use plan::{Plan, PlanError, exact_plan, rollout_plan, tv_distance};
 pub use slem::{SpectrumError, slem};

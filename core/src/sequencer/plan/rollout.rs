@@ -1,0 +1,122 @@
+//! Seeded rollouts of a chain (SPEC 2.4; the paper calls it Monte Carlo tree search).
+
+use super::{Plan, tv_distance};
+use nalgebra::DMatrix;
+use rand::{Rng, RngExt};
+
+/// Samples `rollouts` walks of `horizon` regions from `p` starting at `from` (`sequence[0] = from`)
+/// and returns the one with the least TV distance to `w` (ties: the first sampled). `horizon` and
+/// `rollouts` below 1 count as 1. Each step draws one uniform number per move from `rng`, so the
+/// same seed gives the same plan.
+///
+/// `p` is column-stochastic (`p[(i, j)]`: from `j` to `i`), as [`crate::sequencer::design_chain`]
+/// returns it; negative entries count as 0, each column is used in proportion to its entries, and a
+/// column without positive entries keeps the walk where it is.
+///
+/// # Panics
+/// If `p` is not square or `from` is not a region of it.
+pub fn rollout_plan(
+    p: &DMatrix<f64>,
+    w: &[f64],
+    from: usize,
+    horizon: usize,
+    rollouts: usize,
+    rng: &mut impl Rng,
+) -> Plan {
+    let n = p.nrows();
+    assert!(p.is_square(), "rollout_plan: P must be square");
+    assert!(from < n, "rollout_plan: region {from} outside 0..{n}");
+    let horizon = horizon.max(1);
+    // Per column: the positive entries and their cumulative sums.
+    let columns: Vec<(Vec<usize>, Vec<f64>)> = (0..n)
+        .map(|j| {
+            let mut rows = Vec::new();
+            let mut cum = Vec::new();
+            let mut total = 0.0;
+            for i in 0..n {
+                let v = p[(i, j)];
+                if v > 0.0 && v.is_finite() {
+                    total += v;
+                    rows.push(i);
+                    cum.push(total);
+                }
+            }
+            (rows, cum)
+        })
+        .collect();
+    let mut best: Option<Plan> = None;
+    let mut sequence = Vec::with_capacity(horizon);
+    for _ in 0..rollouts.max(1) {
+        sequence.clear();
+        sequence.push(from);
+        let mut cur = from;
+        for _ in 1..horizon {
+            let (rows, cum) = &columns[cur];
+            let u: f64 = rng.random();
+            if let Some(&total) = cum.last() {
+                let x = u * total;
+                let k = cum.partition_point(|&c| c <= x).min(rows.len() - 1);
+                cur = rows[k];
+            }
+            sequence.push(cur);
+        }
+        let tv = tv_distance(&sequence, w);
+        if best.as_ref().is_none_or(|b| tv < b.tv) {
+            best = Some(Plan {
+                sequence: sequence.clone(),
+                tv,
+            });
+        }
+    }
+    best.unwrap_or(Plan {
+        sequence: vec![from],
+        tv: tv_distance(&[from], w),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn deterministic_walks_on_the_support() {
+        // 0 <-> 1 <-> 2 path chain.
+        let p = DMatrix::from_row_slice(3, 3, &[0.5, 0.25, 0.0, 0.5, 0.5, 0.5, 0.0, 0.25, 0.5]);
+        let w = [0.25, 0.5, 0.25];
+        let a = rollout_plan(&p, &w, 0, 8, 50, &mut ChaCha8Rng::seed_from_u64(3));
+        let b = rollout_plan(&p, &w, 0, 8, 50, &mut ChaCha8Rng::seed_from_u64(3));
+        assert_eq!(a, b);
+        assert_eq!(a.sequence.len(), 8);
+        assert_eq!(a.sequence[0], 0);
+        for s in a.sequence.windows(2) {
+            assert!(p[(s[1], s[0])] > 0.0, "move {} -> {} not in P", s[0], s[1]);
+        }
+        assert!((a.tv - tv_distance(&a.sequence, &w)).abs() < 1e-15);
+        // More rollouts never do worse with the same stream prefix.
+        let many = rollout_plan(&p, &w, 0, 8, 500, &mut ChaCha8Rng::seed_from_u64(3));
+        assert!(many.tv <= a.tv);
+    }
+
+    #[test]
+    fn degenerate_arguments() {
+        let p = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 1.0, 0.0]);
+        let plan = rollout_plan(&p, &[0.5, 0.5], 1, 0, 0, &mut ChaCha8Rng::seed_from_u64(1));
+        assert_eq!(plan.sequence, vec![1]);
+        let plan = rollout_plan(&p, &[0.5, 0.5], 0, 4, 1, &mut ChaCha8Rng::seed_from_u64(1));
+        assert_eq!(plan.sequence, vec![0, 1, 0, 1]);
+        assert_eq!(plan.tv, 0.0);
+        // A zero column keeps the walk in place.
+        let stuck = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 1.0, 0.0]);
+        let plan = rollout_plan(
+            &stuck,
+            &[0.5, 0.5],
+            0,
+            3,
+            1,
+            &mut ChaCha8Rng::seed_from_u64(1),
+        );
+        assert_eq!(plan.sequence, vec![0, 1, 1]);
+    }
+}
