@@ -51,7 +51,7 @@ fn random_w(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
 #[test]
 fn exact_search_matches_brute_force() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
-    let graphs = vec![
+    let graphs = [
         RegionGraph::path(4).unwrap(),
         RegionGraph::tank_grid(true),
         RegionGraph::tank_grid(false).with_self_loops(false),
