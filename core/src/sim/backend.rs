@@ -4,8 +4,8 @@ pub use crate::detector::{
     Detector, DetectorParams, ReferenceIndex, ReferenceModel, Scan, ScanCovariance, UpdateReport,
     region_anomaly_probability, region_entropy, target_distribution,
 };
+pub use crate::sequencer::plan::{exact_plan, rollout_plan};
 pub use crate::sequencer::{ChainMethod, DesignOptions, Region as GraphRegion, RegionGraph, design_chain};
-pub use super::standin::{exact_plan, rollout_plan};
 
 /// The reference indices a detector update changed (ascending, each once).
 pub fn changed_indices(report: &UpdateReport) -> &[usize] {

@@ -17,7 +17,6 @@ pub mod policy;
 pub mod scenario;
 pub mod score;
 pub mod seeds;
-mod standin;
 pub mod study;
 pub mod trial;
 
