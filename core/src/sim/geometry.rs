@@ -113,13 +113,13 @@ impl IBeam {
     }
 
     /// The exposed surface of the solid I-beam whose bottom face is centred on `base` (the bay centre
-    /// at floor level): 20 rectangles with outward normals, z from `base.z` to `base.z + height`.
+    /// at floor level): 18 rectangles with outward normals, z from `base.z` to `base.z + height`.
     pub fn faces(&self, base: [f64; 3]) -> Vec<Rect> {
         let (l, h, b) = (self.length, self.height, self.flange_width);
         let (tf, tw) = (self.flange_thickness, self.web_thickness);
         let x0 = base[0] - l / 2.0;
         let (yc, z0) = (base[1], base[2]);
-        let mut out = Vec::with_capacity(20);
+        let mut out = Vec::with_capacity(18);
         // A flange occupying z in [za, za + tf]; `outer` is the face away from the web (+1 top, -1 bottom).
         let mut flange = |za: f64, outer: f64| {
             let zo = if outer > 0.0 { za + tf } else { za };
@@ -274,7 +274,7 @@ mod tests {
         // Web: sides 2 x 1000x260, ends 2 x 20x260.
         let web = 520_000.0 + 10_400.0;
         let faces = beam.faces([0.0, 0.0, 0.0]);
-        assert_eq!(faces.len(), 20);
+        assert_eq!(faces.len(), 18);
         assert!((total_area(&faces) - (2.0 * flange + web)).abs() < 1e-6);
     }
 

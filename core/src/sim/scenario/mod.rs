@@ -7,6 +7,8 @@
 
 mod builtin;
 mod file;
+#[cfg(test)]
+mod tests;
 
 pub use builtin::{BUILTIN_NAMES, builtin, paper_tank};
 pub use file::{
@@ -110,6 +112,23 @@ pub struct Scenario {
     pub file: ScenarioFile,
 }
 
+impl std::fmt::Debug for Scenario {
+    /// A summary (the reference model alone has thousands of points).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scenario")
+            .field("name", &self.name)
+            .field("source", &self.source)
+            .field("regions", &self.regions.iter().map(|r| (&r.name, r.members.len())).collect::<Vec<_>>())
+            .field("edges", &self.edges)
+            .field("self_loops", &self.self_loops)
+            .field("detector", &self.detector)
+            .field("sensor", &self.sensor)
+            .field("start", &self.start)
+            .field("steps", &self.steps)
+            .finish_non_exhaustive()
+    }
+}
+
 /// What one trial is about: drawn once per trial index, the same for every policy.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrialSetup {
@@ -169,7 +188,7 @@ impl Scenario {
                     if assigned[r].is_empty() {
                         return Err(ScenarioError::invalid(
                             source,
-                            format!("regions[{r}] ({}).bounds", spec.name),
+                            format!("regions[{r}] ({}).box", spec.name),
                             format!("no reference points inside the box {:?}", spec.bounds),
                         ));
                     }
