@@ -12,6 +12,8 @@
 mod ergodic;
 mod greedy;
 mod random;
+#[cfg(test)]
+mod tests;
 
 pub use ergodic::{ErgodicOptions, ErgodicPolicy, MethodName, Planner};
 pub use greedy::GreedyPolicy;
