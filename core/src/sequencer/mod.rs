@@ -4,6 +4,7 @@
 //! - [`chain`]: Metropolis-Hastings, FMRMC, upper bound and modified upper bound; [`design_chain`].
 //! - [`plan`]: sequences from a chain (rollouts) or by exact search; the TV distance.
 //! - [`slem`]: second largest eigenvalue modulus and the spectral norms.
+//! - [`study`]: the paper's SLEM study (SPEC 3.2).
 //! - [`sdp`]: the conic programme form and its solvers.
 
 pub mod chain;
@@ -11,6 +12,7 @@ pub mod graph;
 pub mod plan;
 pub mod sdp;
 pub mod slem;
+pub mod study;
 
 pub use chain::{
     Chain, ChainError, ChainMethod, CleanupTolerances, DesignOptions, Formulation, SolverChoice,

@@ -1,10 +1,192 @@
-//! `ergoscan chain` (not built yet; see the issue that owns it).
+//! `ergoscan chain`: design a Markov chain on a region graph with a target stationary distribution.
+//!
+//! Also holds what `plan` shares with it: reading the graph (`--graph`), the target (`--target`)
+//! and the solver choice.
 
 use super::error::CliError;
+use ergoscan_core::sequencer::{
+    Chain, ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain, normalise_target,
+};
+use std::time::Instant;
 
-#[derive(clap::Args)]
-pub struct Args {}
+/// `--solver`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SolverArg {
+    /// The dense interior-point solver, Clarabel if it fails.
+    Auto,
+    /// The dense interior-point solver only.
+    Dense,
+    /// Clarabel only.
+    Clarabel,
+}
 
-pub fn run(_args: Args) -> Result<(), CliError> {
-    Err(CliError::new("chain is not built yet"))
+impl SolverArg {
+    pub fn choice(self) -> SolverChoice {
+        match self {
+            SolverArg::Auto => SolverChoice::DenseWithFallback,
+            SolverArg::Dense => SolverChoice::Dense,
+            SolverArg::Clarabel => SolverChoice::Clarabel,
+        }
+    }
+}
+
+/// Flags shared by `chain` and `plan`: the graph and the target.
+#[derive(clap::Args, Debug)]
+pub struct GraphTarget {
+    /// Region graph: a JSON file (see README, "Region graph"), or `builtin:tank-grid` /
+    /// `builtin:tank-grid-directed` (SPEC 3.1).
+    #[arg(long, value_name = "G.json")]
+    pub graph: String,
+    /// Target distribution: one positive weight per region, comma-separated (normalised here), or
+    /// `uniform`.
+    #[arg(long, value_name = "w0,w1,...", allow_hyphen_values = true)]
+    pub target: String,
+    /// Forbid staying in a region (overrides the file's `self_loops`).
+    #[arg(long)]
+    pub no_self_loops: bool,
+}
+
+impl GraphTarget {
+    /// The graph and the normalised target.
+    pub fn load(&self) -> Result<(RegionGraph, Vec<f64>), CliError> {
+        let mut graph = load_graph(&self.graph)?;
+        if self.no_self_loops {
+            graph = graph.with_self_loops(false);
+        }
+        let w = parse_target(&self.target, graph.len())?;
+        Ok((graph, w))
+    }
+}
+
+/// Reads `--graph`.
+pub fn load_graph(spec: &str) -> Result<RegionGraph, CliError> {
+    match spec {
+        "builtin:tank-grid" => return Ok(RegionGraph::tank_grid(false)),
+        "builtin:tank-grid-directed" => return Ok(RegionGraph::tank_grid(true)),
+        _ if spec.starts_with("builtin:") => {
+            return Err(CliError::new(format!(
+                "--graph: unknown built-in graph {spec:?} (expected builtin:tank-grid or builtin:tank-grid-directed)"
+            )));
+        }
+        _ => {}
+    }
+    let text = std::fs::read_to_string(spec)
+        .map_err(|e| CliError::new(format!("cannot read graph file {spec}: {e}")))?;
+    RegionGraph::from_json(&text).map_err(|e| CliError::new(format!("{spec}: {e}")))
+}
+
+/// Parses `--target` (`w0,w1,...` or `uniform`) for `n` regions and normalises it.
+pub fn parse_target(text: &str, n: usize) -> Result<Vec<f64>, CliError> {
+    let weights: Vec<f64> = if text.trim().eq_ignore_ascii_case("uniform") {
+        vec![1.0; n]
+    } else {
+        text.split(',')
+            .enumerate()
+            .map(|(i, s)| {
+                s.trim().parse::<f64>().map_err(|_| {
+                    CliError::new(format!(
+                        "--target: weight {i} ({:?}) is not a number",
+                        s.trim()
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    normalise_target(&weights, n).map_err(|e| CliError::new(format!("--target: {e}")))
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub input: GraphTarget,
+    /// Design: Metropolis-Hastings, FMRMC, upper bound, modified upper bound (the paper's).
+    #[arg(long, value_parser = parse_method, default_value = "mub")]
+    pub method: ChainMethod,
+    /// SDP solver for fmrmc, ub and mub.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub solver: SolverArg,
+    /// Print JSON: {"method", "P" (rows, P[i][j] = from j to i), "slem", "objective", "solve_seconds"}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// clap parser for `--method`.
+pub fn parse_method(s: &str) -> Result<ChainMethod, String> {
+    s.parse()
+}
+
+/// Designs the chain, timing the design (solve, clean-up, checks, SLEM).
+pub fn design_timed(
+    graph: &RegionGraph,
+    w: &[f64],
+    method: ChainMethod,
+    solver: SolverArg,
+) -> Result<(Chain, f64), CliError> {
+    let opts = DesignOptions {
+        solver: solver.choice(),
+        ..DesignOptions::default()
+    };
+    let start = Instant::now();
+    let chain = design_chain(graph, w, method, &opts).map_err(|e| CliError::new(e.to_string()))?;
+    Ok((chain, start.elapsed().as_secs_f64()))
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let (graph, w) = args.input.load()?;
+    let (chain, seconds) = design_timed(&graph, &w, args.method, args.solver)?;
+    let n = graph.len();
+    let rows: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| chain.p[(i, j)]).collect())
+        .collect();
+    if args.json {
+        let doc = serde_json::json!({
+            "method": chain.method.short_name(),
+            "P": rows,
+            "slem": chain.slem,
+            "objective": chain.objective,
+            "solve_seconds": seconds,
+        });
+        println!("{doc}");
+        return Ok(());
+    }
+    println!(
+        "method     {} ({})",
+        chain.method.long_name(),
+        chain.method.short_name()
+    );
+    println!("regions    {n}");
+    println!("SLEM       {:.9}", chain.slem);
+    println!("objective  {:.9}", chain.objective);
+    println!(
+        "solver     {} ({} iterations, {:.2} ms)",
+        chain.solver.name(),
+        chain.iterations,
+        seconds * 1e3
+    );
+    println!("P[i][j] = probability of moving from region j (column) to region i (row):");
+    print!("{:>6}", "");
+    for j in 0..n {
+        print!(" {:>7}", graph_label(&graph, j));
+    }
+    println!();
+    for (i, row) in rows.iter().enumerate() {
+        print!("{:>6}", graph_label(&graph, i));
+        for v in row {
+            if *v == 0.0 {
+                print!(" {:>7}", ".");
+            } else {
+                print!(" {v:>7.4}");
+            }
+        }
+        println!();
+    }
+    Ok(())
+}
+
+/// A short column label: the name (up to 7 characters) or the index.
+fn graph_label(graph: &RegionGraph, i: usize) -> String {
+    match graph.name(i) {
+        Some(name) => name.chars().take(7).collect(),
+        None => i.to_string(),
+    }
 }

@@ -2,7 +2,9 @@
 //!
 //! Clean-up, in this order (`raw` = the matrix built from the solver's variables, which is zero off
 //! the support by construction):
-//! 1. **Clip**: entries in `[−clip, 0)` become 0; an entry below `−clip` is an error.
+//! 1. **Clip**: entries in `[−clip, zero_below)` become 0 (interior-point solvers leave the entries
+//!    that are 0 at the optimum at about 1e-10, and negatives of round-off size); an entry below
+//!    `−clip` is an error.
 //! 2. **Project** onto the equalities `1ᵀP = 1ᵀ`, `Pw = w`, moving only the positive entries, by the
 //!    weighted least-squares correction `min Σ_k δ_k² / p_k` subject to `M(p + δ) = b`, i.e.
 //!    `δ = D Mᵀ λ` with `(M D Mᵀ) λ = b − Mp`, `D = diag(p)`. Each entry moves in proportion to its
@@ -26,6 +28,8 @@ use nalgebra::DMatrix;
 pub struct CleanupTolerances {
     /// Negative entries down to `−clip` are round-off and become 0.
     pub clip: f64,
+    /// Entries below this (probabilities) become 0.
+    pub zero_below: f64,
     /// The clean-up may move no entry by more than this.
     pub max_change: f64,
     /// Column sums, `Pw = w` and detailed balance must hold to this after the clean-up.
@@ -36,6 +40,7 @@ impl Default for CleanupTolerances {
     fn default() -> Self {
         Self {
             clip: 1e-7,
+            zero_below: 1e-9,
             max_change: 1e-6,
             tolerance: 1e-9,
         }
@@ -70,7 +75,7 @@ pub(crate) fn clean_up(
                     tol.clip
                 )));
             }
-            if v < 0.0 {
+            if v < tol.zero_below {
                 p[(i, j)] = 0.0;
             }
         }

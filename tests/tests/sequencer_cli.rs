@@ -1,0 +1,379 @@
+//! `ergoscan chain`, `plan` and `slem-study` through the binary: output shapes, and bad input as one
+//! line on stderr with exit code 2.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// The `ergoscan` binary of this test's profile, built once per test process.
+fn ergoscan() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let exe = std::env::current_exe().expect("test executable path");
+        let profile_dir = exe
+            .parent()
+            .and_then(Path::parent)
+            .expect("test executable under <target>/<profile>/deps")
+            .to_path_buf();
+        let profile = match profile_dir.file_name().and_then(|s| s.to_str()) {
+            Some("debug") | None => "dev".to_owned(),
+            Some(other) => other.to_owned(),
+        };
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .parent()
+            .unwrap()
+            .to_path_buf();
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .args(["build", "--quiet", "-p", "ergoscan", "--profile", &profile])
+            .current_dir(root)
+            .status()
+            .expect("run cargo build -p ergoscan");
+        assert!(status.success(), "cargo build -p ergoscan failed");
+        profile_dir.join(format!("ergoscan{}", std::env::consts::EXE_SUFFIX))
+    })
+}
+
+struct Out {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+}
+
+fn run(args: &[&str]) -> Out {
+    let out = Command::new(ergoscan())
+        .args(args)
+        .output()
+        .expect("run ergoscan");
+    Out {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Exit 2 and exactly one line `error: ...` containing `needle`.
+fn assert_one_line_error(args: &[&str], needle: &str) {
+    let out = run(args);
+    assert_eq!(out.code, Some(2), "{args:?}: stderr {}", out.stderr);
+    let lines: Vec<&str> = out.stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{args:?}: {}", out.stderr);
+    assert!(lines[0].starts_with("error: "), "{}", lines[0]);
+    assert!(
+        lines[0].contains(needle),
+        "{args:?}: {:?} lacks {needle:?}",
+        lines[0]
+    );
+    assert!(out.stdout.is_empty());
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn chain_json_has_the_documented_shape() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = write(
+        dir.path(),
+        "path.json",
+        r#"{"regions": [{"name": "a"}, {"name": "b"}, {"name": "c"}, {"name": "d"}],
+            "undirected": [[0, 1], [1, 2], [2, 3]]}"#,
+    );
+    let out = run(&[
+        "chain", "--graph", &g, "--target", "1,1,1,1", "--method", "fmrmc", "--json",
+    ]);
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    let v: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(keys.len(), 5, "{keys:?}");
+    assert_eq!(v["method"], "fmrmc");
+    let expected = (std::f64::consts::PI / 4.0).cos();
+    assert!((v["slem"].as_f64().unwrap() - expected).abs() < 1e-6);
+    assert!((v["objective"].as_f64().unwrap() - expected).abs() < 1e-6);
+    assert!(v["solve_seconds"].as_f64().unwrap() >= 0.0);
+    let p: Vec<Vec<f64>> = serde_json::from_value(v["P"].clone()).unwrap();
+    assert_eq!(p.len(), 4);
+    // Rows: P[i][j] = from j to i; columns sum to 1; no move 0 -> 2.
+    for j in 0..4 {
+        let sum: f64 = p.iter().map(|row| row[j]).sum();
+        assert!((sum - 1.0).abs() < 1e-9);
+    }
+    assert_eq!(p[2][0], 0.0);
+}
+
+#[test]
+fn chain_text_and_directed_builtin() {
+    let out = run(&[
+        "chain",
+        "--graph",
+        "builtin:tank-grid-directed",
+        "--target",
+        "1,2,3,4,5,6,7,8,9",
+    ]);
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    assert!(out.stdout.contains("modified upper bound (mub)"));
+    assert!(out.stdout.contains("SLEM"));
+    let out = run(&[
+        "chain",
+        "--graph",
+        "builtin:tank-grid",
+        "--target",
+        "uniform",
+        "--method",
+        "mh",
+        "--no-self-loops",
+    ]);
+    // Metropolis-Hastings on the grid must stay put somewhere: without self-loops it cannot.
+    assert_eq!(out.code, Some(2));
+    assert!(out.stderr.contains("no self-loops"), "{}", out.stderr);
+}
+
+#[test]
+fn plan_rollouts_and_exact() {
+    let args = [
+        "plan",
+        "--graph",
+        "builtin:tank-grid-directed",
+        "--target",
+        "3,1,1,1,2,1,1,1,1",
+        "--from",
+        "0",
+        "--horizon",
+        "8",
+        "--json",
+    ];
+    let a = run(&args);
+    assert_eq!(a.code, Some(0), "{}", a.stderr);
+    let b = run(&args);
+    assert_eq!(a.stdout, b.stdout, "same seed, same plan");
+    let v: serde_json::Value = serde_json::from_str(&a.stdout).unwrap();
+    let seq: Vec<usize> = serde_json::from_value(v["sequence"].clone()).unwrap();
+    assert_eq!(seq.len(), 8);
+    assert_eq!(seq[0], 0);
+    let mut exact_args = args.to_vec();
+    exact_args.push("--exact");
+    let e = run(&exact_args);
+    assert_eq!(e.code, Some(0), "{}", e.stderr);
+    let ve: serde_json::Value = serde_json::from_str(&e.stdout).unwrap();
+    assert_eq!(ve["planner"], "exact");
+    assert!(ve["tv"].as_f64().unwrap() <= v["tv"].as_f64().unwrap() + 1e-12);
+    let text = run(&[
+        "plan",
+        "--graph",
+        "builtin:tank-grid",
+        "--target",
+        "uniform",
+        "--from",
+        "4",
+        "--horizon",
+        "5",
+        "--seed",
+        "3",
+    ]);
+    assert_eq!(text.code, Some(0));
+    assert!(text.stdout.starts_with("sequence  4 "), "{}", text.stdout);
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let t9 = "1,1,1,1,1,1,1,1,1";
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            &d.join("missing.json").to_string_lossy(),
+            "--target",
+            "1",
+        ],
+        "cannot read graph file",
+    );
+    let bad = write(
+        d,
+        "bad.json",
+        r#"{"regions": 3, "undirected": [[0, 1], [1, 2]], "edgs": []}"#,
+    );
+    assert_one_line_error(
+        &["chain", "--graph", &bad, "--target", "1,1,1"],
+        "unknown field `edgs`",
+    );
+    let broken = write(
+        d,
+        "broken.json",
+        "{\"regions\": 3,\n \"undirected\": [[0, 1], [1, 2]",
+    );
+    assert_one_line_error(
+        &["chain", "--graph", &broken, "--target", "1,1,1"],
+        "line 2",
+    );
+    let unknown = write(
+        d,
+        "unknown.json",
+        r#"{"regions": 3, "undirected": [[0, 1], [1, 5]]}"#,
+    );
+    assert_one_line_error(
+        &["chain", "--graph", &unknown, "--target", "1,1,1"],
+        "names region 5",
+    );
+    let dup = write(
+        d,
+        "dup.json",
+        r#"{"regions": 2, "undirected": [[0, 1]], "edges": [[1, 0]]}"#,
+    );
+    assert_one_line_error(
+        &["chain", "--graph", &dup, "--target", "1,1"],
+        "edge 1 -> 0 is given twice",
+    );
+    let oneway = write(
+        d,
+        "oneway.json",
+        r#"{"regions": 3, "edges": [[0, 1]], "undirected": [[0, 2]]}"#,
+    );
+    assert_one_line_error(
+        &["chain", "--graph", &oneway, "--target", "1,1,1"],
+        "region 1 cannot reach region 0",
+    );
+    let empty = write(d, "empty.json", r#"{"regions": 0}"#);
+    assert_one_line_error(&["chain", "--graph", &empty, "--target", "1"], "no regions");
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            "1,1,0,1,1,1,1,1,1",
+        ],
+        "target weight 2 is 0",
+    );
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            "1,1,-1,1,1,1,1,1,1",
+        ],
+        "target weight 2 is -1",
+    );
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            "1,1,nan,1,1,1,1,1,1",
+        ],
+        "target weight 2 is NaN",
+    );
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            "1,1,x,1,1,1,1,1,1",
+        ],
+        "weight 2 (\"x\") is not a number",
+    );
+    assert_one_line_error(
+        &["chain", "--graph", "builtin:tank-grid", "--target", "1,1"],
+        "2 weights for 9 regions",
+    );
+    assert_one_line_error(
+        &["chain", "--graph", "builtin:nope", "--target", "1"],
+        "unknown built-in graph",
+    );
+    assert_one_line_error(
+        &[
+            "plan",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            t9,
+            "--from",
+            "9",
+            "--horizon",
+            "3",
+        ],
+        "--from: no region \"9\"",
+    );
+    assert_one_line_error(
+        &[
+            "plan",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            t9,
+            "--from",
+            "0",
+            "--horizon",
+            "0",
+        ],
+        "--horizon must be at least 1",
+    );
+    assert_one_line_error(
+        &[
+            "slem-study",
+            "--trials",
+            "0",
+            "--out",
+            &d.join("s").to_string_lossy(),
+        ],
+        "--trials must be at least 1",
+    );
+}
+
+#[test]
+fn slem_study_writes_its_outputs_and_is_thread_independent() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = dir.path().join("one");
+    let two = dir.path().join("two");
+    for (out, threads) in [(&one, "1"), (&two, "2")] {
+        let r = run(&[
+            "slem-study",
+            "--trials",
+            "4",
+            "--seed",
+            "5",
+            "--out",
+            &out.to_string_lossy(),
+            "--threads",
+            threads,
+        ]);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        assert!(r.stdout.contains("modified upper bound"));
+    }
+    let csv = std::fs::read_to_string(one.join("slem_trials.csv")).unwrap();
+    assert_eq!(
+        csv,
+        std::fs::read_to_string(two.join("slem_trials.csv")).unwrap()
+    );
+    // Header + 4 trials × 2 graphs × 4 methods.
+    assert_eq!(csv.lines().count(), 1 + 32);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("slem_summary.json")).unwrap())
+            .unwrap();
+    for graph in ["undirected", "directed"] {
+        for m in ["mh", "fmrmc", "ub", "mub"] {
+            let s = &summary["slem"][graph][m];
+            assert_eq!(s["count"], 4, "{graph} {m}");
+            assert!(s["mean"].as_f64().unwrap() > 0.0 && s["sd"].as_f64().unwrap() >= 0.0);
+        }
+    }
+    assert!(
+        summary["paired"]["undirected_max_abs_mub_minus_fmrmc"]
+            .as_f64()
+            .unwrap()
+            < 1e-6
+    );
+    for graph in ["undirected", "directed"] {
+        let png = image::open(one.join(format!("slem_{graph}.png"))).unwrap();
+        assert_eq!((png.width(), png.height()), (960, 600));
+    }
+    // No temporary files left behind.
+    assert_eq!(std::fs::read_dir(&one).unwrap().count(), 4);
+}
