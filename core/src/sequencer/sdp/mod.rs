@@ -4,6 +4,7 @@
 //! that one form, so the fast dense interior-point solver and Clarabel (the reference and fallback,
 //! native only) can be cross-checked on exactly the same programme.
 
+pub mod dense;
 pub mod problem;
 
 #[cfg(feature = "clarabel")]

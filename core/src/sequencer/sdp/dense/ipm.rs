@@ -1,0 +1,541 @@
+//! The interior-point iteration: homogeneous self-dual embedding of
+//!
+//! ```text
+//! primal  minimise cᵀu        s.t.  s = h + A u,  s ∈ K
+//! dual    maximise −hᵀz       s.t.  Aᵀz = c,      z ∈ K
+//! ```
+//! (CVXOPT's `conelp` with `G = −A`): unknowns `(u, s, z, τ, κ)`, residuals
+//! `r_x = cτ − Aᵀz`, `r_z = s − A u − hτ`, `r_τ = κ + cᵀu + hᵀz`, complementarity `s ∘ z`, `τκ`.
+//! Each Newton system reduces to two solves with the Schur complement `M = Aᵀ H⁻¹ A` (one of them,
+//! with right-hand side `(−c, h)`, shared by the predictor and the corrector) and a scalar equation for
+//! `Δτ`.
+
+use super::DenseOptions;
+use super::cone::{ConeVec, Scaling};
+use super::linalg::{cholesky_in_place, cholesky_solve};
+use super::operator::Operator;
+use super::reduce::Reduction;
+use super::structure::Compiled;
+use crate::sequencer::sdp::problem::{ConicProblem, ConicSolution, SolveStatus};
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+
+/// Convergence measures of an iterate.
+#[derive(Clone, Copy, Debug)]
+struct Metrics {
+    pres: f64,
+    dres: f64,
+    gap_abs: f64,
+    gap_rel: f64,
+    /// Normalised residual of the primal-infeasibility certificate `z / (−hᵀz)` (∞ if `hᵀz ≥ 0`).
+    pinf: f64,
+    /// Normalised residual of the dual-infeasibility certificate `u / (−cᵀu)` (∞ if `cᵀu ≥ 0`).
+    dinf: f64,
+    /// `κ / τ`.
+    kt_ratio: f64,
+}
+
+impl Metrics {
+    fn solved(&self, feas: f64, gap_abs: f64, gap_rel: f64) -> bool {
+        self.pres <= feas && self.dres <= feas && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
+    }
+}
+
+/// How the iteration stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stop {
+    Solved,
+    PrimalInfeasible,
+    DualInfeasible,
+    MaxIterations,
+    /// A factorisation failed, an iterate left the interior or the step stalled.
+    Numerical,
+}
+
+/// All vectors of one iteration, allocated once.
+struct Work {
+    c: DVector<f64>,
+    h: ConeVec,
+    x: DVector<f64>,
+    s: ConeVec,
+    z: ConeVec,
+    tau: f64,
+    kappa: f64,
+    // Residuals.
+    rx: DVector<f64>,
+    rz: ConeVec,
+    rtau: f64,
+    atz: DVector<f64>,
+    ax: ConeVec,
+    adx: ConeVec,
+    adx1: ConeVec,
+    // Newton systems.
+    m: DMatrix<f64>,
+    l: DMatrix<f64>,
+    x1: DVector<f64>,
+    z1: ConeVec,
+    bx: DVector<f64>,
+    bz: ConeVec,
+    rhs: DVector<f64>,
+    t: ConeVec,
+    dx: DVector<f64>,
+    dz: ConeVec,
+    dzt: ConeVec,
+    dst: ConeVec,
+    rc: ConeVec,
+    dzt_aff: ConeVec,
+    dst_aff: ConeVec,
+    ds: ConeVec,
+    dtau: f64,
+    dkappa: f64,
+}
+
+pub(super) fn run(
+    problem: &ConicProblem,
+    compiled: &Compiled,
+    reduction: Reduction,
+    opts: &DenseOptions,
+) -> ConicSolution {
+    let c_full = DVector::from_column_slice(&problem.objective);
+    let sizes: Vec<usize> = compiled.blocks.iter().map(|b| b.size).collect();
+    let n_lp = compiled.nonneg.len();
+    let mut op = Operator::new(compiled, reduction);
+    let mut h = ConeVec::zeros(n_lp, &sizes);
+    op.offset(&mut h);
+    let c0 = c_full.dot(&op.red.x0);
+
+    // Directions of u that no cone sees: drop them; if the objective moves along one, the programme
+    // is unbounded as soon as it is feasible (`leak` is the improving ray).
+    let mut leak: Option<DVector<f64>> = None;
+    let mut gram = DMatrix::zeros(op.dim(), op.dim());
+    let mut l = DMatrix::zeros(op.dim(), op.dim());
+    if op.dim() > 0 {
+        op.schur(None, &mut gram);
+        l.copy_from(&gram);
+        if !well_conditioned_cholesky(&mut l, &gram) {
+            let nz = op.dim();
+            let eig = SymmetricEigen::new(gram.clone());
+            let max = eig.eigenvalues.max().max(0.0);
+            let keep: Vec<usize> = (0..nz)
+                .filter(|&i| eig.eigenvalues[i] > GRAM_RANK_TOL * max)
+                .collect();
+            let mut c_u = DVector::zeros(nz);
+            op.red.project(&c_full, &mut c_u);
+            let mut dropped = DVector::zeros(nz);
+            for i in (0..nz).filter(|i| !keep.contains(i)) {
+                let v = eig.eigenvectors.column(i);
+                dropped.axpy(v.dot(&c_u), &v, 1.0);
+            }
+            let dn2 = dropped.norm_squared();
+            if dn2.sqrt() > 1e-9 * (1.0 + c_u.norm()) {
+                let mut ray = DVector::zeros(compiled.n_vars);
+                op.red.expand_direction(&(-dropped / dn2), &mut ray);
+                leak = Some(ray);
+            }
+            let mut vk = DMatrix::zeros(nz, keep.len());
+            for (k, &i) in keep.iter().enumerate() {
+                vk.column_mut(k).copy_from(&eig.eigenvectors.column(i));
+            }
+            op.restrict(&vk);
+            let nz = op.dim();
+            gram = DMatrix::zeros(nz, nz);
+            l = DMatrix::zeros(nz, nz);
+            if nz > 0 {
+                op.schur(None, &mut gram);
+                l.copy_from(&gram);
+                if !cholesky_in_place(&mut l) {
+                    return finish_numerical(&op);
+                }
+            }
+        }
+    }
+    let nz = op.dim();
+    if nz == 0 {
+        return fixed_point(problem, &op, &h, leak, opts);
+    }
+
+    let mut c = DVector::zeros(nz);
+    op.red.project(&c_full, &mut c);
+    let norm_c = c.norm();
+    let norm_h = h.norm();
+    let degree = compiled.degree() as f64;
+    let cone = || ConeVec::zeros(n_lp, &sizes);
+    let vec = || DVector::<f64>::zeros(nz);
+    let mut w = Work {
+        c,
+        h,
+        x: vec(),
+        s: cone(),
+        z: cone(),
+        tau: 1.0,
+        kappa: 1.0,
+        rx: vec(),
+        rz: cone(),
+        rtau: 0.0,
+        atz: vec(),
+        ax: cone(),
+        adx: cone(),
+        adx1: cone(),
+        m: DMatrix::zeros(nz, nz),
+        l,
+        x1: vec(),
+        z1: cone(),
+        bx: vec(),
+        bz: cone(),
+        rhs: vec(),
+        t: cone(),
+        dx: vec(),
+        dz: cone(),
+        dzt: cone(),
+        dst: cone(),
+        rc: cone(),
+        dzt_aff: cone(),
+        dst_aff: cone(),
+        ds: cone(),
+        dtau: 0.0,
+        dkappa: 0.0,
+    };
+
+    // Initial point (CVXOPT): the least-squares primal point ŝ = h + A û, the least-norm dual point
+    // ẑ = −A v̂ with Aᵀẑ = c, each shifted into the interior of the cone when it is not inside.
+    op.adjoint(&w.h, &mut w.x);
+    w.x.neg_mut();
+    cholesky_solve(&w.l, &mut w.x);
+    op.apply(&w.x, &mut w.s);
+    w.s.axpy(1.0, &w.h);
+    w.rhs.copy_from(&w.c);
+    w.rhs.neg_mut();
+    cholesky_solve(&w.l, &mut w.rhs);
+    op.apply(&w.rhs, &mut w.z);
+    w.z.scale_add(-1.0, 0.0, &w.h);
+    for v in [&mut w.s, &mut w.z] {
+        if !v.is_finite() {
+            return finish_numerical(&op);
+        }
+        let alpha = v.max_violation();
+        if alpha >= 0.0 {
+            v.add_identity(1.0 + alpha);
+        }
+    }
+
+    let mut scaling = Scaling::new(n_lp, &sizes);
+    let mut iterations = 0;
+    let mut last = None;
+    let stop = loop {
+        residuals(&mut op, &mut w);
+        let metrics = measure(&w, c0, norm_c, norm_h);
+        if !metrics.pres.is_finite() || !metrics.dres.is_finite() {
+            break Stop::Numerical;
+        }
+        last = Some(metrics);
+        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("it {iterations} tau {:.3e} kappa {:.3e} {:?}", w.tau, w.kappa, metrics); }
+        if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
+            break Stop::Solved;
+        }
+        if metrics.kt_ratio > 1.0 {
+            if metrics.pinf <= opts.tol_infeas {
+                break Stop::PrimalInfeasible;
+            }
+            if metrics.dinf <= opts.tol_infeas {
+                break Stop::DualInfeasible;
+            }
+        }
+        if iterations >= opts.max_iter {
+            break Stop::MaxIterations;
+        }
+        if scaling.compute(&w.s, &w.z).is_err() { if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("fail at {}", "if scaling.compute(&w.s, &w.z)"); }
+            break Stop::Numerical;
+        }
+        op.schur(Some(&scaling), &mut w.m);
+        if !factor_regularised(&w.m, &mut w.l) { if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("fail at {}", "if !factor_regularised(&w.m, &"); }
+            break Stop::Numerical;
+        }
+        // Shared solve with right-hand side (−c, h).
+        w.bx.copy_from(&w.c);
+        w.bx.neg_mut();
+        w.bz.copy_from(&w.h);
+        kkt_solve(&mut op, &mut scaling, &mut w, true);
+
+        let mu = (w.s.dot(&w.z) + w.tau * w.kappa) / (degree + 1.0);
+        // Predictor (affine scaling): σ = 0.
+        scaling.complementarity_rhs(0.0, None, &mut w.rc);
+        let rkappa = -w.tau * w.kappa;
+        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa);
+        let sigma = (1.0 - alpha_aff.min(1.0)).powi(3);
+        // Corrector: centring plus Mehrotra's second-order term.
+        w.dst_aff.copy_from(&w.dst);
+        w.dzt_aff.copy_from(&w.dzt);
+        let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
+        scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
+        let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
+        let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa);
+        let alpha = (opts.step_fraction * alpha_max).min(1.0);
+        if !(alpha > STALL_STEP) { if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("fail at {}", "if !(alpha > STALL_STEP) {"); }
+            break Stop::Numerical;
+        }
+        w.x.axpy(alpha, &w.dx, 1.0);
+        w.s.axpy(alpha, &w.ds);
+        w.z.axpy(alpha, &w.dz);
+        w.tau += alpha * w.dtau;
+        w.kappa += alpha * w.dkappa;
+        iterations += 1;
+    };
+
+    if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("stop {stop:?}"); }
+    let reduced_ok = last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
+    let status = match stop {
+        Stop::Solved => SolveStatus::Solved,
+        Stop::PrimalInfeasible => SolveStatus::PrimalInfeasible,
+        Stop::DualInfeasible => SolveStatus::DualInfeasible,
+        Stop::MaxIterations => SolveStatus::Inaccurate,
+        Stop::Numerical if reduced_ok => SolveStatus::Inaccurate,
+        Stop::Numerical => SolveStatus::NumericalError,
+    };
+    finish(problem, &op, &w, status, leak, iterations)
+}
+
+/// Relative eigenvalue threshold of the Gram matrix `AᵀA` below which a direction counts as unseen.
+const GRAM_RANK_TOL: f64 = 1e-13;
+/// A step below this ends the iteration as stalled.
+const STALL_STEP: f64 = 1e-10;
+
+/// Cholesky of `gram` into `l`, accepted only when no pivot is tiny against the diagonal.
+fn well_conditioned_cholesky(l: &mut DMatrix<f64>, gram: &DMatrix<f64>) -> bool {
+    if !cholesky_in_place(l) {
+        return false;
+    }
+    let max_diag = (0..gram.nrows()).map(|i| gram[(i, i)]).fold(0.0, f64::max);
+    (0..l.nrows()).all(|i| l[(i, i)] * l[(i, i)] > GRAM_RANK_TOL * max_diag)
+}
+
+/// Cholesky of `m` into `l`, retried with growing diagonal regularisation.
+fn factor_regularised(m: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
+    let max_diag = (0..m.nrows()).map(|i| m[(i, i)]).fold(0.0, f64::max);
+    if !max_diag.is_finite() {
+        return false;
+    }
+    for delta in [0.0, 1e-14, 1e-12, 1e-10] {
+        l.copy_from(m);
+        for i in 0..m.nrows() {
+            l[(i, i)] += delta * max_diag.max(1.0);
+        }
+        if cholesky_in_place(l) {
+            return true;
+        }
+    }
+    false
+}
+
+/// `r_x = cτ − Aᵀz`, `r_z = s − A u − hτ`, `r_τ = κ + cᵀu + hᵀz` (and `Aᵀz`, `Au`).
+fn residuals(op: &mut Operator, w: &mut Work) {
+    op.adjoint(&w.z, &mut w.atz);
+    w.rx.copy_from(&w.c);
+    w.rx.axpy(-1.0, &w.atz, w.tau);
+    op.apply(&w.x, &mut w.ax);
+    w.rz.copy_from(&w.s);
+    w.rz.axpy(-1.0, &w.ax);
+    w.rz.axpy(-w.tau, &w.h);
+    w.rtau = w.kappa + w.c.dot(&w.x) + w.h.dot(&w.z);
+}
+
+fn measure(w: &Work, c0: f64, norm_c: f64, norm_h: f64) -> Metrics {
+    let tau = w.tau;
+    let cx = w.c.dot(&w.x);
+    let hz = w.h.dot(&w.z);
+    let pcost = cx / tau + c0;
+    let dcost = -hz / tau + c0;
+    let gap_abs = (pcost - dcost).abs();
+    let pinf = if hz < 0.0 {
+        w.atz.norm() / (-hz) / norm_c.max(1.0)
+    } else {
+        f64::INFINITY
+    };
+    let dinf = if cx < 0.0 {
+        // ‖s − A u‖ / (−cᵀu): the residual of the ray (u, s) without the hτ term.
+        let mut acc = 0.0;
+        acc += (&w.s.lp - &w.ax.lp).norm_squared();
+        for (a, b) in w.s.sdp.iter().zip(&w.ax.sdp) {
+            acc += (a - b).norm_squared();
+        }
+        acc.sqrt() / (-cx) / norm_h.max(1.0)
+    } else {
+        f64::INFINITY
+    };
+    Metrics {
+        pres: w.rz.norm() / tau / (1.0 + norm_h),
+        dres: w.rx.norm() / tau / (1.0 + norm_c),
+        gap_abs,
+        gap_rel: gap_abs / pcost.abs().min(dcost.abs()).max(1.0),
+        pinf,
+        dinf,
+        kt_ratio: w.kappa / tau,
+    }
+}
+
+/// Solves `[0 −Aᵀ; −A −H][dx; dz] = [bx; bz]` through the Schur complement:
+/// `M dx = bx − Aᵀ H⁻¹ bz`, `dz = −H⁻¹(A dx + bz)`. Writes `(x1, z1, A x1)` when `constant`, else
+/// `(dx, dz, A dx)`.
+fn kkt_solve(op: &mut Operator, scaling: &mut Scaling, w: &mut Work, constant: bool) {
+    scaling.apply_hinv(&w.bz, &mut w.t);
+    op.adjoint(&w.t, &mut w.rhs);
+    w.rhs.axpy(1.0, &w.bx, -1.0);
+    cholesky_solve(&w.l, &mut w.rhs);
+    let (dx, dz, adx) = if constant {
+        (&mut w.x1, &mut w.z1, &mut w.adx1)
+    } else {
+        (&mut w.dx, &mut w.dz, &mut w.adx)
+    };
+    dx.copy_from(&w.rhs);
+    op.apply(dx, adx);
+    scaling.apply_hinv(adx, dz);
+    dz.scale_add(-1.0, -1.0, &w.t);
+}
+
+/// The Newton direction for the scaled complementarity right-hand side `w.rc`, `r_κ = rkappa` and
+/// residual weight `eta`; leaves `(dx, ds, dz, dτ, dκ)` and the scaled `ds̃`, `dz̃` in `w`, and returns
+/// the largest step that stays in the cone.
+fn newton_direction(
+    op: &mut Operator,
+    scaling: &mut Scaling,
+    w: &mut Work,
+    eta: f64,
+    rkappa: f64,
+) -> f64 {
+    // bx = −η r_x, bz = −η r_z − Wᵀ r_c.
+    w.bx.copy_from(&w.rx);
+    w.bx.scale_mut(-eta);
+    scaling.apply_wt(&w.rc, &mut w.bz);
+    w.bz.scale_add(-1.0, -eta, &w.rz);
+    kkt_solve(op, scaling, w, false);
+    let tau = w.tau;
+    let num = -eta * w.rtau - rkappa / tau - w.c.dot(&w.dx) - w.h.dot(&w.dz);
+    let den = w.c.dot(&w.x1) + w.h.dot(&w.z1) - w.kappa / tau;
+    let dtau = num / den;
+    w.dx.axpy(dtau, &w.x1, 1.0);
+    w.dz.axpy(dtau, &w.z1);
+    w.dtau = dtau;
+    w.dkappa = (rkappa - w.kappa * dtau) / tau;
+    // ds from the primal equation, −A dx + ds − h dτ = −η r_z, so that the primal residual falls by
+    // exactly (1 − αη) (the complementarity form Wᵀ(r_c − W dz) drifts when W is ill-conditioned).
+    w.ds.copy_from(&w.adx);
+    w.ds.axpy(dtau, &w.adx1);
+    w.ds.axpy(dtau, &w.h);
+    w.ds.axpy(-eta, &w.rz);
+    // Scaled directions: dz̃ = W dz, ds̃ = W^{-T} ds.
+    scaling.apply_w(&w.dz, &mut w.dzt);
+    scaling.apply_wit(&w.ds, &mut w.dst);
+    let mut alpha = scaling.max_step(&w.dst).min(scaling.max_step(&w.dzt));
+    if w.dtau < 0.0 {
+        alpha = alpha.min(-w.tau / w.dtau);
+    }
+    if w.dkappa < 0.0 {
+        alpha = alpha.min(-w.kappa / w.dkappa);
+    }
+    if alpha.is_nan() { 0.0 } else { alpha }
+}
+
+/// The solution in the original variables: `x₀ + N u / τ`.
+fn original_point(op: &Operator, u: &DVector<f64>, tau: f64) -> Vec<f64> {
+    let mut x = DVector::zeros(op.compiled.n_vars);
+    op.red.expand_direction(&(u / tau), &mut x);
+    x += &op.red.x0;
+    x.as_slice().to_vec()
+}
+
+fn finish(
+    problem: &ConicProblem,
+    op: &Operator,
+    w: &Work,
+    status: SolveStatus,
+    leak: Option<DVector<f64>>,
+    iterations: usize,
+) -> ConicSolution {
+    if let Some(ray) = leak {
+        if matches!(
+            status,
+            SolveStatus::Solved | SolveStatus::Inaccurate | SolveStatus::DualInfeasible
+        ) {
+            return ConicSolution {
+                x: ray.as_slice().to_vec(),
+                objective: f64::NEG_INFINITY,
+                iterations,
+                status: SolveStatus::DualInfeasible,
+            };
+        }
+    }
+    match status {
+        SolveStatus::Solved | SolveStatus::Inaccurate => {
+            let x = original_point(op, &w.x, w.tau);
+            ConicSolution {
+                objective: problem.objective_at(&x),
+                x,
+                iterations,
+                status,
+            }
+        }
+        SolveStatus::DualInfeasible => {
+            let cx = w.c.dot(&w.x);
+            let mut ray = DVector::zeros(op.compiled.n_vars);
+            op.red.expand_direction(&(&w.x / (-cx)), &mut ray);
+            ConicSolution {
+                x: ray.as_slice().to_vec(),
+                objective: f64::NEG_INFINITY,
+                iterations,
+                status,
+            }
+        }
+        SolveStatus::PrimalInfeasible => ConicSolution {
+            x: original_point(op, &w.x, w.tau),
+            objective: f64::INFINITY,
+            iterations,
+            status,
+        },
+        SolveStatus::NumericalError => ConicSolution {
+            x: original_point(op, &w.x, w.tau),
+            objective: f64::NAN,
+            iterations,
+            status,
+        },
+    }
+}
+
+/// A failure before the first iteration.
+fn finish_numerical(op: &Operator) -> ConicSolution {
+    ConicSolution {
+        x: op.red.x0.as_slice().to_vec(),
+        objective: f64::NAN,
+        iterations: 0,
+        status: SolveStatus::NumericalError,
+    }
+}
+
+/// No free unknowns left: `x₀` is the only candidate; it is optimal when it lies in the cone.
+fn fixed_point(
+    problem: &ConicProblem,
+    op: &Operator,
+    h: &ConeVec,
+    leak: Option<DVector<f64>>,
+    opts: &DenseOptions,
+) -> ConicSolution {
+    let feasible = h.max_violation() <= opts.tol_feas * (1.0 + h.norm());
+    let x = op.red.x0.as_slice().to_vec();
+    match (feasible, leak) {
+        (true, Some(ray)) => ConicSolution {
+            x: ray.as_slice().to_vec(),
+            objective: f64::NEG_INFINITY,
+            iterations: 0,
+            status: SolveStatus::DualInfeasible,
+        },
+        (true, None) => ConicSolution {
+            objective: problem.objective_at(&x),
+            x,
+            iterations: 0,
+            status: SolveStatus::Solved,
+        },
+        (false, _) => ConicSolution {
+            x,
+            objective: f64::INFINITY,
+            iterations: 0,
+            status: SolveStatus::PrimalInfeasible,
+        },
+    }
+}
