@@ -3,12 +3,13 @@
 //!
 //! NT scaling of an SDP block (as in SDPT3): with `s = L Lᵀ` and the eigendecomposition
 //! `Lᵀ z L = Q Λ² Qᵀ`, `R = L Q Λ^{-1/2}` gives `W(u) = Rᵀ u R`, `W^{-T}(u) = R⁻¹ u R^{-T}`, and
-//! `W(z) = W^{-T}(s) = Λ` (the scaled point, diagonal). `R^{-T} = z R Λ⁻¹`, so
-//! `H⁻¹(u) = (WᵀW)⁻¹(u) = V u V` with `V = R^{-T} R⁻¹`. On the orthant `W = diag(√(s/z))`, `λ = √(sz)`.
+//! `W(z) = W^{-T}(s) = Λ` (the scaled point, diagonal). `R^{-T} = z R Λ⁻¹ = z L Q Λ^{-3/2}`, so
+//! `H⁻¹(u) = (WᵀW)⁻¹(u) = V u V` with `V = R^{-T} R⁻¹`. The iteration only needs `W^{-T}`, `W⁻¹`
+//! and `V`, so `R` itself is never formed. On the orthant `W = diag(√(s/z))`, `λ = √(sz)`.
 //! (CVXOPT takes an SVD of `L_zᵀ L` instead, avoiding the square; nalgebra 0.35's SVD is not reliable,
 //! dimforge/nalgebra#1172, its symmetric eigensolver is.)
 
-use super::linalg::{cholesky_in_place, congruence_tr, sym_product};
+use super::linalg::{cholesky_in_place, congruence, min_eigenvalue, sym_product};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 /// An element of the cone's space: the orthant part and one symmetric matrix per LMI block.
@@ -58,6 +59,14 @@ impl ConeVec {
         }
     }
 
+    /// `self *= f`.
+    pub fn scale(&mut self, f: f64) {
+        self.lp.scale_mut(f);
+        for b in &mut self.sdp {
+            b.scale_mut(f);
+        }
+    }
+
     /// `self = alpha · self + beta · other`.
     pub fn scale_add(&mut self, alpha: f64, beta: f64, other: &ConeVec) {
         self.lp.axpy(beta, &other.lp, alpha);
@@ -103,17 +112,21 @@ impl ConeVec {
 /// The NT scaling of one SDP block and its workspaces.
 #[derive(Clone, Debug)]
 pub(super) struct BlockScaling {
-    /// `R`, `Rᵀ`, `V = R^{-T} R⁻¹`.
-    pub r: DMatrix<f64>,
-    pub rt: DMatrix<f64>,
+    /// `V = R^{-T} R⁻¹`, the `H⁻¹` of the Schur complement.
     pub winv: DMatrix<f64>,
-    /// The scaled point `Λ` (its diagonal).
+    /// The scaled point `Λ` (its diagonal), and `Λ^{-1/2}`.
     pub lambda: DVector<f64>,
-    l1: DMatrix<f64>,
-    p: DMatrix<f64>,
+    inv_sqrt_lambda: DVector<f64>,
+    /// `R^{-T}` and `R⁻¹`.
     rti: DMatrix<f64>,
+    rtit: DMatrix<f64>,
+    l: DMatrix<f64>,
+    lt: DMatrix<f64>,
+    p: DMatrix<f64>,
     tmp: DMatrix<f64>,
     tmp2: DMatrix<f64>,
+    d: Vec<f64>,
+    e: Vec<f64>,
 }
 
 /// Why a scaling could not be computed: an iterate left the interior (round-off).
@@ -124,15 +137,18 @@ impl BlockScaling {
     pub fn new(n: usize) -> Self {
         let z = || DMatrix::zeros(n, n);
         Self {
-            r: z(),
-            rt: z(),
             winv: z(),
             lambda: DVector::zeros(n),
-            l1: z(),
-            p: z(),
+            inv_sqrt_lambda: DVector::zeros(n),
             rti: z(),
+            rtit: z(),
+            l: z(),
+            lt: z(),
+            p: z(),
             tmp: z(),
             tmp2: z(),
+            d: vec![0.0; n],
+            e: vec![0.0; n],
         }
     }
 
@@ -141,12 +157,13 @@ impl BlockScaling {
         if n == 0 {
             return Ok(());
         }
-        self.l1.copy_from(s);
-        if !cholesky_in_place(&mut self.l1) {
+        self.l.copy_from(s);
+        if !cholesky_in_place(&mut self.l) {
             return Err(NotInterior);
         }
-        // Lᵀ z L.
-        congruence_tr(&self.l1, z, &mut self.tmp, &mut self.p);
+        // Lᵀ z L (leaves z L in tmp).
+        self.l.transpose_to(&mut self.lt);
+        congruence(&self.lt, &self.l, z, &mut self.tmp, &mut self.p);
         if !self.p.iter().all(|v| v.is_finite()) {
             return Err(NotInterior);
         }
@@ -156,41 +173,28 @@ impl BlockScaling {
                 return Err(NotInterior);
             }
             self.lambda[i] = e.sqrt();
+            self.inv_sqrt_lambda[i] = 1.0 / self.lambda[i].sqrt();
         }
-        // R = L Q Λ^{-1/2}; R^{-T} = z R Λ⁻¹.
-        self.r.gemm(1.0, &self.l1, &eig.eigenvectors, 0.0);
+        // R^{-T} = z R Λ⁻¹ = (z L) Q Λ^{-3/2}.
+        self.rti.gemm(1.0, &self.tmp, &eig.eigenvectors, 0.0);
         for j in 0..n {
-            self.r.column_mut(j).scale_mut(1.0 / self.lambda[j].sqrt());
+            let f = self.inv_sqrt_lambda[j] / self.lambda[j];
+            self.rti.column_mut(j).scale_mut(f);
         }
-        self.rti.gemm(1.0, z, &self.r, 0.0);
-        for j in 0..n {
-            self.rti.column_mut(j).scale_mut(1.0 / self.lambda[j]);
-        }
-        self.r.transpose_to(&mut self.rt);
-        self.rti.transpose_to(&mut self.tmp);
-        self.winv.gemm(1.0, &self.rti, &self.tmp, 0.0);
+        self.rti.transpose_to(&mut self.rtit);
+        self.winv.gemm(1.0, &self.rti, &self.rtit, 0.0);
         super::linalg::symmetrise(&mut self.winv);
         Ok(())
     }
 
-    /// `out = W(u) = Rᵀ u R`.
-    pub fn apply_w(&mut self, u: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-        congruence_tr(&self.r, u, &mut self.tmp, out);
-    }
-
-    /// `out = Wᵀ(u) = R u Rᵀ`.
-    pub fn apply_wt(&mut self, u: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-        congruence_tr(&self.rt, u, &mut self.tmp, out);
-    }
-
     /// `out = W^{-T}(u) = R⁻¹ u R^{-T}`.
     pub fn apply_wit(&mut self, u: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-        congruence_tr(&self.rti, u, &mut self.tmp, out);
+        congruence(&self.rtit, &self.rti, u, &mut self.tmp, out);
     }
 
-    /// `out = H⁻¹(u) = V u V`.
-    pub fn apply_hinv(&mut self, u: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-        congruence_tr(&self.winv, u, &mut self.tmp, out);
+    /// `out = W⁻¹(u) = R^{-T} u R⁻¹`.
+    pub fn apply_wi(&mut self, u: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+        congruence(&self.rti, &self.rtit, u, &mut self.tmp, out);
     }
 
     /// `out = λ ⋄ (σμ I − Λ² − corr)`, the solution `x` of `Λ ∘ x = σμ I − Λ² − corr`
@@ -220,24 +224,39 @@ impl BlockScaling {
         }
     }
 
-    /// The largest `α ≥ 0` (∞ if none) with `Λ + α d ⪰ 0` for the scaled direction `d`.
+    /// The largest `α ≥ 0` with `Λ + α d ⪰ 0` for the scaled direction `d`, capped at
+    /// [`STEP_CAP`] (a lower bound within 1e-7 relative below the cap: the step is a fraction of the
+    /// distance to the boundary anyway).
     pub fn max_step(&mut self, d: &DMatrix<f64>) -> f64 {
         let n = self.lambda.len();
         if n == 0 {
-            return f64::INFINITY;
+            return STEP_CAP;
         }
+        // Y = Λ^{-1/2} d Λ^{-1/2} (lower triangle); α_max = −1 / λ_min(Y).
         for j in 0..n {
-            for i in 0..n {
-                self.tmp2[(i, j)] = d[(i, j)] / (self.lambda[i] * self.lambda[j]).sqrt();
+            let fj = self.inv_sqrt_lambda[j];
+            for i in j..n {
+                let v = d[(i, j)] * self.inv_sqrt_lambda[i] * fj;
+                self.tmp2[(i, j)] = v;
+                self.tmp[(i, j)] = v;
             }
+            self.tmp[(j, j)] += 1.0 / STEP_CAP;
         }
         if !self.tmp2.iter().all(|v| v.is_finite()) {
             return 0.0;
         }
-        let min = self.tmp2.symmetric_eigenvalues().min();
-        if min < 0.0 { -1.0 / min } else { f64::INFINITY }
+        // α_max ≥ STEP_CAP iff Y + I / STEP_CAP ⪰ 0: one Cholesky settles most steps.
+        if cholesky_in_place(&mut self.tmp) {
+            return STEP_CAP;
+        }
+        let min = min_eigenvalue(&mut self.tmp2, &mut self.d, &mut self.e, 1e-7);
+        if min < 0.0 { (-1.0 / min).min(STEP_CAP) } else { STEP_CAP }
     }
 }
+
+/// Steps to the boundary are resolved up to this length (longer ones are reported as it); the
+/// iteration never takes more than a full step.
+pub(super) const STEP_CAP: f64 = 2.0;
 
 /// The NT scaling of the whole cone.
 #[derive(Clone, Debug)]
@@ -272,25 +291,6 @@ impl Scaling {
         Ok(())
     }
 
-    /// `out = W(u)`.
-    pub fn apply_w(&mut self, u: &ConeVec, out: &mut ConeVec) {
-        out.lp.copy_from(&u.lp);
-        out.lp.component_mul_assign(&self.d);
-        for ((b, ub), ob) in self.blocks.iter_mut().zip(&u.sdp).zip(&mut out.sdp) {
-            b.apply_w(ub, ob);
-        }
-    }
-
-    /// `out = Wᵀ(u)`.
-    pub fn apply_wt(&mut self, u: &ConeVec, out: &mut ConeVec) {
-        // The orthant's W is diagonal: Wᵀ = W.
-        out.lp.copy_from(&u.lp);
-        out.lp.component_mul_assign(&self.d);
-        for ((b, ub), ob) in self.blocks.iter_mut().zip(&u.sdp).zip(&mut out.sdp) {
-            b.apply_wt(ub, ob);
-        }
-    }
-
     /// `out = W^{-T}(u)`.
     pub fn apply_wit(&mut self, u: &ConeVec, out: &mut ConeVec) {
         out.lp.copy_from(&u.lp);
@@ -300,13 +300,12 @@ impl Scaling {
         }
     }
 
-    /// `out = H⁻¹(u) = W⁻¹W^{-T}(u)`.
-    pub fn apply_hinv(&mut self, u: &ConeVec, out: &mut ConeVec) {
-        for i in 0..u.lp.len() {
-            out.lp[i] = u.lp[i] / (self.d[i] * self.d[i]);
-        }
+    /// `out = W⁻¹(u)` (on the orthant W is diagonal, so the same as `W^{-T}`).
+    pub fn apply_wi(&mut self, u: &ConeVec, out: &mut ConeVec) {
+        out.lp.copy_from(&u.lp);
+        out.lp.component_div_assign(&self.d);
         for ((b, ub), ob) in self.blocks.iter_mut().zip(&u.sdp).zip(&mut out.sdp) {
-            b.apply_hinv(ub, ob);
+            b.apply_wi(ub, ob);
         }
     }
 
@@ -330,7 +329,7 @@ impl Scaling {
 
     /// The largest `α` with `λ + α d` in the cone, for a scaled direction `d`.
     pub fn max_step(&mut self, d: &ConeVec) -> f64 {
-        let mut alpha = f64::INFINITY;
+        let mut alpha = STEP_CAP;
         for i in 0..d.lp.len() {
             if d.lp[i] < 0.0 {
                 alpha = alpha.min(-self.lambda_lp[i] / d.lp[i]);

@@ -51,7 +51,8 @@ enum Stop {
     Numerical,
 }
 
-/// All vectors of one iteration, allocated once.
+/// All vectors of one iteration, allocated once. A trailing `t` marks a scaled quantity
+/// (`z̃ = W z`, `s̃ = W^{-T} s`).
 struct Work {
     c: DVector<f64>,
     h: ConeVec,
@@ -63,30 +64,36 @@ struct Work {
     // Residuals.
     rx: DVector<f64>,
     rz: ConeVec,
+    /// `W^{-T} r_z`.
+    rzt: ConeVec,
     rtau: f64,
     atz: DVector<f64>,
     ax: ConeVec,
-    adx: ConeVec,
+    // The shared solve with right-hand side (−c, h): x1, z̃1, A x1, and W^{-T} h.
+    x1: DVector<f64>,
+    z1t: ConeVec,
     adx1: ConeVec,
+    ht: ConeVec,
     // Newton systems.
     m: DMatrix<f64>,
     l: DMatrix<f64>,
-    x1: DVector<f64>,
-    z1: ConeVec,
-    bx: DVector<f64>,
-    bz: ConeVec,
-    rhs: DVector<f64>,
+    u: ConeVec,
     t: ConeVec,
+    rhs: DVector<f64>,
     dx: DVector<f64>,
-    dz: ConeVec,
+    adx: ConeVec,
     dzt: ConeVec,
     dst: ConeVec,
     rc: ConeVec,
     dzt_aff: ConeVec,
     dst_aff: ConeVec,
     ds: ConeVec,
+    dz: ConeVec,
     dtau: f64,
     dkappa: f64,
+    // Trial point of the step.
+    s_new: ConeVec,
+    z_new: ConeVec,
 }
 
 pub(super) fn run(
@@ -172,27 +179,30 @@ pub(super) fn run(
         rz: cone(),
         rtau: 0.0,
         atz: vec(),
+        rzt: cone(),
         ax: cone(),
-        adx: cone(),
+        x1: vec(),
+        z1t: cone(),
         adx1: cone(),
+        ht: cone(),
         m: DMatrix::zeros(nz, nz),
         l,
-        x1: vec(),
-        z1: cone(),
-        bx: vec(),
-        bz: cone(),
-        rhs: vec(),
+        u: cone(),
         t: cone(),
+        rhs: vec(),
         dx: vec(),
-        dz: cone(),
+        adx: cone(),
         dzt: cone(),
         dst: cone(),
         rc: cone(),
         dzt_aff: cone(),
         dst_aff: cone(),
         ds: cone(),
+        dz: cone(),
         dtau: 0.0,
         dkappa: 0.0,
+        s_new: cone(),
+        z_new: cone(),
     };
 
     // Initial point (CVXOPT): the least-squares primal point ŝ = h + A û, the least-norm dual point
@@ -206,7 +216,7 @@ pub(super) fn run(
     w.rhs.neg_mut();
     cholesky_solve(&w.l, &mut w.rhs);
     op.apply(&w.rhs, &mut w.z);
-    w.z.scale_add(-1.0, 0.0, &w.h);
+    w.z.scale(-1.0);
     for v in [&mut w.s, &mut w.z] {
         if !v.is_finite() {
             return finish_numerical(&op);
@@ -220,6 +230,7 @@ pub(super) fn run(
     let mut scaling = Scaling::new(n_lp, &sizes);
     let mut iterations = 0;
     let mut last = None;
+    let mut interior = scaling.compute(&w.s, &w.z).is_ok();
     let stop = loop {
         residuals(&mut op, &mut w);
         let metrics = measure(&w, c0, norm_c, norm_h);
@@ -227,7 +238,6 @@ pub(super) fn run(
             break Stop::Numerical;
         }
         last = Some(metrics);
-        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("it {iterations} tau {:.3e} kappa {:.3e} {:?}", w.tau, w.kappa, metrics); }
         if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
             break Stop::Solved;
         }
@@ -242,45 +252,63 @@ pub(super) fn run(
         if iterations >= opts.max_iter {
             break Stop::MaxIterations;
         }
-        if scaling.compute(&w.s, &w.z).is_err() { if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("fail at {}", "if scaling.compute(&w.s, &w.z)"); }
+        if !interior {
             break Stop::Numerical;
         }
         op.schur(Some(&scaling), &mut w.m);
-        if !factor_regularised(&w.m, &mut w.l) { if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("fail at {}", "if !factor_regularised(&w.m, &"); }
+        if !factor_regularised(&w.m, &mut w.l) {
             break Stop::Numerical;
         }
-        // Shared solve with right-hand side (−c, h).
-        w.bx.copy_from(&w.c);
-        w.bx.neg_mut();
-        w.bz.copy_from(&w.h);
-        kkt_solve(&mut op, &mut scaling, &mut w, true);
+        shared_solve(&mut op, &mut scaling, &mut w);
 
         let mu = (w.s.dot(&w.z) + w.tau * w.kappa) / (degree + 1.0);
-        // Predictor (affine scaling): σ = 0.
+        // Predictor (affine scaling): σ = 0, r_c = −λ.
         scaling.complementarity_rhs(0.0, None, &mut w.rc);
         let rkappa = -w.tau * w.kappa;
         let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa);
         let sigma = (1.0 - alpha_aff.min(1.0)).powi(3);
         // Corrector: centring plus Mehrotra's second-order term.
-        w.dst_aff.copy_from(&w.dst);
-        w.dzt_aff.copy_from(&w.dzt);
+        std::mem::swap(&mut w.dst_aff, &mut w.dst);
+        std::mem::swap(&mut w.dzt_aff, &mut w.dzt);
         let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
         scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
         let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
         let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa);
-        let alpha = (opts.step_fraction * alpha_max).min(1.0);
-        if !(alpha > STALL_STEP) { if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("fail at {}", "if !(alpha > STALL_STEP) {"); }
+        let mut alpha = (opts.step_fraction * alpha_max).min(1.0);
+        if !(alpha > STALL_STEP) {
             break Stop::Numerical;
         }
+        // Unscaled directions: dz = W⁻¹ dz̃; ds from the primal equation −A dx + ds − h dτ = −η r_z,
+        // so that the primal residual falls by exactly (1 − αη).
+        scaling.apply_wi(&w.dzt, &mut w.dz);
+        w.ds.copy_from(&w.adx);
+        w.ds.axpy(w.dtau, &w.h);
+        w.ds.axpy(-(1.0 - sigma), &w.rz);
+        // The step, shortened if round-off put the new point on the boundary (the next scaling
+        // needs Cholesky factors of s and z).
+        interior = false;
+        for _ in 0..BACKTRACKS {
+            w.s_new.copy_from(&w.s);
+            w.s_new.axpy(alpha, &w.ds);
+            w.z_new.copy_from(&w.z);
+            w.z_new.axpy(alpha, &w.dz);
+            if scaling.compute(&w.s_new, &w.z_new).is_ok() {
+                interior = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !interior {
+            break Stop::Numerical;
+        }
+        std::mem::swap(&mut w.s, &mut w.s_new);
+        std::mem::swap(&mut w.z, &mut w.z_new);
         w.x.axpy(alpha, &w.dx, 1.0);
-        w.s.axpy(alpha, &w.ds);
-        w.z.axpy(alpha, &w.dz);
         w.tau += alpha * w.dtau;
         w.kappa += alpha * w.dkappa;
         iterations += 1;
     };
 
-    if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("stop {stop:?}"); }
     let reduced_ok = last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
     let status = match stop {
         Stop::Solved => SolveStatus::Solved,
@@ -297,6 +325,8 @@ pub(super) fn run(
 const GRAM_RANK_TOL: f64 = 1e-13;
 /// A step below this ends the iteration as stalled.
 const STALL_STEP: f64 = 1e-10;
+/// Halvings of a step whose end point round-off put outside the cone.
+const BACKTRACKS: usize = 4;
 
 /// Cholesky of `gram` into `l`, accepted only when no pivot is tiny against the diagonal.
 fn well_conditioned_cholesky(l: &mut DMatrix<f64>, gram: &DMatrix<f64>) -> bool {
@@ -371,28 +401,34 @@ fn measure(w: &Work, c0: f64, norm_c: f64, norm_h: f64) -> Metrics {
     }
 }
 
-/// Solves `[0 −Aᵀ; −A −H][dx; dz] = [bx; bz]` through the Schur complement:
-/// `M dx = bx − Aᵀ H⁻¹ bz`, `dz = −H⁻¹(A dx + bz)`. Writes `(x1, z1, A x1)` when `constant`, else
-/// `(dx, dz, A dx)`.
-fn kkt_solve(op: &mut Operator, scaling: &mut Scaling, w: &mut Work, constant: bool) {
-    scaling.apply_hinv(&w.bz, &mut w.t);
+/// The solve with right-hand side `(bx, bz) = (−c, h)` of `[0 −Aᵀ; −A −H][x; z] = [bx; bz]` (shared by
+/// the predictor and the corrector), through the Schur complement `M x = bx − Aᵀ H⁻¹ bz`,
+/// `W z = −W^{-T}(A x + bz)`, in scaled form: `x1`, `z̃1`, `A x1`, and `h̃ = W^{-T} h`, `r̃_z = W^{-T} r_z`.
+fn shared_solve(op: &mut Operator, scaling: &mut Scaling, w: &mut Work) {
+    scaling.apply_wit(&w.h, &mut w.ht);
+    scaling.apply_wit(&w.rz, &mut w.rzt);
+    scaling.apply_wi(&w.ht, &mut w.t);
     op.adjoint(&w.t, &mut w.rhs);
-    w.rhs.axpy(1.0, &w.bx, -1.0);
+    w.rhs.axpy(-1.0, &w.c, -1.0);
     cholesky_solve(&w.l, &mut w.rhs);
-    let (dx, dz, adx) = if constant {
-        (&mut w.x1, &mut w.z1, &mut w.adx1)
-    } else {
-        (&mut w.dx, &mut w.dz, &mut w.adx)
-    };
-    dx.copy_from(&w.rhs);
-    op.apply(dx, adx);
-    scaling.apply_hinv(adx, dz);
-    dz.scale_add(-1.0, -1.0, &w.t);
+    w.x1.copy_from(&w.rhs);
+    op.apply(&w.x1, &mut w.adx1);
+    scaling.apply_wit(&w.adx1, &mut w.z1t);
+    w.z1t.axpy(1.0, &w.ht);
+    w.z1t.scale(-1.0);
 }
 
 /// The Newton direction for the scaled complementarity right-hand side `w.rc`, `r_κ = rkappa` and
-/// residual weight `eta`; leaves `(dx, ds, dz, dτ, dκ)` and the scaled `ds̃`, `dz̃` in `w`, and returns
-/// the largest step that stays in the cone.
+/// residual weight `eta`: the system
+///
+/// ```text
+/// −Aᵀ dz + c dτ = −η r_x,   −A dx + ds − h dτ = −η r_z,   cᵀdx + hᵀdz + dκ = −η r_τ,
+/// ds̃ + dz̃ = r_c,           κ dτ + τ dκ = r_κ
+/// ```
+/// solved with `bz = −η r_z − Wᵀ r_c`, `u = W^{-T} bz = −η r̃_z − r_c`: `M dx₂ = −η r_x − Aᵀ W⁻¹ u`,
+/// `dz̃₂ = −(W^{-T} A dx₂ + u)`, then `dτ` from the scalar equation and `(dx, dz̃) = (dx₂, dz̃₂) +
+/// dτ (x1, z̃1)`. Leaves `dx`, `A dx`, `dz̃`, `ds̃`, `dτ`, `dκ` in `w` and returns the largest step that
+/// stays in the cone (capped).
 fn newton_direction(
     op: &mut Operator,
     scaling: &mut Scaling,
@@ -400,29 +436,29 @@ fn newton_direction(
     eta: f64,
     rkappa: f64,
 ) -> f64 {
-    // bx = −η r_x, bz = −η r_z − Wᵀ r_c.
-    w.bx.copy_from(&w.rx);
-    w.bx.scale_mut(-eta);
-    scaling.apply_wt(&w.rc, &mut w.bz);
-    w.bz.scale_add(-1.0, -eta, &w.rz);
-    kkt_solve(op, scaling, w, false);
+    w.u.copy_from(&w.rc);
+    w.u.scale_add(-1.0, -eta, &w.rzt);
+    scaling.apply_wi(&w.u, &mut w.t);
+    op.adjoint(&w.t, &mut w.rhs);
+    w.rhs.axpy(-eta, &w.rx, -1.0);
+    cholesky_solve(&w.l, &mut w.rhs);
+    w.dx.copy_from(&w.rhs);
+    op.apply(&w.dx, &mut w.adx);
+    scaling.apply_wit(&w.adx, &mut w.dzt);
+    w.dzt.axpy(1.0, &w.u);
+    w.dzt.scale(-1.0);
+    // hᵀdz = ⟨W^{-T}h, W dz⟩.
     let tau = w.tau;
-    let num = -eta * w.rtau - rkappa / tau - w.c.dot(&w.dx) - w.h.dot(&w.dz);
-    let den = w.c.dot(&w.x1) + w.h.dot(&w.z1) - w.kappa / tau;
+    let num = -eta * w.rtau - rkappa / tau - w.c.dot(&w.dx) - w.ht.dot(&w.dzt);
+    let den = w.c.dot(&w.x1) + w.ht.dot(&w.z1t) - w.kappa / tau;
     let dtau = num / den;
     w.dx.axpy(dtau, &w.x1, 1.0);
-    w.dz.axpy(dtau, &w.z1);
+    w.adx.axpy(dtau, &w.adx1);
+    w.dzt.axpy(dtau, &w.z1t);
     w.dtau = dtau;
     w.dkappa = (rkappa - w.kappa * dtau) / tau;
-    // ds from the primal equation, −A dx + ds − h dτ = −η r_z, so that the primal residual falls by
-    // exactly (1 − αη) (the complementarity form Wᵀ(r_c − W dz) drifts when W is ill-conditioned).
-    w.ds.copy_from(&w.adx);
-    w.ds.axpy(dtau, &w.adx1);
-    w.ds.axpy(dtau, &w.h);
-    w.ds.axpy(-eta, &w.rz);
-    // Scaled directions: dz̃ = W dz, ds̃ = W^{-T} ds.
-    scaling.apply_w(&w.dz, &mut w.dzt);
-    scaling.apply_wit(&w.ds, &mut w.dst);
+    w.dst.copy_from(&w.rc);
+    w.dst.axpy(-1.0, &w.dzt);
     let mut alpha = scaling.max_step(&w.dst).min(scaling.max_step(&w.dzt));
     if w.dtau < 0.0 {
         alpha = alpha.min(-w.tau / w.dtau);

@@ -81,16 +81,142 @@ pub(super) fn sym_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<
     }
 }
 
-/// `out = pᵀ x p` for symmetric `x` (`tmp` is scratch of the same size).
-pub(super) fn congruence_tr(
+/// `out = pᵀ x p` for symmetric `x`, given `pt = pᵀ` (`tmp` is scratch of the same size). Two plain
+/// products (nalgebra's `gemm_tr` runs dot products, several times slower at these sizes).
+pub(super) fn congruence(
+    pt: &DMatrix<f64>,
     p: &DMatrix<f64>,
     x: &DMatrix<f64>,
     tmp: &mut DMatrix<f64>,
     out: &mut DMatrix<f64>,
 ) {
     tmp.gemm(1.0, x, p, 0.0);
-    out.gemm_tr(1.0, p, tmp, 0.0);
+    out.gemm(1.0, pt, tmp, 0.0);
     symmetrise(out);
+}
+
+/// The smallest eigenvalue of the symmetric matrix `a` (its lower triangle is read; `a` is
+/// overwritten), or a lower bound within a relative `rel_tol` of it: Householder reduction to
+/// tridiagonal form, then bisection on the Sturm sequence count. `d`, `e` are scratch of length `n`.
+/// No allocation; for the step to the boundary of the cone, where only this one eigenvalue is needed
+/// (a lower bound keeps the step inside the cone).
+pub(super) fn min_eigenvalue(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64], rel_tol: f64) -> f64 {
+    let n = a.nrows();
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    tridiagonalise(a, d, e);
+    // Gershgorin interval of the tridiagonal matrix.
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for i in 0..n {
+        let r = (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
+        lo = lo.min(d[i] - r);
+        hi = hi.max(d[i] + r);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return f64::NAN;
+    }
+    let floor = 4.0 * f64::EPSILON * lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
+    // Invariant: no eigenvalue below lo, at least one at or below hi.
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if hi - lo <= floor.max(rel_tol * lo.abs().min(hi.abs())) || mid <= lo || mid >= hi {
+            break;
+        }
+        if has_eigenvalue_below(d, e, n, mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
+/// Whether the tridiagonal matrix `(d, e)` has an eigenvalue below `x`: the `LDLᵀ` factorisation of
+/// `T − xI` has a negative pivot (Sturm), and the first one settles it.
+fn has_eigenvalue_below(d: &[f64], e: &[f64], n: usize, x: f64) -> bool {
+    let mut q = d[0] - x;
+    if q < 0.0 {
+        return true;
+    }
+    for i in 1..n {
+        let qprev = if q == 0.0 { f64::EPSILON * (e[i - 1].abs() + f64::MIN_POSITIVE) } else { q };
+        q = d[i] - x - e[i - 1] * e[i - 1] / qprev;
+        if q < 0.0 {
+            return true;
+        }
+    }
+    false
+}
+
+/// Householder reduction of the symmetric `a` (lower triangle read and overwritten) to the
+/// tridiagonal matrix with diagonal `d[0..n]` and sub-diagonal `e[0..n−1]`. Works on the lower
+/// triangle only; `d[k+1..]` doubles as scratch for `p = β A₂₂ v` at step `k`.
+fn tridiagonalise(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
+    let n = a.nrows();
+    let data = a.as_mut_slice();
+    let at = |i: usize, j: usize| i + j * n;
+    for k in 0..n.saturating_sub(2) {
+        let diag_k = data[at(k, k)];
+        let mut norm2 = 0.0;
+        for i in k + 1..n {
+            norm2 += data[at(i, k)] * data[at(i, k)];
+        }
+        if norm2 == 0.0 {
+            d[k] = diag_k;
+            e[k] = 0.0;
+            continue;
+        }
+        let x0 = data[at(k + 1, k)];
+        let norm = norm2.sqrt();
+        let alpha = if x0 >= 0.0 { -norm } else { norm };
+        // v = x − α e₁ in column k below the diagonal; β = 2 / vᵀv = 1 / (‖x‖² − x₀α).
+        data[at(k + 1, k)] = x0 - alpha;
+        let beta = 1.0 / (norm2 - x0 * alpha);
+        let (left, right) = data.split_at_mut((k + 1) * n);
+        let v = &left[k * n + k + 1..k * n + n];
+        let trailing = right;
+        // p = β A₂₂ v with A₂₂ symmetric, lower triangle stored: column j contributes
+        // A[j, j] v_j + Σ_{i>j} A[i, j] v_i to p_j and A[i, j] v_j to p_i.
+        let p = &mut d[k + 1..n];
+        p.fill(0.0);
+        let m = n - k - 1;
+        for jj in 0..m {
+            let col = &trailing[(jj) * n + k + 1..(jj) * n + n];
+            let vj = v[jj];
+            let mut acc = col[jj] * vj;
+            for ii in jj + 1..m {
+                acc += col[ii] * v[ii];
+                p[ii] += col[ii] * vj;
+            }
+            p[jj] += acc;
+        }
+        let mut vp = 0.0;
+        for ii in 0..m {
+            p[ii] *= beta;
+            vp += v[ii] * p[ii];
+        }
+        // q = p − (β/2)(vᵀp) v; A₂₂ −= v qᵀ + q vᵀ (lower triangle).
+        let kf = 0.5 * beta * vp;
+        for ii in 0..m {
+            p[ii] -= kf * v[ii];
+        }
+        for jj in 0..m {
+            let col = &mut trailing[jj * n + k + 1..jj * n + n];
+            let (vj, qj) = (v[jj], p[jj]);
+            for ii in jj..m {
+                col[ii] -= v[ii] * qj + p[ii] * vj;
+            }
+        }
+        d[k] = diag_k;
+        e[k] = alpha;
+    }
+    if n >= 2 {
+        d[n - 2] = data[at(n - 2, n - 2)];
+        e[n - 2] = data[at(n - 1, n - 2)];
+    }
+    d[n - 1] = data[at(n - 1, n - 1)];
 }
 
 /// Replaces `a` by `(a + aᵀ) / 2`.
@@ -129,12 +255,38 @@ mod tests {
     }
 
     #[test]
+    fn smallest_eigenvalue_matches_nalgebra() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % 20_001) as f64 / 10_000.0 - 1.0
+        };
+        for n in 1..25 {
+            for kind in 0..3 {
+                let b = DMatrix::from_fn(n, n, |_, _| next());
+                let a = match kind {
+                    0 => &b + b.transpose(),
+                    1 => DMatrix::from_element(n, n, 1.0),
+                    _ => &b * b.transpose() * 1e-6 - DMatrix::identity(n, n) * 1e-7,
+                };
+                let want = a.symmetric_eigenvalues().min();
+                let mut work = a.clone();
+                let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
+                let got = min_eigenvalue(&mut work, &mut d, &mut e, 0.0);
+                assert!((got - want).abs() <= 1e-12 * a.norm().max(1e-300), "n {n} kind {kind}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
     fn congruences_and_symmetric_product() {
         let p = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 0.5, -1.0]);
         let x = DMatrix::from_row_slice(2, 2, &[2.0, 0.3, 0.3, 1.0]);
         let mut tmp = DMatrix::zeros(2, 2);
         let mut out = DMatrix::zeros(2, 2);
-        congruence_tr(&p, &x, &mut tmp, &mut out);
+        congruence(&p.transpose(), &p, &x, &mut tmp, &mut out);
         assert!((&out - p.transpose() * &x * &p).norm() < 1e-12);
         let y = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 1.0, 3.0]);
         sym_product(&x, &y, &mut out);
