@@ -43,7 +43,9 @@ fn bench_pair(c: &mut Criterion, group: &str, id: &str, problem: &ConicProblem, 
         let settings = ergoscan_core::sequencer::sdp::clarabel::ClarabelSettings::default();
         g.sample_size(10);
         g.bench_with_input(BenchmarkId::new("clarabel", id), problem, |b, p| {
-            b.iter(|| ergoscan_core::sequencer::sdp::clarabel::solve(black_box(p), &settings).unwrap())
+            b.iter(|| {
+                ergoscan_core::sequencer::sdp::clarabel::solve(black_box(p), &settings).unwrap()
+            })
         });
     }
     #[cfg(not(feature = "clarabel"))]
@@ -53,13 +55,35 @@ fn bench_pair(c: &mut Criterion, group: &str, id: &str, problem: &ConicProblem, 
 
 fn tank_grid(c: &mut Criterion) {
     for directed in [false, true] {
-        let name = if directed { "tank-grid-directed" } else { "tank-grid-undirected" };
+        let name = if directed {
+            "tank-grid-directed"
+        } else {
+            "tank-grid-undirected"
+        };
         let g = RegionGraph::tank_grid(directed);
-        bench_pair(c, "mub", name, &programme(&g, ChainMethod::ModifiedUpperBound), true);
+        bench_pair(
+            c,
+            "mub",
+            name,
+            &programme(&g, ChainMethod::ModifiedUpperBound),
+            true,
+        );
     }
     let g = RegionGraph::tank_grid(false);
-    bench_pair(c, "fmrmc", "tank-grid-undirected", &programme(&g, ChainMethod::Fmrmc), true);
-    bench_pair(c, "ub", "tank-grid-undirected", &programme(&g, ChainMethod::UpperBound), true);
+    bench_pair(
+        c,
+        "fmrmc",
+        "tank-grid-undirected",
+        &programme(&g, ChainMethod::Fmrmc),
+        true,
+    );
+    bench_pair(
+        c,
+        "ub",
+        "tank-grid-undirected",
+        &programme(&g, ChainMethod::UpperBound),
+        true,
+    );
 }
 
 fn grids(c: &mut Criterion) {
@@ -67,7 +91,13 @@ fn grids(c: &mut Criterion) {
     for side in 3..=7usize {
         let g = RegionGraph::grid(side, side).expect("a grid");
         let problem = programme(&g, ChainMethod::ModifiedUpperBound);
-        bench_pair(c, "mub-grid", &format!("{}", side * side), &problem, side <= 5 || slow);
+        bench_pair(
+            c,
+            "mub-grid",
+            &format!("{}", side * side),
+            &problem,
+            side <= 5 || slow,
+        );
     }
 }
 

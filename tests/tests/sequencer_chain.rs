@@ -28,9 +28,21 @@ const CONVEX: [ChainMethod; 3] = [
 
 /// With self-loops and uniform target the three convex designs are the same programme up to
 /// symmetrisation, so all reach the fastest-mixing optimum (objective and SLEM).
+/// Both solvers, each on its own (no fallback).
+fn solvers() -> [DesignOptions; 2] {
+    [
+        DesignOptions {
+            solver: SolverChoice::Dense,
+            ..DesignOptions::default()
+        },
+        clarabel(),
+    ]
+}
+
 fn assert_optimum(graph: &RegionGraph, expected: f64, what: &str) {
-    for method in CONVEX {
-        let chain = design_chain(graph, &uniform(graph.len()), method, &clarabel())
+    for (method, opts) in CONVEX.into_iter().flat_map(|m| solvers().map(|o| (m, o))) {
+        let what = format!("{what} {:?}", opts.solver);
+        let chain = design_chain(graph, &uniform(graph.len()), method, &opts)
             .unwrap_or_else(|e| panic!("{what} {method}: {e}"));
         assert!(
             (chain.objective - expected).abs() < 1e-6,
@@ -97,21 +109,54 @@ fn random_target(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
 }
 
 fn design(graph: &RegionGraph, w: &[f64], method: ChainMethod) -> Chain {
-    design_chain(graph, w, method, &clarabel()).unwrap_or_else(|e| panic!("{method}: {e}"))
+    design_with(graph, w, method, &clarabel())
+}
+
+fn design_with(graph: &RegionGraph, w: &[f64], method: ChainMethod, opts: &DesignOptions) -> Chain {
+    design_chain(graph, w, method, opts)
+        .unwrap_or_else(|e| panic!("{method} {:?}: {e}", opts.solver))
+}
+
+#[test]
+fn default_options_use_the_dense_solver_and_agree_with_clarabel() {
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    for directed in [false, true] {
+        let graph = RegionGraph::tank_grid(directed);
+        for _ in 0..4 {
+            let w = random_target(&mut rng, 9);
+            for method in CONVEX {
+                let fast = design_chain(&graph, &w, method, &DesignOptions::default()).unwrap();
+                assert_eq!(fast.solver, SolverUsed::Dense, "{method}");
+                let reference = design(&graph, &w, method);
+                assert!(
+                    (fast.objective - reference.objective).abs() < 1e-6,
+                    "{method}: dense {} vs Clarabel {}",
+                    fast.objective,
+                    reference.objective
+                );
+            }
+        }
+    }
 }
 
 #[test]
 fn invariants_on_the_undirected_tank_grid() {
+    for opts in solvers() {
+        undirected_invariants(&opts);
+    }
+}
+
+fn undirected_invariants(opts: &DesignOptions) {
     let graph = RegionGraph::tank_grid(false);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let (mut fmrmc_sum, mut ub_sum) = (0.0, 0.0);
     let trials = 12;
     for _ in 0..trials {
         let w = random_target(&mut rng, 9);
-        let mh = design(&graph, &w, ChainMethod::MetropolisHastings);
-        let fmrmc = design(&graph, &w, ChainMethod::Fmrmc);
-        let ub = design(&graph, &w, ChainMethod::UpperBound);
-        let mub = design(&graph, &w, ChainMethod::ModifiedUpperBound);
+        let mh = design_with(&graph, &w, ChainMethod::MetropolisHastings, opts);
+        let fmrmc = design_with(&graph, &w, ChainMethod::Fmrmc, opts);
+        let ub = design_with(&graph, &w, ChainMethod::UpperBound, opts);
+        let mub = design_with(&graph, &w, ChainMethod::ModifiedUpperBound, opts);
         // FMRMC is optimal among reversible chains and its objective is its SLEM.
         assert!((fmrmc.objective - fmrmc.slem).abs() < 1e-7);
         assert!(
@@ -144,14 +189,20 @@ fn invariants_on_the_undirected_tank_grid() {
 
 #[test]
 fn invariants_on_the_directed_tank_grid() {
+    for opts in solvers() {
+        directed_invariants(&opts);
+    }
+}
+
+fn directed_invariants(opts: &DesignOptions) {
     let graph = RegionGraph::tank_grid(true);
     let mut rng = ChaCha8Rng::seed_from_u64(12);
     let (mut fmrmc_sum, mut mub_sum) = (0.0, 0.0);
     for _ in 0..12 {
         let w = random_target(&mut rng, 9);
-        let fmrmc = design(&graph, &w, ChainMethod::Fmrmc);
-        let mub = design(&graph, &w, ChainMethod::ModifiedUpperBound);
-        let ub = design(&graph, &w, ChainMethod::UpperBound);
+        let fmrmc = design_with(&graph, &w, ChainMethod::Fmrmc, opts);
+        let mub = design_with(&graph, &w, ChainMethod::ModifiedUpperBound, opts);
+        let ub = design_with(&graph, &w, ChainMethod::UpperBound, opts);
         // One-way edges cannot be balanced: FMRMC leaves them at 0.
         assert_eq!(fmrmc.p[(4, 1)], 0.0);
         assert_eq!(fmrmc.p[(7, 6)], 0.0);

@@ -5,7 +5,7 @@
 //! use the same target (a paired comparison), so the results do not depend on the order or the
 //! number of threads the trials run on (feature `parallel`: rayon).
 
-use crate::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
+use crate::sequencer::{ChainMethod, DesignOptions, RegionGraph, SolverUsed, design_chain};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -61,6 +61,8 @@ pub struct TrialResult {
     pub graph: StudyGraph,
     pub method: ChainMethod,
     pub outcome: Result<(f64, f64), String>,
+    /// The solver that designed the chain (`None` when the design failed).
+    pub solver: Option<SolverUsed>,
 }
 
 /// Mean, sample standard deviation and range of the SLEM of one method on one graph.
@@ -104,14 +106,16 @@ pub fn run_slem_study(config: &SlemStudyConfig, on_trial: &(dyn Fn() + Sync)) ->
         let mut out = Vec::with_capacity(graphs.len() * config.methods.len());
         for (g, graph) in &graphs {
             for &method in &config.methods {
-                let outcome = design_chain(graph, &w, method, &config.design)
-                    .map(|c| (c.slem, c.objective))
-                    .map_err(|e| e.to_string());
+                let chain = design_chain(graph, &w, method, &config.design);
+                let solver = chain.as_ref().ok().map(|c| c.solver);
                 out.push(TrialResult {
                     trial,
                     graph: *g,
                     method,
-                    outcome,
+                    outcome: chain
+                        .map(|c| (c.slem, c.objective))
+                        .map_err(|e| e.to_string()),
+                    solver,
                 });
             }
         }
@@ -146,6 +150,24 @@ impl SlemStudy {
             .filter(|r| r.graph == graph && r.method == method)
             .filter_map(|r| r.outcome.as_ref().ok().map(|o| o.0))
             .collect()
+    }
+
+    /// How many designs each solver made.
+    pub fn solver_counts(&self) -> Vec<(SolverUsed, usize)> {
+        [
+            SolverUsed::ClosedForm,
+            SolverUsed::Dense,
+            SolverUsed::Clarabel,
+        ]
+        .into_iter()
+        .map(|s| {
+            (
+                s,
+                self.results.iter().filter(|r| r.solver == Some(s)).count(),
+            )
+        })
+        .filter(|(_, n)| *n > 0)
+        .collect()
     }
 
     /// The failed designs.

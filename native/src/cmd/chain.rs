@@ -7,7 +7,20 @@ use super::error::CliError;
 use ergoscan_core::sequencer::{
     Chain, ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain, normalise_target,
 };
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::time::Instant;
+
+/// Writes `text` to stdout; a closed pipe (`ergoscan chain ... | head`) is not an error.
+pub fn emit(text: &str) -> Result<(), CliError> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::new(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(()),
+    }
+}
 
 /// `--solver`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -146,41 +159,46 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "objective": chain.objective,
             "solve_seconds": seconds,
         });
-        println!("{doc}");
-        return Ok(());
+        return emit(&format!("{doc}\n"));
     }
-    println!(
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
         "method     {} ({})",
         chain.method.long_name(),
         chain.method.short_name()
     );
-    println!("regions    {n}");
-    println!("SLEM       {:.9}", chain.slem);
-    println!("objective  {:.9}", chain.objective);
-    println!(
+    let _ = writeln!(t, "regions    {n}");
+    let _ = writeln!(t, "SLEM       {:.9}", chain.slem);
+    let _ = writeln!(t, "objective  {:.9}", chain.objective);
+    let _ = writeln!(
+        t,
         "solver     {} ({} iterations, {:.2} ms)",
         chain.solver.name(),
         chain.iterations,
         seconds * 1e3
     );
-    println!("P[i][j] = probability of moving from region j (column) to region i (row):");
-    print!("{:>6}", "");
+    let _ = writeln!(
+        t,
+        "P[i][j] = probability of moving from region j (column) to region i (row):"
+    );
+    let _ = write!(t, "{:>6}", "");
     for j in 0..n {
-        print!(" {:>7}", graph_label(&graph, j));
+        let _ = write!(t, " {:>7}", graph_label(&graph, j));
     }
-    println!();
+    t.push('\n');
     for (i, row) in rows.iter().enumerate() {
-        print!("{:>6}", graph_label(&graph, i));
+        let _ = write!(t, "{:>6}", graph_label(&graph, i));
         for v in row {
             if *v == 0.0 {
-                print!(" {:>7}", ".");
+                let _ = write!(t, " {:>7}", ".");
             } else {
-                print!(" {v:>7.4}");
+                let _ = write!(t, " {v:>7.4}");
             }
         }
-        println!();
+        t.push('\n');
     }
-    Ok(())
+    emit(&t)
 }
 
 /// A short column label: the name (up to 7 characters) or the index.

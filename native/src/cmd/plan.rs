@@ -1,7 +1,7 @@
 //! `ergoscan plan`: a sequence of regions from the current one, by rollouts of a designed chain
 //! (SPEC 2.4) or by the exact TV-optimal search on the graph (`--exact`).
 
-use super::chain::{GraphTarget, SolverArg, design_timed, parse_method};
+use super::chain::{GraphTarget, SolverArg, design_timed, emit, parse_method};
 use super::error::CliError;
 use ergoscan_core::sequencer::plan::exact::MAX_EXACT_HORIZON;
 use ergoscan_core::sequencer::{ChainMethod, exact_plan, rollout_plan};
@@ -76,8 +76,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "tv": plan.tv,
             "planner": planner,
         });
-        println!("{doc}");
-        return Ok(());
+        return emit(&format!("{doc}\n"));
     }
     let labels: Vec<String> = plan
         .sequence
@@ -87,20 +86,19 @@ pub fn run(args: Args) -> Result<(), CliError> {
             None => r.to_string(),
         })
         .collect();
-    println!("sequence  {}", labels.join(" "));
-    println!("TV        {:.6}", plan.tv);
-    println!(
-        "planner   {}",
-        if args.exact {
-            "exact search".to_string()
-        } else {
-            format!(
-                "best of {} rollouts of the {} chain (seed {})",
-                args.rollouts,
-                args.method.long_name(),
-                args.seed
-            )
-        }
-    );
-    Ok(())
+    let planner_text = if args.exact {
+        "exact search".to_string()
+    } else {
+        format!(
+            "best of {} rollouts of the {} chain (seed {})",
+            args.rollouts,
+            args.method.long_name(),
+            args.seed
+        )
+    };
+    emit(&format!(
+        "sequence  {}\nTV        {:.6}\nplanner   {planner_text}\n",
+        labels.join(" "),
+        plan.tv
+    ))
 }

@@ -5,12 +5,13 @@
 //! comparisons the paper makes) and `slem_undirected.png`, `slem_directed.png` (histograms).
 //! Every file is written to a temporary file in `--out` and renamed, so a failure loses nothing.
 
-use super::chain::SolverArg;
+use super::chain::{SolverArg, emit};
 use super::error::CliError;
 use ergoscan_core::sequencer::study::{SlemStudy, SlemStudyConfig, StudyGraph, run_slem_study};
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
+use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
@@ -94,16 +95,20 @@ pub fn run(args: Args) -> Result<(), CliError> {
         write_atomic(&args.out.join(format!("slem_{}.png", graph.name())), &png)?;
     }
 
-    println!(
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
         "SLEM over {} random targets (seed {}), {:.1} s:",
         args.trials, args.seed, seconds
     );
-    println!(
+    let _ = writeln!(
+        t,
         "{:<11} {:<22} {:>9} {:>9} {:>9} {:>9}",
         "graph", "method", "mean", "sd", "min", "max"
     );
     for s in study.summaries() {
-        println!(
+        let _ = writeln!(
+            t,
             "{:<11} {:<22} {:>9.4} {:>9.4} {:>9.4} {:>9.4}{}",
             s.graph.name(),
             s.method.long_name(),
@@ -134,8 +139,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 .unwrap_or("")
         );
     }
-    println!("wrote {}", args.out.display());
-    Ok(())
+    let _ = writeln!(t, "wrote {}", args.out.display());
+    emit(&t)
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same directory.
@@ -157,7 +162,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
 }
 
 fn trials_csv(study: &SlemStudy) -> String {
-    let mut out = String::from("trial,graph,method,slem,objective,error");
+    let mut out = String::from("trial,graph,method,slem,objective,solver,error");
     for i in 0..9 {
         out.push_str(&format!(",w{i}"));
     }
@@ -171,8 +176,9 @@ fn trials_csv(study: &SlemStudy) -> String {
                 format!("\"{}\"", e.replace('"', "'")),
             ),
         };
+        let solver = r.solver.map(|s| s.name()).unwrap_or("");
         out.push_str(&format!(
-            "{},{},{},{slem},{objective},{error}",
+            "{},{},{},{slem},{objective},{solver},{error}",
             r.trial,
             r.graph.name(),
             r.method.short_name()
@@ -211,6 +217,11 @@ fn summary_json(study: &SlemStudy, seconds: f64) -> serde_json::Value {
         "seed": study.config.seed,
         "seconds": seconds,
         "slem": graphs,
+        "solvers": study
+            .solver_counts()
+            .into_iter()
+            .map(|(s, n)| (s.name().to_string(), serde_json::Value::from(n)))
+            .collect::<serde_json::Map<_, _>>(),
         "paired": {
             "undirected_max_abs_mub_minus_fmrmc": undirected_max_diff,
             "undirected_fraction_fmrmc_below_ub": fmrmc_beats_ub,

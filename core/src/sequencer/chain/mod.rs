@@ -132,6 +132,8 @@ pub struct DesignOptions {
     /// Which SDP solver (the default: dense with Clarabel as fallback when Clarabel is built in,
     /// dense only otherwise, e.g. on WASM).
     pub solver: SolverChoice,
+    /// Settings of the dense interior-point solver.
+    pub dense: crate::sequencer::sdp::dense::DenseOptions,
     /// Settings of Clarabel (reference and fallback solver).
     #[cfg(feature = "clarabel")]
     pub clarabel: crate::sequencer::sdp::clarabel::ClarabelSettings,

@@ -143,19 +143,16 @@ fn run_solver(
     formulation: &Formulation,
     opts: &DesignOptions,
 ) -> Result<ConicSolution, String> {
-    let _ = opts;
     match solver {
-        SolverUsed::Dense => Err("the dense SDP solver is not built yet".into()),
+        SolverUsed::Dense => crate::sequencer::sdp::dense::solve(&formulation.problem, &opts.dense)
+            .map_err(|e| e.to_string()),
         #[cfg(feature = "clarabel")]
         SolverUsed::Clarabel => {
             crate::sequencer::sdp::clarabel::solve(&formulation.problem, &opts.clarabel)
                 .map_err(|e| e.to_string())
         }
         #[cfg(not(feature = "clarabel"))]
-        SolverUsed::Clarabel => {
-            let _ = formulation;
-            Err("Clarabel is not built in (core feature `clarabel`)".into())
-        }
+        SolverUsed::Clarabel => Err("Clarabel is not built in (core feature `clarabel`)".into()),
         SolverUsed::ClosedForm => Err("no solver for a convex design".into()),
     }
 }

@@ -36,7 +36,9 @@ struct Metrics {
 
 impl Metrics {
     fn solved(&self, feas: f64, gap_abs: f64, gap_rel: f64) -> bool {
-        self.pres <= feas && self.dres <= feas && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
+        self.pres <= feas
+            && self.dres <= feas
+            && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
     }
 }
 
@@ -309,7 +311,8 @@ pub(super) fn run(
         iterations += 1;
     };
 
-    let reduced_ok = last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
+    let reduced_ok =
+        last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
     let status = match stop {
         Stop::Solved => SolveStatus::Solved,
         Stop::PrimalInfeasible => SolveStatus::PrimalInfeasible,

@@ -100,7 +100,12 @@ pub(super) fn congruence(
 /// tridiagonal form, then bisection on the Sturm sequence count. `d`, `e` are scratch of length `n`.
 /// No allocation; for the step to the boundary of the cone, where only this one eigenvalue is needed
 /// (a lower bound keeps the step inside the cone).
-pub(super) fn min_eigenvalue(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64], rel_tol: f64) -> f64 {
+pub(super) fn min_eigenvalue(
+    a: &mut DMatrix<f64>,
+    d: &mut [f64],
+    e: &mut [f64],
+    rel_tol: f64,
+) -> f64 {
     let n = a.nrows();
     if n == 0 {
         return f64::INFINITY;
@@ -110,7 +115,8 @@ pub(super) fn min_eigenvalue(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64],
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for i in 0..n {
-        let r = (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
+        let r =
+            (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
         lo = lo.min(d[i] - r);
         hi = hi.max(d[i] + r);
     }
@@ -141,7 +147,11 @@ fn has_eigenvalue_below(d: &[f64], e: &[f64], n: usize, x: f64) -> bool {
         return true;
     }
     for i in 1..n {
-        let qprev = if q == 0.0 { f64::EPSILON * (e[i - 1].abs() + f64::MIN_POSITIVE) } else { q };
+        let qprev = if q == 0.0 {
+            f64::EPSILON * (e[i - 1].abs() + f64::MIN_POSITIVE)
+        } else {
+            q
+        };
         q = d[i] - x - e[i - 1] * e[i - 1] / qprev;
         if q < 0.0 {
             return true;
@@ -275,7 +285,10 @@ mod tests {
                 let mut work = a.clone();
                 let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
                 let got = min_eigenvalue(&mut work, &mut d, &mut e, 0.0);
-                assert!((got - want).abs() <= 1e-12 * a.norm().max(1e-300), "n {n} kind {kind}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() <= 1e-12 * a.norm().max(1e-300),
+                    "n {n} kind {kind}: {got} vs {want}"
+                );
             }
         }
     }

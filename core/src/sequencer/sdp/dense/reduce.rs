@@ -227,7 +227,7 @@ mod tests {
             assert!(an.abs() < 1e-12);
         }
         // The least-norm solution is orthogonal to the null space.
-        assert!(red.x0.dot(&n.column(0)) .abs() < 1e-12);
+        assert!(red.x0.dot(&n.column(0)).abs() < 1e-12);
     }
 
     #[test]
@@ -235,7 +235,10 @@ mod tests {
         let problem = ConicProblem {
             n_vars: 2,
             objective: vec![0.0; 2],
-            equalities: vec![eq(&[(0, 1.0), (1, 1.0)], 1.0), eq(&[(0, 2.0), (1, 2.0)], 3.0)],
+            equalities: vec![
+                eq(&[(0, 1.0), (1, 1.0)], 1.0),
+                eq(&[(0, 2.0), (1, 2.0)], 3.0),
+            ],
             ..ConicProblem::default()
         };
         assert!(eliminate_equalities(&problem, 1e-10).is_none());
