@@ -323,7 +323,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The font of the plots (DejaVu Sans, see `native/assets/DejaVuSans-LICENSE.txt`).
+/// The font of the plots (DejaVu Sans, see `native/assets/DejaVuSans.LICENSE.txt`).
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Mean BCE after every step, one line per policy (with a ±1 standard error band), anomalous regions
