@@ -4,7 +4,7 @@
 use ergoscan_tests::run_ergoscan;
 use std::path::Path;
 
-const FAST: [&str; 8] = ["--trials", "6", "--steps", "5", "--method", "mh", "--rollouts", "100"];
+const FAST: [&str; 6] = ["--trials", "6", "--method", "mh", "--rollouts", "100"];
 
 fn study(dir: &Path, out: &str, extra: &[&str]) -> ergoscan_tests::Run {
     let mut args = vec!["simulate", "--quiet", "--out", out];
@@ -27,26 +27,77 @@ fn a_study_writes_its_tables_json_and_plot_the_same_on_any_thread_count() {
     }
     let tables = std::fs::read_to_string(dir.path().join("one/tables.md")).unwrap();
     assert!(tables.contains("## Table I: BCE loss on the anomalous regions"));
-    assert!(tables.contains("| Random |") && tables.contains("| 0.396 |") && tables.contains("| 0.622 |"));
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("one/study.json")).unwrap()).unwrap();
+    assert!(
+        tables.contains("| Random |")
+            && tables.contains("| 0.396 |")
+            && tables.contains("| 0.622 |")
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("one/study.json")).unwrap()).unwrap();
     assert_eq!(json["format"], "ergoscan-study");
     assert_eq!(json["trials"], 6);
     let policies = json["policies"].as_array().unwrap();
     assert_eq!(policies.len(), 3);
     assert_eq!(policies[2]["label"], "ergodic-mh");
-    assert_eq!(policies[0]["by_step"].as_array().unwrap().len(), 6);
+    assert_eq!(policies[0]["by_step"].as_array().unwrap().len(), 21);
     let png = image::open(dir.path().join("one/bce_by_step.png")).unwrap();
     assert_eq!((png.width(), png.height()), (1400, 560));
+    // Another number of moves is not the paper's study: no paper column.
+    let short = study(dir.path(), "short", &["--steps", "5"]);
+    assert_eq!(short.code, Some(0), "{}", short.stderr);
+    let tables = std::fs::read_to_string(dir.path().join("short/tables.md")).unwrap();
+    assert!(
+        !tables.contains("paper") && tables.contains("| Random |"),
+        "{tables}"
+    );
 }
 
 #[test]
 fn a_dumped_scenario_file_gives_the_built_in_numbers() {
     let dir = tempfile::tempdir().unwrap();
-    let dump = run_ergoscan(dir.path(), &["simulate", "--scenario", "paper-tank-directed", "--dump-scenario", "tank.json", "--quiet"]);
+    let dump = run_ergoscan(
+        dir.path(),
+        &[
+            "simulate",
+            "--scenario",
+            "paper-tank-directed",
+            "--dump-scenario",
+            "tank.json",
+            "--quiet",
+        ],
+    );
     assert_eq!(dump.code, Some(0), "{}", dump.stderr);
-    let a = study(dir.path(), "builtin", &["--scenario", "paper-tank-directed", "--policy", "random,greedy"]);
-    let b = study(dir.path(), "file", &["--scenario", "tank.json", "--policy", "random,greedy"]);
-    assert_eq!((a.code, b.code), (Some(0), Some(0)), "{}{}", a.stderr, b.stderr);
+    let a = study(
+        dir.path(),
+        "builtin",
+        &[
+            "--scenario",
+            "paper-tank-directed",
+            "--policy",
+            "random,greedy",
+            "--steps",
+            "5",
+        ],
+    );
+    let b = study(
+        dir.path(),
+        "file",
+        &[
+            "--scenario",
+            "tank.json",
+            "--policy",
+            "random,greedy",
+            "--steps",
+            "5",
+        ],
+    );
+    assert_eq!(
+        (a.code, b.code),
+        (Some(0), Some(0)),
+        "{}{}",
+        a.stderr,
+        b.stderr
+    );
     assert_eq!(
         std::fs::read(dir.path().join("builtin/study.json")).unwrap(),
         std::fs::read(dir.path().join("file/study.json")).unwrap()
@@ -58,16 +109,41 @@ fn record_writes_an_episode_the_core_reads() {
     let dir = tempfile::tempdir().unwrap();
     let r = run_ergoscan(
         dir.path(),
-        &["simulate", "--policy", "ergodic", "--method", "mh", "--steps", "4", "--record", "ep/one.jsonl", "--trial", "2"],
+        &[
+            "simulate",
+            "--policy",
+            "ergodic",
+            "--method",
+            "mh",
+            "--steps",
+            "4",
+            "--record",
+            "ep/one.jsonl",
+            "--trial",
+            "2",
+        ],
     );
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     assert!(r.stdout.contains("wrote ep/one.jsonl"), "{}", r.stdout);
-    let ep = ergoscan_core::sim::episode::read(std::fs::File::open(dir.path().join("ep/one.jsonl")).unwrap()).unwrap();
-    assert_eq!((ep.header.trial, ep.header.steps, ep.steps.len()), (2, 4, 5));
+    let ep = ergoscan_core::sim::episode::read(
+        std::fs::File::open(dir.path().join("ep/one.jsonl")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        (ep.header.trial, ep.header.steps, ep.steps.len()),
+        (2, 4, 5)
+    );
     assert_eq!(ep.header.policy, "ergodic-mh");
-    let many = run_ergoscan(dir.path(), &["simulate", "--policy", "all", "--record", "x.jsonl"]);
+    let many = run_ergoscan(
+        dir.path(),
+        &["simulate", "--policy", "all", "--record", "x.jsonl"],
+    );
     assert_eq!(many.code, Some(2));
-    assert!(many.stderr.contains("--record records one policy"), "{}", many.stderr);
+    assert!(
+        many.stderr.contains("--record records one policy"),
+        "{}",
+        many.stderr
+    );
     assert!(!dir.path().join("x.jsonl").exists());
 }
 
@@ -91,12 +167,24 @@ fn expect_error(dir: &Path, scenario: Option<serde_json::Value>, extra: &[&str],
     args.extend_from_slice(extra);
     let r = run_ergoscan(dir, &args);
     assert_eq!(r.code, Some(2), "{needle}: {}", r.stderr);
-    assert_eq!(r.stderr.trim_end().lines().count(), 1, "one line: {}", r.stderr);
+    assert_eq!(
+        r.stderr.trim_end().lines().count(),
+        1,
+        "one line: {}",
+        r.stderr
+    );
     assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
-    assert!(r.stderr.contains(needle), "expected {needle:?} in {}", r.stderr);
+    assert!(
+        r.stderr.contains(needle),
+        "expected {needle:?} in {}",
+        r.stderr
+    );
     assert!(!r.stderr.contains("panicked"));
     // The earlier study's tables are untouched.
-    assert_eq!(std::fs::read_to_string(dir.join("out/tables.md")).unwrap(), "earlier\n");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out/tables.md")).unwrap(),
+        "earlier\n"
+    );
 }
 
 #[test]
@@ -111,24 +199,103 @@ fn bad_input_is_one_line_naming_the_field_and_exit_2() {
         edit(&mut v);
         Some(v)
     };
-    expect_error(d, with(&|v| v["sensor"]["noise_sd"] = json!(3)), &[], "unknown field `noise_sd`");
-    expect_error(d, with(&|v| { v.as_object_mut().unwrap().remove("regions"); }), &[], "missing field `regions`");
-    expect_error(d, with(&|v| v["version"] = json!(7)), &[], "version 7 is not supported");
-    expect_error(d, with(&|v| v["graph"]["two_way"][0] = json!([0, 12])), &[], "graph.two_way[0]: region 12 does not exist");
-    expect_error(d, with(&|v| v["graph"]["two_way"] = json!([[0, 1], [1, 2], [3, 4]])), &[], "graph: the region graph is not strongly connected");
-    expect_error(d, with(&|v| v["sensor"]["noise_variances"] = json!([40, -40, 40])), &[], "sensor.noise_variances[1]: a variance must be positive");
-    expect_error(d, with(&|v| v["steps"] = json!(0)), &[], "steps: must be at least 1");
-    expect_error(d, with(&|v| v["detector"]["k"] = json!(251)), &[], "detector.k: 251 is larger than the scan size 250");
-    expect_error(d, with(&|v| v["trial"]["anomaly_probability"] = json!({"range": [-0.5, 0.5]})), &[], "trial.anomaly_probability.range[0]: -0.5 is not a probability");
-    expect_error(d, with(&|v| v["trial"]["prior"] = json!({"values": [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 1.5]})), &[], "trial.prior.values[8]");
-    expect_error(d, with(&|v| v["structure"]["points_per_region"] = json!(0)), &[], "structure.points_per_region");
+    expect_error(
+        d,
+        with(&|v| v["sensor"]["noise_sd"] = json!(3)),
+        &[],
+        "unknown field `noise_sd`",
+    );
+    expect_error(
+        d,
+        with(&|v| {
+            v.as_object_mut().unwrap().remove("regions");
+        }),
+        &[],
+        "missing field `regions`",
+    );
+    expect_error(
+        d,
+        with(&|v| v["version"] = json!(7)),
+        &[],
+        "version 7 is not supported",
+    );
+    expect_error(
+        d,
+        with(&|v| v["graph"]["two_way"][0] = json!([0, 12])),
+        &[],
+        "graph.two_way[0]: region 12 does not exist",
+    );
+    expect_error(
+        d,
+        with(&|v| v["graph"]["two_way"] = json!([[0, 1], [1, 2], [3, 4]])),
+        &[],
+        "graph: the region graph is not strongly connected",
+    );
+    expect_error(
+        d,
+        with(&|v| v["sensor"]["noise_variances"] = json!([40, -40, 40])),
+        &[],
+        "sensor.noise_variances[1]: a variance must be positive",
+    );
+    expect_error(
+        d,
+        with(&|v| v["steps"] = json!(0)),
+        &[],
+        "steps: must be at least 1",
+    );
+    expect_error(
+        d,
+        with(&|v| v["detector"]["k"] = json!(251)),
+        &[],
+        "detector.k: 251 is larger than the scan size 250",
+    );
+    expect_error(
+        d,
+        with(&|v| v["trial"]["anomaly_probability"] = json!({"range": [-0.5, 0.5]})),
+        &[],
+        "trial.anomaly_probability.range[0]: -0.5 is not a probability",
+    );
+    expect_error(
+        d,
+        with(&|v| {
+            v["trial"]["prior"] = json!({"values": [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 1.5]})
+        }),
+        &[],
+        "trial.prior.values[8]",
+    );
+    expect_error(
+        d,
+        with(&|v| v["structure"]["points_per_region"] = json!(0)),
+        &[],
+        "structure.points_per_region",
+    );
     expect_error(d, None, &["--steps", "0"], "--steps: must be at least 1");
     expect_error(d, None, &["--horizon", "0"], "horizon: 0 is too short");
-    expect_error(d, None, &["--rollouts", "0"], "rollouts: must be at least 1");
+    expect_error(
+        d,
+        None,
+        &["--rollouts", "0"],
+        "rollouts: must be at least 1",
+    );
     expect_error(d, None, &["--trials", "0"], "trials: must be at least 1");
-    expect_error(d, None, &["--policy", "sideways"], "unknown policy \"sideways\"");
-    expect_error(d, None, &["--scenario", "no-such-tank"], "no such built-in scenario");
-    expect_error(d, None, &["--threads", "0"], "--threads: must be at least 1");
+    expect_error(
+        d,
+        None,
+        &["--policy", "sideways"],
+        "unknown policy \"sideways\"",
+    );
+    expect_error(
+        d,
+        None,
+        &["--scenario", "no-such-tank"],
+        "no such built-in scenario",
+    );
+    expect_error(
+        d,
+        None,
+        &["--threads", "0"],
+        "--threads: must be at least 1",
+    );
     std::fs::write(d.join("garbage.json"), "{ not json").unwrap();
     expect_error(d, None, &["--scenario", "garbage.json"], "garbage.json: ");
 }
@@ -137,7 +304,10 @@ fn bad_input_is_one_line_naming_the_field_and_exit_2() {
 fn two_squares_stl() -> String {
     let mut s = String::from("solid squares\n");
     for x0 in [0.0, 10.0] {
-        for [a, b, c] in [[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], [[0.0, 0.0], [1.0, 1.0], [0.0, 1.0]]] {
+        for [a, b, c] in [
+            [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]],
+            [[0.0, 0.0], [1.0, 1.0], [0.0, 1.0]],
+        ] {
             s.push_str("facet normal 0 0 1\nouter loop\n");
             for p in [a, b, c] {
                 s.push_str(&format!("vertex {} {} 0\n", p[0] + x0, p[1]));
@@ -171,23 +341,84 @@ fn mesh_scenarios_read_their_mesh_and_name_an_empty_region() {
     });
     std::fs::create_dir_all(d.join("scenarios")).unwrap();
     std::fs::write(d.join("scenarios/squares.json"), v.to_string()).unwrap();
-    let ok = run_ergoscan(d, &["simulate", "--quiet", "--scenario", "scenarios/squares.json", "--trials", "4", "--policy", "random", "--out", "o"]);
+    let ok = run_ergoscan(
+        d,
+        &[
+            "simulate",
+            "--quiet",
+            "--scenario",
+            "scenarios/squares.json",
+            "--trials",
+            "4",
+            "--policy",
+            "random",
+            "--out",
+            "o",
+        ],
+    );
     assert_eq!(ok.code, Some(0), "{}", ok.stderr);
     // The mesh path can also be given on the command line.
     v["structure"]["path"] = json!("missing.stl");
     std::fs::write(d.join("scenarios/squares.json"), v.to_string()).unwrap();
-    let missing = run_ergoscan(d, &["simulate", "--scenario", "scenarios/squares.json", "--trials", "2", "--out", "o"]);
+    let missing = run_ergoscan(
+        d,
+        &[
+            "simulate",
+            "--scenario",
+            "scenarios/squares.json",
+            "--trials",
+            "2",
+            "--out",
+            "o",
+        ],
+    );
     assert_eq!(missing.code, Some(2));
-    assert!(missing.stderr.contains("structure.path: cannot read the mesh"), "{}", missing.stderr);
+    assert!(
+        missing
+            .stderr
+            .contains("structure.path: cannot read the mesh"),
+        "{}",
+        missing.stderr
+    );
     let given = run_ergoscan(
         d,
-        &["simulate", "--quiet", "--scenario", "scenarios/squares.json", "--model", "meshes/squares.stl", "--trials", "2", "--policy", "random", "--out", "o2"],
+        &[
+            "simulate",
+            "--quiet",
+            "--scenario",
+            "scenarios/squares.json",
+            "--model",
+            "meshes/squares.stl",
+            "--trials",
+            "2",
+            "--policy",
+            "random",
+            "--out",
+            "o2",
+        ],
     );
     assert_eq!(given.code, Some(0), "{}", given.stderr);
     // A region whose box holds no reference point.
     v["regions"][1]["box"] = json!({"min": [5, 5, 5], "max": [6, 6, 6]});
     std::fs::write(d.join("scenarios/squares.json"), v.to_string()).unwrap();
-    let empty = run_ergoscan(d, &["simulate", "--scenario", "scenarios/squares.json", "--model", "meshes/squares.stl", "--out", "o3"]);
+    let empty = run_ergoscan(
+        d,
+        &[
+            "simulate",
+            "--scenario",
+            "scenarios/squares.json",
+            "--model",
+            "meshes/squares.stl",
+            "--out",
+            "o3",
+        ],
+    );
     assert_eq!(empty.code, Some(2));
-    assert!(empty.stderr.contains("regions[1] (right).box: no reference points"), "{}", empty.stderr);
+    assert!(
+        empty
+            .stderr
+            .contains("regions[1] (right).box: no reference points"),
+        "{}",
+        empty.stderr
+    );
 }

@@ -13,7 +13,11 @@ fn recorded(policy: PolicySpec) -> (Scenario, episode::Episode) {
 }
 
 fn mh() -> PolicySpec {
-    PolicySpec::Ergodic(ErgodicOptions { method: MethodName::Mh, rollouts: 300, ..ErgodicOptions::default() })
+    PolicySpec::Ergodic(ErgodicOptions {
+        method: MethodName::Mh,
+        rollouts: 300,
+        ..ErgodicOptions::default()
+    })
 }
 
 #[test]
@@ -54,7 +58,7 @@ fn the_episode_holds_what_the_renderer_draws() {
             let p = plan.chain_p.as_ref().expect("the chain");
             // Rows: p[i][j] from j to i; every column sums to 1.
             for j in 0..9 {
-                let col: f64 = (0..9).map(|i| p[i][j]).sum();
+                let col: f64 = p.iter().map(|row| row[j]).sum();
                 assert!((col - 1.0).abs() < 1e-9);
             }
             assert!((plan.target_w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
@@ -76,10 +80,17 @@ fn beliefs_at_a_step_replay_the_changes() {
         assert_eq!(beliefs, at.as_slice());
         // The region probabilities recorded at the step are the max of the replayed beliefs.
         for (r, reg) in ep.header.scenario.regions.iter().enumerate() {
-            assert_eq!(region_anomaly_probability(&at, &reg.members), step.region_probability[r]);
+            assert_eq!(
+                region_anomaly_probability(&at, &reg.members),
+                step.region_probability[r]
+            );
         }
         // Only the changed indices differ from the step before.
-        let before = if k == 0 { ep.header.initial_beliefs.clone() } else { ep.beliefs_at(k - 1).unwrap() };
+        let before = if k == 0 {
+            ep.header.initial_beliefs.clone()
+        } else {
+            ep.beliefs_at(k - 1).unwrap()
+        };
         for (i, (a, b)) in before.iter().zip(&at).enumerate() {
             if a != b {
                 assert!(step.changed.indices.binary_search(&i).is_ok());
@@ -97,11 +108,26 @@ fn a_reader_refuses_other_versions_and_formats_clearly() {
     let text = String::from_utf8(episode::to_bytes(&ep)).unwrap();
     let v2 = text.replacen("\"version\":1", "\"version\":2", 1);
     let e = episode::read(v2.as_bytes()).unwrap_err();
-    assert!(matches!(e, EpisodeError::Version { found: 2, supported: EPISODE_VERSION }), "{e}");
-    assert_eq!(e.to_string(), "episode: version 2 is not supported (this build reads version 1)");
+    assert!(
+        matches!(
+            e,
+            EpisodeError::Version {
+                found: 2,
+                supported: EPISODE_VERSION
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "episode: version 2 is not supported (this build reads version 1)"
+    );
     let other = text.replacen("ergoscan-episode", "ergoscan-study", 1);
     let e = episode::read(other.as_bytes()).unwrap_err();
-    assert!(e.to_string().contains("format is \"ergoscan-study\""), "{e}");
+    assert!(
+        e.to_string().contains("format is \"ergoscan-study\""),
+        "{e}"
+    );
     assert!(matches!(episode::read(&b""[..]), Err(EpisodeError::Empty)));
     // A damaged step line names its line.
     let mut lines: Vec<&str> = text.lines().collect();
@@ -112,5 +138,9 @@ fn a_reader_refuses_other_versions_and_formats_clearly() {
     let mut lines: Vec<&str> = text.lines().collect();
     lines.swap(2, 3);
     let e = episode::read(lines.join("\n").as_bytes()).unwrap_err();
-    assert!(e.to_string().contains("episode line 3: step 2 where step 1"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("episode line 3: step 2 where step 1"),
+        "{e}"
+    );
 }

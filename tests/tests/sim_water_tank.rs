@@ -13,8 +13,11 @@ fn water_tank() -> Option<Scenario> {
         return None;
     };
     let path = repo_root().join("examples/water-tank.json");
-    let file = ScenarioFile::from_json(&std::fs::read(&path).unwrap(), "examples/water-tank.json").unwrap();
-    let StructureSpec::Mesh { points, seed, .. } = file.structure else { panic!("a mesh scenario") };
+    let file = ScenarioFile::from_json(&std::fs::read(&path).unwrap(), "examples/water-tank.json")
+        .unwrap();
+    let StructureSpec::Mesh { points, seed, .. } = file.structure else {
+        panic!("a mesh scenario")
+    };
     let stl = shared.join("data/water-tank/generic_water_tank.stl");
     let bytes = std::fs::read(&stl).unwrap();
     let mesh = read_mesh(&bytes, "tank.stl", MeshFormat::Stl).unwrap();
@@ -27,7 +30,12 @@ fn the_example_cuts_the_tank_into_ten_regions_with_one_object_each() {
     let Some(s) = water_tank() else { return };
     assert_eq!(s.len(), 10);
     for (r, reg) in s.regions.iter().enumerate() {
-        assert!(reg.members.len() > 1000, "{} has {} points", reg.name, reg.members.len());
+        assert!(
+            reg.members.len() > 1000,
+            "{} has {} points",
+            reg.name,
+            reg.members.len()
+        );
         assert_eq!(s.candidates[r].len(), 1, "{}", reg.name);
     }
     // Lower bays run along y in order; each upper region sits above its lower one.
@@ -46,15 +54,52 @@ fn the_example_cuts_the_tank_into_ten_regions_with_one_object_each() {
 fn a_visit_finds_an_object_on_the_floor() {
     let Some(s) = water_tank() else { return };
     // A trial where bay 0 (the start) has its object: the first observation finds it.
-    let setup = (0..100).map(|t| s.draw_trial(1, t)).find(|t| t.anomalous[0]).unwrap();
+    let setup = (0..100)
+        .map(|t| s.draw_trial(1, t))
+        .find(|t| t.anomalous[0])
+        .unwrap();
     let mut p = PolicySpec::Random.build();
-    let o = run_trial(&s, &setup, 1, p.as_mut(), TrialOptions { steps: 0, bce_clamp: 1e-12 }, None).unwrap();
-    assert!(o.final_probability[0] > 0.99, "bay-0-lower: {}", o.final_probability[0]);
+    let o = run_trial(
+        &s,
+        &setup,
+        1,
+        p.as_mut(),
+        TrialOptions {
+            steps: 0,
+            bce_clamp: 1e-12,
+        },
+        None,
+    )
+    .unwrap();
+    assert!(
+        o.final_probability[0] > 0.99,
+        "bay-0-lower: {}",
+        o.final_probability[0]
+    );
     // And a clean start region is not flagged.
-    let setup = (0..100).map(|t| s.draw_trial(1, t)).find(|t| !t.anomalous[0]).unwrap();
+    let setup = (0..100)
+        .map(|t| s.draw_trial(1, t))
+        .find(|t| !t.anomalous[0])
+        .unwrap();
     let mut p = PolicySpec::Random.build();
-    let o = run_trial(&s, &setup, 1, p.as_mut(), TrialOptions { steps: 0, bce_clamp: 1e-12 }, None).unwrap();
-    assert!(o.final_probability[0] <= setup.priors[0] + 0.05, "clean bay-0-lower: {} (prior {})", o.final_probability[0], setup.priors[0]);
+    let o = run_trial(
+        &s,
+        &setup,
+        1,
+        p.as_mut(),
+        TrialOptions {
+            steps: 0,
+            bce_clamp: 1e-12,
+        },
+        None,
+    )
+    .unwrap();
+    assert!(
+        o.final_probability[0] <= setup.priors[0] + 0.05,
+        "clean bay-0-lower: {} (prior {})",
+        o.final_probability[0],
+        setup.priors[0]
+    );
 }
 
 #[test]
@@ -67,9 +112,25 @@ fn the_command_runs_the_example_study() {
     let out = dir.path().join("wt");
     let r = run_ergoscan(
         &repo_root(),
-        &["simulate", "--quiet", "--scenario", "examples/water-tank.json", "--trials", "3", "--steps", "3", "--policy", "random,greedy", "--out", out.to_str().unwrap()],
+        &[
+            "simulate",
+            "--quiet",
+            "--scenario",
+            "examples/water-tank.json",
+            "--trials",
+            "3",
+            "--steps",
+            "3",
+            "--policy",
+            "random,greedy",
+            "--out",
+            out.to_str().unwrap(),
+        ],
     );
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     let tables = std::fs::read_to_string(out.join("tables.md")).unwrap();
-    assert!(tables.contains("# Inspection study: water-tank") && !tables.contains("paper)"), "{tables}");
+    assert!(
+        tables.contains("# Inspection study: water-tank") && !tables.contains("paper)"),
+        "{tables}"
+    );
 }

@@ -5,7 +5,9 @@ pub use crate::detector::{
     region_anomaly_probability, region_entropy, target_distribution,
 };
 pub use crate::sequencer::plan::{exact_plan, rollout_plan};
-pub use crate::sequencer::{ChainMethod, DesignOptions, Region as GraphRegion, RegionGraph, design_chain};
+pub use crate::sequencer::{
+    ChainMethod, DesignOptions, Region as GraphRegion, RegionGraph, design_chain,
+};
 
 /// The reference indices a detector update changed (ascending, each once).
 pub fn changed_indices(report: &UpdateReport) -> &[usize] {

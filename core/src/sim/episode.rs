@@ -17,10 +17,10 @@
 //! the rest. To draw step `N`, use [`Episode::beliefs_at`] (the initial beliefs with the changes of
 //! steps `0..=N` applied) or [`Episode::replay`] (every step in turn, without copying).
 
+use super::backend::DetectorParams;
 use super::error::{EpisodeError, SimError};
 use super::geometry::BoxShape;
 use super::policy::{PlanRecord, PolicySpec};
-use super::backend::DetectorParams;
 use super::scenario::Scenario;
 use super::score::DEFAULT_BCE_CLAMP;
 use super::trial::{StepEvent, TrialOptions, run_trial};
@@ -164,10 +164,11 @@ impl EpisodePlan {
     fn from_record(p: &PlanRecord) -> Self {
         Self {
             target_w: p.target_w.clone(),
-            chain_p: p
-                .chain
-                .as_ref()
-                .map(|m| (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()),
+            chain_p: p.chain.as_ref().map(|m| {
+                (0..m.nrows())
+                    .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+                    .collect()
+            }),
             slem: p.slem,
             sequence: p.sequence.clone(),
             tv: p.tv,
@@ -178,7 +179,13 @@ impl EpisodePlan {
 }
 
 /// Runs trial `trial` of `policy` on `scenario` and records it.
-pub fn record(scenario: &Scenario, policy: &PolicySpec, seed: u64, trial: usize, steps: usize) -> Result<Episode, SimError> {
+pub fn record(
+    scenario: &Scenario,
+    policy: &PolicySpec,
+    seed: u64,
+    trial: usize,
+    steps: usize,
+) -> Result<Episode, SimError> {
     policy.check(scenario.len())?;
     let setup = scenario.draw_trial(seed, trial);
     let model = scenario.model();
@@ -193,7 +200,11 @@ pub fn record(scenario: &Scenario, policy: &PolicySpec, seed: u64, trial: usize,
             regions: scenario
                 .regions
                 .iter()
-                .map(|r| EpisodeRegion { name: r.name.clone(), position: r.position, members: r.members.clone() })
+                .map(|r| EpisodeRegion {
+                    name: r.name.clone(),
+                    position: r.position,
+                    members: r.members.clone(),
+                })
                 .collect(),
             graph: EpisodeGraph {
                 edges: scenario.edges.iter().map(|&(a, b)| [a, b]).collect(),
@@ -234,7 +245,10 @@ pub fn record(scenario: &Scenario, policy: &PolicySpec, seed: u64, trial: usize,
             bce_anomalous: e.bce_anomalous,
             bce_all: e.bce_all,
             next: e.choice.map(|c| c.next),
-            plan: e.choice.and_then(|c| c.plan.as_ref()).map(EpisodePlan::from_record),
+            plan: e
+                .choice
+                .and_then(|c| c.plan.as_ref())
+                .map(EpisodePlan::from_record),
         });
     };
     let mut p = policy.build();
@@ -243,7 +257,10 @@ pub fn record(scenario: &Scenario, policy: &PolicySpec, seed: u64, trial: usize,
         &setup,
         seed,
         p.as_mut(),
-        TrialOptions { steps, bce_clamp: DEFAULT_BCE_CLAMP },
+        TrialOptions {
+            steps,
+            bce_clamp: DEFAULT_BCE_CLAMP,
+        },
         Some(&mut observer),
     )?;
     Ok(Episode { header, steps: out })
@@ -285,18 +302,35 @@ pub fn read(input: impl Read) -> Result<Episode, EpisodeError> {
         if line.trim().is_empty() {
             continue;
         }
-        let json_err = |e: serde_json::Error| EpisodeError::Json { line: number, message: e.to_string() };
+        let json_err = |e: serde_json::Error| EpisodeError::Json {
+            line: number,
+            message: e.to_string(),
+        };
         match &header {
             None => {
                 let probe: Probe = serde_json::from_str(&line).map_err(json_err)?;
                 match probe.format.as_deref() {
                     Some(EPISODE_FORMAT) => {}
-                    other => return Err(EpisodeError::Format { found: other.unwrap_or("(none)").to_string() }),
+                    other => {
+                        return Err(EpisodeError::Format {
+                            found: other.unwrap_or("(none)").to_string(),
+                        });
+                    }
                 }
                 match probe.version {
                     Some(EPISODE_VERSION) => {}
-                    Some(v) => return Err(EpisodeError::Version { found: v, supported: EPISODE_VERSION }),
-                    None => return Err(EpisodeError::Invalid { line: number, reason: "no version".into() }),
+                    Some(v) => {
+                        return Err(EpisodeError::Version {
+                            found: v,
+                            supported: EPISODE_VERSION,
+                        });
+                    }
+                    None => {
+                        return Err(EpisodeError::Invalid {
+                            line: number,
+                            reason: "no version".into(),
+                        });
+                    }
                 }
                 header = Some(serde_json::from_str(&line).map_err(json_err)?);
             }
@@ -324,7 +358,14 @@ impl Episode {
         let nr = sc.regions.len();
         let bad = |line: usize, reason: String| Err(EpisodeError::Invalid { line, reason });
         if sc.normals.len() != np || h.initial_beliefs.len() != np {
-            return bad(1, format!("{np} points, {} normals, {} initial beliefs", sc.normals.len(), h.initial_beliefs.len()));
+            return bad(
+                1,
+                format!(
+                    "{np} points, {} normals, {} initial beliefs",
+                    sc.normals.len(),
+                    h.initial_beliefs.len()
+                ),
+            );
         }
         for (r, reg) in sc.regions.iter().enumerate() {
             if let Some(&m) = reg.members.iter().find(|&&m| m >= np) {
@@ -335,8 +376,15 @@ impl Episode {
             return bad(1, "an edge names a region that does not exist".into());
         }
         let t = &h.truth;
-        if t.anomalous.len() != nr || t.priors.len() != nr || t.anomaly_points.len() != nr || t.anomaly_boxes.len() != nr {
-            return bad(1, format!("the truth does not have one entry per region ({nr})"));
+        if t.anomalous.len() != nr
+            || t.priors.len() != nr
+            || t.anomaly_points.len() != nr
+            || t.anomaly_boxes.len() != nr
+        {
+            return bad(
+                1,
+                format!("the truth does not have one entry per region ({nr})"),
+            );
         }
         for (k, s) in self.steps.iter().enumerate() {
             let line = k + 2;
@@ -347,13 +395,24 @@ impl Episode {
                 return bad(line, "a region that does not exist".into());
             }
             if s.changed.indices.len() != s.changed.values.len() {
-                return bad(line, "changed.indices and changed.values differ in length".into());
+                return bad(
+                    line,
+                    "changed.indices and changed.values differ in length".into(),
+                );
             }
-            if s.changed.indices.windows(2).any(|w| w[0] >= w[1]) || s.changed.indices.last().is_some_and(|&i| i >= np) {
-                return bad(line, "changed.indices must be ascending indices of reference points".into());
+            if s.changed.indices.windows(2).any(|w| w[0] >= w[1])
+                || s.changed.indices.last().is_some_and(|&i| i >= np)
+            {
+                return bad(
+                    line,
+                    "changed.indices must be ascending indices of reference points".into(),
+                );
             }
             if s.region_entropy.len() != nr || s.region_probability.len() != nr {
-                return bad(line, format!("region_entropy/region_probability must have {nr} values"));
+                return bad(
+                    line,
+                    format!("region_entropy/region_probability must have {nr} values"),
+                );
             }
         }
         Ok(())
@@ -373,7 +432,11 @@ impl Episode {
 
     /// Replays the beliefs step by step without copying them: each `next` applies one step.
     pub fn replay(&self) -> BeliefReplay<'_> {
-        BeliefReplay { episode: self, beliefs: self.header.initial_beliefs.clone(), next: 0 }
+        BeliefReplay {
+            episode: self,
+            beliefs: self.header.initial_beliefs.clone(),
+            next: 0,
+        }
     }
 }
 

@@ -284,22 +284,40 @@ mod tests {
         // the solid (the union of three boxes).
         let beam = IBeam::default();
         let parts = [
-            BoxShape { centre: [0.0, 0.0, 10.0], size: [1000.0, 200.0, 20.0] },
-            BoxShape { centre: [0.0, 0.0, 290.0], size: [1000.0, 200.0, 20.0] },
-            BoxShape { centre: [0.0, 0.0, 150.0], size: [1000.0, 20.0, 260.0] },
+            BoxShape {
+                centre: [0.0, 0.0, 10.0],
+                size: [1000.0, 200.0, 20.0],
+            },
+            BoxShape {
+                centre: [0.0, 0.0, 290.0],
+                size: [1000.0, 200.0, 20.0],
+            },
+            BoxShape {
+                centre: [0.0, 0.0, 150.0],
+                size: [1000.0, 20.0, 260.0],
+            },
         ];
         for f in beam.faces([0.0, 0.0, 0.0]) {
             let c = f.at(0.5, 0.5);
             let out = [c[0] + f.normal[0], c[1] + f.normal[1], c[2] + f.normal[2]];
             let inn = [c[0] - f.normal[0], c[1] - f.normal[1], c[2] - f.normal[2]];
-            assert!(!parts.iter().any(|p| p.contains(out)), "face {f:?}: outside is inside");
-            assert!(parts.iter().any(|p| p.contains(inn)), "face {f:?}: inside is outside");
+            assert!(
+                !parts.iter().any(|p| p.contains(out)),
+                "face {f:?}: outside is inside"
+            );
+            assert!(
+                parts.iter().any(|p| p.contains(inn)),
+                "face {f:?}: inside is outside"
+            );
         }
     }
 
     #[test]
     fn samples_lie_on_their_faces_and_follow_area() {
-        let cube = BoxShape { centre: [0.0, 0.0, 50.0], size: [100.0, 100.0, 100.0] };
+        let cube = BoxShape {
+            centre: [0.0, 0.0, 50.0],
+            size: [100.0, 100.0, 100.0],
+        };
         let faces = cube.faces(true);
         assert_eq!(faces.len(), 5);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -321,9 +339,15 @@ mod tests {
 
     #[test]
     fn bad_beam_dimensions_are_named() {
-        let beam = IBeam { flange_thickness: 150.0, ..IBeam::default() };
+        let beam = IBeam {
+            flange_thickness: 150.0,
+            ..IBeam::default()
+        };
         assert_eq!(beam.check().unwrap_err().0, "flange_thickness");
-        let beam = IBeam { length: -1.0, ..IBeam::default() };
+        let beam = IBeam {
+            length: -1.0,
+            ..IBeam::default()
+        };
         assert_eq!(beam.check().unwrap_err().0, "length");
     }
 }

@@ -26,7 +26,10 @@ pub fn region_bce(probabilities: &[f64], truth: &[bool], clamp: f64) -> (Option<
         }
     }
     let n = probabilities.len().max(1) as f64;
-    ((anomalous.1 > 0).then(|| anomalous.0 / anomalous.1 as f64), all / n)
+    (
+        (anomalous.1 > 0).then(|| anomalous.0 / anomalous.1 as f64),
+        all / n,
+    )
 }
 
 /// Mean and standard error (sample standard deviation over `sqrt(n)`) of a set of values.
@@ -43,7 +46,11 @@ impl Summary {
     pub fn of(values: &[f64]) -> Self {
         let n = values.len();
         if n == 0 {
-            return Self { mean: 0.0, se: 0.0, n };
+            return Self {
+                mean: 0.0,
+                se: 0.0,
+                n,
+            };
         }
         let mean = values.iter().sum::<f64>() / n as f64;
         let se = if n > 1 {

@@ -39,10 +39,16 @@ impl StudyConfig {
             return bad("trials", "must be at least 1".into());
         }
         if self.steps == 0 {
-            return bad("steps", "must be at least 1 (moves after the first observation)".into());
+            return bad(
+                "steps",
+                "must be at least 1 (moves after the first observation)".into(),
+            );
         }
         if !(self.bce_clamp > 0.0 && self.bce_clamp < 0.5) {
-            return bad("bce_clamp", format!("{} must be in (0, 0.5)", self.bce_clamp));
+            return bad(
+                "bce_clamp",
+                format!("{} must be in (0, 0.5)", self.bce_clamp),
+            );
         }
         if self.policies.is_empty() {
             return bad("policies", "no policy".into());
@@ -119,9 +125,10 @@ pub struct StudyResult {
     pub policies: Vec<PolicyResult>,
 }
 
-/// Whether a scenario is the paper's (its figures are shown beside ours).
-pub fn is_paper_scenario(name: &str) -> bool {
-    matches!(name, "paper-tank" | "paper-tank-directed")
+/// Whether a study is the paper's: a built-in paper tank, unchanged, with its 20 moves (then the
+/// paper's figures are shown beside ours).
+pub fn is_paper_study(scenario: &Scenario, steps: usize) -> bool {
+    super::scenario::builtin(&scenario.name).is_some_and(|b| b == scenario.file && steps == b.steps)
 }
 
 /// Runs every (trial, policy) pair, in parallel with the `parallel` feature (on the current rayon
@@ -134,12 +141,24 @@ pub fn run_outcomes(
 ) -> Result<Vec<Vec<TrialOutcome>>, SimError> {
     config.check(scenario)?;
     let np = config.policies.len();
-    let items: Vec<(usize, usize)> = (0..config.trials).flat_map(|t| (0..np).map(move |p| (t, p))).collect();
-    let options = TrialOptions { steps: config.steps, bce_clamp: config.bce_clamp };
+    let items: Vec<(usize, usize)> = (0..config.trials)
+        .flat_map(|t| (0..np).map(move |p| (t, p)))
+        .collect();
+    let options = TrialOptions {
+        steps: config.steps,
+        bce_clamp: config.bce_clamp,
+    };
     let run = |&(t, p): &(usize, usize)| -> Result<TrialOutcome, SimError> {
         let setup = scenario.draw_trial(config.seed, t);
         let mut policy = config.policies[p].build();
-        let out = run_trial(scenario, &setup, config.seed, policy.as_mut(), options, None);
+        let out = run_trial(
+            scenario,
+            &setup,
+            config.seed,
+            policy.as_mut(),
+            options,
+            None,
+        );
         progress();
         out
     };
@@ -150,7 +169,8 @@ pub fn run_outcomes(
     };
     #[cfg(not(feature = "parallel"))]
     let flat: Vec<TrialOutcome> = items.iter().map(run).collect::<Result<_, _>>()?;
-    let mut per_policy: Vec<Vec<TrialOutcome>> = (0..np).map(|_| Vec::with_capacity(config.trials)).collect();
+    let mut per_policy: Vec<Vec<TrialOutcome>> =
+        (0..np).map(|_| Vec::with_capacity(config.trials)).collect();
     for (i, o) in flat.into_iter().enumerate() {
         per_policy[i % np].push(o);
     }
@@ -158,14 +178,22 @@ pub fn run_outcomes(
 }
 
 /// Runs the study and summarises it.
-pub fn run_study(scenario: &Scenario, config: &StudyConfig, progress: &(dyn Fn() + Sync)) -> Result<StudyResult, SimError> {
+pub fn run_study(
+    scenario: &Scenario,
+    config: &StudyConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<StudyResult, SimError> {
     let outcomes = run_outcomes(scenario, config, progress)?;
     Ok(summarise(scenario, config, &outcomes))
 }
 
 /// Summarises outcomes (per policy, in trial order) into the study's tables.
-pub fn summarise(scenario: &Scenario, config: &StudyConfig, outcomes: &[Vec<TrialOutcome>]) -> StudyResult {
-    let paper = is_paper_scenario(&scenario.name);
+pub fn summarise(
+    scenario: &Scenario,
+    config: &StudyConfig,
+    outcomes: &[Vec<TrialOutcome>],
+) -> StudyResult {
+    let paper = is_paper_study(scenario, config.steps);
     let policies = config
         .policies
         .iter()
@@ -191,7 +219,9 @@ pub fn summarise(scenario: &Scenario, config: &StudyConfig, outcomes: &[Vec<Tria
                 outs.iter().map(|o| o.prior_bce_all).collect(),
             );
             let last = by_step[config.steps];
-            let per_trial = |f: &dyn Fn(&TrialOutcome) -> Option<f64>| Summary::of(&outs.iter().filter_map(f).collect::<Vec<_>>());
+            let per_trial = |f: &dyn Fn(&TrialOutcome) -> Option<f64>| {
+                Summary::of(&outs.iter().filter_map(f).collect::<Vec<_>>())
+            };
             let mut totals = PolicyStats::default();
             for o in outs {
                 totals.chain_designs += o.stats.chain_designs;
@@ -201,13 +231,22 @@ pub fn summarise(scenario: &Scenario, config: &StudyConfig, outcomes: &[Vec<Tria
                 totals.all_known += o.stats.all_known;
             }
             let diagnostics = Diagnostics {
-                distinct_regions: per_trial(&|o| Some(o.visits.iter().filter(|&&v| v > 0).count() as f64)),
+                distinct_regions: per_trial(&|o| {
+                    Some(o.visits.iter().filter(|&&v| v > 0).count() as f64)
+                }),
                 anomalous_found: per_trial(&|o| {
                     let total = o.anomalous.iter().filter(|&&a| a).count();
-                    let found = o.anomalous.iter().zip(&o.visits).filter(|(a, v)| **a && **v > 0).count();
+                    let found = o
+                        .anomalous
+                        .iter()
+                        .zip(&o.visits)
+                        .filter(|(a, v)| **a && **v > 0)
+                        .count();
                     (total > 0).then(|| found as f64 / total as f64)
                 }),
-                stays: per_trial(&|o| Some(o.path.windows(2).filter(|w| w[0] == w[1]).count() as f64)),
+                stays: per_trial(&|o| {
+                    Some(o.path.windows(2).filter(|w| w[0] == w[1]).count() as f64)
+                }),
                 max_visits: per_trial(&|o| o.visits.iter().copied().max().map(|v| v as f64)),
                 totals,
             };
@@ -218,7 +257,8 @@ pub fn summarise(scenario: &Scenario, config: &StudyConfig, outcomes: &[Vec<Tria
                 anomalous: last.anomalous,
                 all: last.all,
                 paper: if paper {
-                    spec.paper_figures().map(|(anomalous, all)| PaperFigures { anomalous, all })
+                    spec.paper_figures()
+                        .map(|(anomalous, all)| PaperFigures { anomalous, all })
                 } else {
                     None
                 },
@@ -275,8 +315,12 @@ impl StudyResult {
                 }
             }
         };
-        table(&mut s, "Table I: BCE loss on the anomalous regions", &|p| (p.anomalous, p.paper.map(|f| f.anomalous)));
-        table(&mut s, "Table II: BCE loss on all regions", &|p| (p.all, p.paper.map(|f| f.all)));
+        table(&mut s, "Table I: BCE loss on the anomalous regions", &|p| {
+            (p.anomalous, p.paper.map(|f| f.anomalous))
+        });
+        table(&mut s, "Table II: BCE loss on all regions", &|p| {
+            (p.all, p.paper.map(|f| f.all))
+        });
         s.push_str("\n## Routes\n\n| Method | distinct regions seen | anomalous regions seen | stays | most visits to one region |\n|---|---|---|---|---|\n");
         for p in &self.policies {
             let d = &p.diagnostics;

@@ -1,7 +1,9 @@
 //! One trial (SPEC 3.3): the robot starts at the scenario's start region, observes it, then makes
 //! `steps` moves chosen by a policy, observing after each. BCE is scored after every observation.
 
-use super::backend::{Detector, Scan, ScanCovariance, changed_indices, region_anomaly_probability, region_entropy};
+use super::backend::{
+    Detector, Scan, ScanCovariance, changed_indices, region_anomaly_probability, region_entropy,
+};
 use super::error::SimError;
 use super::policy::{Choice, Policy, PolicyStats, PolicyView};
 use super::scenario::{Scenario, TrialSetup};
@@ -70,12 +72,26 @@ pub fn run_trial(
     let trial = setup.trial;
     let label = policy.label();
     let mut policy_rng = rng(seed, Stream::Policy, &[trial as u64, label_hash(&label)]);
-    let mut detector = Detector::new(scenario.index.clone(), scenario.initial_beliefs(setup), scenario.detector)
-        .map_err(|e| SimError::Detector { trial, step: 0, region: scenario.start, message: e.to_string() })?;
+    let mut detector = Detector::new(
+        scenario.index.clone(),
+        scenario.initial_beliefs(setup),
+        scenario.detector,
+    )
+    .map_err(|e| SimError::Detector {
+        trial,
+        step: 0,
+        region: scenario.start,
+        message: e.to_string(),
+    })?;
     let members = |r: usize| scenario.regions[r].members.as_slice();
-    let mut entropy: Vec<f64> = (0..n).map(|r| region_entropy(detector.beliefs(), members(r))).collect();
-    let mut probability: Vec<f64> = (0..n).map(|r| region_anomaly_probability(detector.beliefs(), members(r))).collect();
-    let (prior_bce_anomalous, prior_bce_all) = region_bce(&probability, &setup.anomalous, options.bce_clamp);
+    let mut entropy: Vec<f64> = (0..n)
+        .map(|r| region_entropy(detector.beliefs(), members(r)))
+        .collect();
+    let mut probability: Vec<f64> = (0..n)
+        .map(|r| region_anomaly_probability(detector.beliefs(), members(r)))
+        .collect();
+    let (prior_bce_anomalous, prior_bce_all) =
+        region_bce(&probability, &setup.anomalous, options.bce_clamp);
     let mut outcome = TrialOutcome {
         trial,
         bce_anomalous: Vec::with_capacity(options.steps + 1),
@@ -93,12 +109,22 @@ pub fn run_trial(
     for step in 0..=options.steps {
         // Observe.
         let visit = outcome.visits[current];
-        let mut scan_rng = rng(seed, Stream::Scan, &[trial as u64, current as u64, visit as u64]);
+        let mut scan_rng = rng(
+            seed,
+            Stream::Scan,
+            &[trial as u64, current as u64, visit as u64],
+        );
         let points = scenario.draw_scan(setup, current, &mut scan_rng);
-        let scan = Scan { points, covariance: ScanCovariance::Shared(scenario.sensor.covariance) };
-        let report = detector
-            .update(&scan)
-            .map_err(|e| SimError::Detector { trial, step, region: current, message: e.to_string() })?;
+        let scan = Scan {
+            points,
+            covariance: ScanCovariance::Shared(scenario.sensor.covariance),
+        };
+        let report = detector.update(&scan).map_err(|e| SimError::Detector {
+            trial,
+            step,
+            region: current,
+            message: e.to_string(),
+        })?;
         outcome.visits[current] += 1;
         outcome.path.push(current);
         let changed = changed_indices(&report);
@@ -112,7 +138,8 @@ pub fn run_trial(
                 touched[r] = false;
             }
         }
-        let (bce_anomalous, bce_all) = region_bce(&probability, &setup.anomalous, options.bce_clamp);
+        let (bce_anomalous, bce_all) =
+            region_bce(&probability, &setup.anomalous, options.bce_clamp);
         outcome.bce_anomalous.push(bce_anomalous);
         outcome.bce_all.push(bce_all);
         // Choose the next region.
@@ -126,19 +153,30 @@ pub fn run_trial(
                 region_probability: &probability,
                 visits: &outcome.visits,
             };
-            let choice = policy.choose(&view, &mut policy_rng).map_err(|e| SimError::Policy {
-                trial,
-                step,
-                policy: label.clone(),
-                message: e.to_string(),
-            })?;
+            let choice = policy
+                .choose(&view, &mut policy_rng)
+                .map_err(|e| SimError::Policy {
+                    trial,
+                    step,
+                    policy: label.clone(),
+                    message: e.to_string(),
+                })?;
             let allowed = if choice.next == current {
                 scenario.self_loops
             } else {
-                scenario.graph.out_neighbours(current).contains(&choice.next)
+                scenario
+                    .graph
+                    .out_neighbours(current)
+                    .contains(&choice.next)
             };
             if !allowed {
-                return Err(SimError::IllegalMove { trial, step, policy: label, from: current, to: choice.next });
+                return Err(SimError::IllegalMove {
+                    trial,
+                    step,
+                    policy: label,
+                    from: current,
+                    to: choice.next,
+                });
             }
             Some(choice)
         } else {

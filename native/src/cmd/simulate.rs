@@ -122,7 +122,8 @@ pub struct Args {
 }
 
 fn parse_method(text: &str) -> Result<MethodName, String> {
-    MethodName::parse(text).ok_or_else(|| format!("unknown chain method {text:?} (expected mh, fmrmc, ub or mub)"))
+    MethodName::parse(text)
+        .ok_or_else(|| format!("unknown chain method {text:?} (expected mh, fmrmc, ub or mub)"))
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -141,18 +142,26 @@ pub fn run(args: Args) -> Result<(), CliError> {
         replan_every: args.replan_every,
         w_min: args.w_min,
         reuse_chain: !args.no_chain_reuse,
-        fallback: if args.strict_chain { None } else { ErgodicOptions::default().fallback },
+        fallback: if args.strict_chain {
+            None
+        } else {
+            ErgodicOptions::default().fallback
+        },
     };
     let policies = PolicySpec::parse_list(&args.policy, &options).map_err(err)?;
     if args.record.is_none() && args.out.is_none() {
-        return Err(CliError::new("give --out DIR for the study (or --record FILE for one episode)"));
+        return Err(CliError::new(
+            "give --out DIR for the study (or --record FILE for one episode)",
+        ));
     }
     let pool = thread_pool(args.threads)?;
     let started = Instant::now();
     let scenario = build_scenario(&file, &source, base.as_deref(), args.model.as_deref())?;
     let steps = args.steps.unwrap_or(scenario.steps);
     if steps == 0 {
-        return Err(CliError::new("--steps: must be at least 1 (moves after the first observation)"));
+        return Err(CliError::new(
+            "--steps: must be at least 1 (moves after the first observation)",
+        ));
     }
     let built = started.elapsed();
 
@@ -177,17 +186,32 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 scenario.name,
                 args.trial,
                 steps,
-                ep.steps.iter().map(|s| s.region.to_string()).collect::<Vec<_>>().join(" "),
-                last.and_then(|s| s.bce_anomalous).map_or("-".into(), |v| format!("{v:.3}")),
+                ep.steps
+                    .iter()
+                    .map(|s| s.region.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                last.and_then(|s| s.bce_anomalous)
+                    .map_or("-".into(), |v| format!("{v:.3}")),
                 last.map_or(0.0, |s| s.bce_all)
             );
         }
         return Ok(());
     }
 
-    let out = args.out.as_ref().ok_or_else(|| CliError::new("give --out DIR"))?;
-    std::fs::create_dir_all(out).map_err(|e| CliError::new(format!("{}: cannot create the folder: {e}", out.display())))?;
-    let config = StudyConfig { trials: args.trials, steps, seed: args.seed, policies, bce_clamp: args.bce_clamp };
+    let out = args
+        .out
+        .as_ref()
+        .ok_or_else(|| CliError::new("give --out DIR"))?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::new(format!("{}: cannot create the folder: {e}", out.display())))?;
+    let config = StudyConfig {
+        trials: args.trials,
+        steps,
+        seed: args.seed,
+        policies,
+        bce_clamp: args.bce_clamp,
+    };
     config.check(&scenario).map_err(err)?;
     let total = (config.trials * config.policies.len()) as u64;
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
@@ -203,13 +227,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
         indicatif::ProgressBar::hidden()
     };
     let run_started = Instant::now();
-    let result = pool.install(|| run_study(&scenario, &config, &|| bar.inc(1))).map_err(err)?;
+    let result = pool
+        .install(|| run_study(&scenario, &config, &|| bar.inc(1)))
+        .map_err(err)?;
     bar.finish_and_clear();
     let ran = run_started.elapsed();
 
     let tables = result.tables_markdown();
     write_atomic(&out.join("tables.md"), tables.as_bytes())?;
-    let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::new(format!("study.json: {e}")))?;
+    let json = serde_json::to_string_pretty(&result)
+        .map_err(|e| CliError::new(format!("study.json: {e}")))?;
     write_atomic(&out.join("study.json"), json.as_bytes())?;
     let png = plot_bce_by_step(&result)?;
     write_atomic(&out.join("bce_by_step.png"), &png)?;
@@ -226,7 +253,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
             built.as_secs_f64()
         );
         for p in &result.policies {
-            let paper = p.paper.map_or(String::new(), |f| format!("   (paper {:.3} / {:.3})", f.anomalous, f.all));
+            let paper = p.paper.map_or(String::new(), |f| {
+                format!("   (paper {:.3} / {:.3})", f.anomalous, f.all)
+            });
             println!(
                 "  {:<14} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
                 p.label, p.anomalous.mean, p.anomalous.se, p.all.mean, p.all.se, paper
@@ -239,7 +268,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 );
             }
         }
-        println!("wrote {}/tables.md, study.json, bce_by_step.png", out.display());
+        println!(
+            "wrote {}/tables.md, study.json, bce_by_step.png",
+            out.display()
+        );
     }
     Ok(())
 }
@@ -260,12 +292,18 @@ fn load_scenario_file(name: &str) -> Result<(ScenarioFile, String, Option<PathBu
             BUILTIN_NAMES.join(", ")
         )));
     }
-    let bytes = std::fs::read(path).map_err(|e| CliError::new(format!("{name}: cannot read: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| CliError::new(format!("{name}: cannot read: {e}")))?;
     let file = ScenarioFile::from_json(&bytes, name).map_err(err)?;
     Ok((file, name.to_string(), path.parent().map(Path::to_path_buf)))
 }
 
-fn build_scenario(file: &ScenarioFile, source: &str, base: Option<&Path>, model: Option<&Path>) -> Result<Scenario, CliError> {
+fn build_scenario(
+    file: &ScenarioFile,
+    source: &str,
+    base: Option<&Path>,
+    model: Option<&Path>,
+) -> Result<Scenario, CliError> {
     let mesh_model = match &file.structure {
         StructureSpec::Mesh { path, points, seed } => {
             let mesh_path = match model {
@@ -303,12 +341,15 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
     if let Some(n) = threads {
         builder = builder.num_threads(n);
     }
-    builder.build().map_err(|e| CliError::new(format!("--threads: cannot start the thread pool: {e}")))
+    builder
+        .build()
+        .map_err(|e| CliError::new(format!("--threads: cannot start the thread pool: {e}")))
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let fail = |e: &dyn std::fmt::Display| CliError::new(format!("{}: cannot write: {e}", path.display()));
+    let fail =
+        |e: &dyn std::fmt::Display| CliError::new(format!("{}: cannot write: {e}", path.display()));
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -346,15 +387,27 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                     result.scenario,
                     result.trials,
                     result.seed,
-                    if result.policies.iter().any(|p| p.paper.is_some()) { "; ×: the paper's figure" } else { "" }
+                    if result.policies.iter().any(|p| p.paper.is_some()) {
+                        "; ×: the paper's figure"
+                    } else {
+                        ""
+                    }
                 ),
                 ("sans-serif", 22),
             )
             .map_err(|e| plot_err(&e))?;
         let panels = body.split_evenly((1, 2));
-        let colours = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14)];
+        let colours = [
+            RGBColor(31, 119, 180),
+            RGBColor(214, 39, 40),
+            RGBColor(44, 160, 44),
+            RGBColor(148, 103, 189),
+            RGBColor(255, 127, 14),
+        ];
         for (k, panel) in panels.iter().enumerate() {
-            let pick = |s: &ergoscan_core::sim::study::StepSummary| if k == 0 { s.anomalous } else { s.all };
+            let pick = |s: &ergoscan_core::sim::study::StepSummary| {
+                if k == 0 { s.anomalous } else { s.all }
+            };
             let ymax = result
                 .policies
                 .iter()
@@ -363,7 +416,14 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                 .max(0.1)
                 * 1.08;
             let mut chart = ChartBuilder::on(panel)
-                .caption(if k == 0 { "anomalous regions (table I)" } else { "all regions (table II)" }, ("sans-serif", 20))
+                .caption(
+                    if k == 0 {
+                        "anomalous regions (table I)"
+                    } else {
+                        "all regions (table II)"
+                    },
+                    ("sans-serif", 20),
+                )
                 .margin(12)
                 .x_label_area_size(45)
                 .y_label_area_size(60)
@@ -384,8 +444,17 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                 .map_err(|e| plot_err(&e))?;
             for (i, p) in result.policies.iter().enumerate() {
                 let c = colours[i % colours.len()];
-                let upper: Vec<(f64, f64)> = p.by_step.iter().map(|s| (s.step as f64, pick(s).mean + pick(s).se)).collect();
-                let lower: Vec<(f64, f64)> = p.by_step.iter().rev().map(|s| (s.step as f64, pick(s).mean - pick(s).se)).collect();
+                let upper: Vec<(f64, f64)> = p
+                    .by_step
+                    .iter()
+                    .map(|s| (s.step as f64, pick(s).mean + pick(s).se))
+                    .collect();
+                let lower: Vec<(f64, f64)> = p
+                    .by_step
+                    .iter()
+                    .rev()
+                    .map(|s| (s.step as f64, pick(s).mean - pick(s).se))
+                    .collect();
                 chart
                     .draw_series(std::iter::once(Polygon::new(
                         upper.into_iter().chain(lower).collect::<Vec<_>>(),
@@ -399,7 +468,9 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                     ))
                     .map_err(|e| plot_err(&e))?
                     .label(p.title.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
+                    });
                 if let Some(f) = p.paper {
                     let v = if k == 0 { f.anomalous } else { f.all };
                     let x = result.steps as f64;

@@ -21,7 +21,9 @@
 //! form, same stationary distribution, slower mixing) and counts it in [`PolicyStats::chain_fallbacks`],
 //! which the study reports; with `fallback: None` the trial fails with the solver's message.
 
-use super::super::backend::{ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, target_distribution};
+use super::super::backend::{
+    ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, target_distribution,
+};
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
 use crate::sim::error::ScenarioError;
 use nalgebra::DMatrix;
@@ -138,11 +140,15 @@ impl Default for ErgodicOptions {
 impl ErgodicOptions {
     /// Checks the parameters for a graph of `regions` regions.
     pub fn check(&self, regions: usize, uses_rollouts: bool) -> Result<(), ScenarioError> {
-        let bad = |field: &str, reason: String| Err(ScenarioError::invalid("policy", field, reason));
+        let bad =
+            |field: &str, reason: String| Err(ScenarioError::invalid("policy", field, reason));
         if self.horizon < 2 {
             return bad(
                 "horizon",
-                format!("{} is too short: a plan holds the current region and at least one move (>= 2)", self.horizon),
+                format!(
+                    "{} is too short: a plan holds the current region and at least one move (>= 2)",
+                    self.horizon
+                ),
             );
         }
         if uses_rollouts && self.rollouts == 0 {
@@ -154,7 +160,11 @@ impl ErgodicOptions {
         if !(self.w_min.is_finite() && self.w_min > 0.0 && self.w_min * regions as f64 <= 1.0) {
             return bad(
                 "w_min",
-                format!("{} must be positive and at most 1/n = {} for {regions} regions", self.w_min, 1.0 / regions as f64),
+                format!(
+                    "{} must be positive and at most 1/n = {} for {regions} regions",
+                    self.w_min,
+                    1.0 / regions as f64
+                ),
             );
         }
         Ok(())
@@ -183,10 +193,20 @@ pub struct ErgodicPolicy {
 
 impl ErgodicPolicy {
     pub fn new(options: ErgodicOptions, planner: Planner) -> Self {
-        Self { options, planner, plan: None, chain: None, stats: PolicyStats::default() }
+        Self {
+            options,
+            planner,
+            plan: None,
+            chain: None,
+            stats: PolicyStats::default(),
+        }
     }
 
-    fn replan(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<PlanRecord, PolicyError> {
+    fn replan(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<PlanRecord, PolicyError> {
         let n = view.graph.len();
         let (w, all_known) = match target_distribution(view.region_entropy, self.options.w_min) {
             Ok(w) => (w, false),
@@ -199,24 +219,36 @@ impl ErgodicPolicy {
         self.stats.plans += 1;
         match self.planner {
             Planner::Rollouts => {
-                let reuse = self.options.reuse_chain && self.chain.as_ref().is_some_and(|(last, _, _)| *last == w);
+                let reuse = self.options.reuse_chain
+                    && self.chain.as_ref().is_some_and(|(last, _, _)| *last == w);
                 if reuse {
                     self.stats.chain_reuses += 1;
                 } else {
                     let opts = DesignOptions::default();
                     self.stats.chain_designs += 1;
-                    let chain = match design_chain(view.graph, &w, self.options.method.method(), &opts) {
-                        Ok(chain) => chain,
-                        Err(first) => {
-                            let fail = |e: String| PolicyError(format!("chain design for w = {w:?}: {e}"));
-                            let Some(fallback) = self.options.fallback.filter(|f| *f != self.options.method) else {
-                                return Err(fail(first.to_string()));
-                            };
-                            self.stats.chain_fallbacks += 1;
-                            design_chain(view.graph, &w, fallback.method(), &opts)
-                                .map_err(|e| fail(format!("{first}; then the fallback {}: {e}", fallback.name())))?
-                        }
-                    };
+                    let chain =
+                        match design_chain(view.graph, &w, self.options.method.method(), &opts) {
+                            Ok(chain) => chain,
+                            Err(first) => {
+                                let fail = |e: String| {
+                                    PolicyError(format!("chain design for w = {w:?}: {e}"))
+                                };
+                                let Some(fallback) =
+                                    self.options.fallback.filter(|f| *f != self.options.method)
+                                else {
+                                    return Err(fail(first.to_string()));
+                                };
+                                self.stats.chain_fallbacks += 1;
+                                design_chain(view.graph, &w, fallback.method(), &opts).map_err(
+                                    |e| {
+                                        fail(format!(
+                                            "{first}; then the fallback {}: {e}",
+                                            fallback.name()
+                                        ))
+                                    },
+                                )?
+                            }
+                        };
                     self.chain = Some((w.clone(), chain.p, chain.slem));
                 }
                 let Some((_, p, slem)) = self.chain.as_ref() else {
@@ -258,7 +290,11 @@ impl Policy for ErgodicPolicy {
         }
     }
 
-    fn choose(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<Choice, PolicyError> {
+    fn choose(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Choice, PolicyError> {
         // Follow the current plan while it lasts and replanning is not due.
         if let Some((plan, pos)) = self.plan.as_mut() {
             let due = *pos >= self.options.replan_every;
@@ -268,7 +304,10 @@ impl Policy for ErgodicPolicy {
                 let mut record = plan.clone();
                 record.replanned = false;
                 let next = plan.sequence[*pos];
-                return Ok(Choice { next, plan: Some(record) });
+                return Ok(Choice {
+                    next,
+                    plan: Some(record),
+                });
             }
         }
         let plan = self.replan(view, rng)?;
@@ -280,7 +319,10 @@ impl Policy for ErgodicPolicy {
         }
         let next = plan.sequence[1];
         self.plan = Some((plan.clone(), 1));
-        Ok(Choice { next, plan: Some(plan) })
+        Ok(Choice {
+            next,
+            plan: Some(plan),
+        })
     }
 
     fn stats(&self) -> PolicyStats {

@@ -14,17 +14,32 @@ impl Policy for GreedyPolicy {
         "greedy".into()
     }
 
-    fn choose(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<Choice, PolicyError> {
+    fn choose(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Choice, PolicyError> {
         let out = view.graph.out_neighbours(view.current);
         let best = out
             .iter()
             .map(|&j| view.region_entropy[j])
             .fold(f64::NEG_INFINITY, f64::max);
-        let ties: Vec<usize> = out.iter().copied().filter(|&j| view.region_entropy[j] == best).collect();
+        let ties: Vec<usize> = out
+            .iter()
+            .copied()
+            .filter(|&j| view.region_entropy[j] == best)
+            .collect();
         if ties.is_empty() {
-            return Err(PolicyError(format!("region {} has no out-neighbours", view.current)));
+            return Err(PolicyError(format!(
+                "region {} has no out-neighbours",
+                view.current
+            )));
         }
-        let next = if ties.len() == 1 { ties[0] } else { ties[rng.random_range(0..ties.len())] };
+        let next = if ties.len() == 1 {
+            ties[0]
+        } else {
+            ties[rng.random_range(0..ties.len())]
+        };
         Ok(Choice { next, plan: None })
     }
 }

@@ -93,7 +93,11 @@ pub trait Policy: Send {
     /// The policy's label (also names its RNG stream): `random`, `greedy`, `ergodic-mub`, ...
     fn label(&self) -> String;
     /// The next region after an observation.
-    fn choose(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<Choice, PolicyError>;
+    fn choose(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Choice, PolicyError>;
     /// Counters over the trial so far.
     fn stats(&self) -> PolicyStats {
         PolicyStats::default()
@@ -139,23 +143,37 @@ impl PolicySpec {
                 o.horizon,
                 o.rollouts
             ),
-            PolicySpec::ErgodicExact(o) => format!("Entropy ergodic, exact TV search (K = {})", o.horizon),
+            PolicySpec::ErgodicExact(o) => {
+                format!("Entropy ergodic, exact TV search (K = {})", o.horizon)
+            }
         }
     }
 
-    /// The paper's figures for this policy on the paper's tank: (anomalous, all) of tables I and II.
+    /// The paper's figures for this policy on the paper's tank: (anomalous, all) of tables I and II
+    /// (for the ergodic policy only with the paper's parameters: MUB, K = 10, M = 1000, replanning
+    /// every move).
     pub fn paper_figures(&self) -> Option<(f64, f64)> {
         match self {
             PolicySpec::Random => Some((0.396, 0.532)),
             PolicySpec::Greedy => Some((0.569, 0.622)),
-            PolicySpec::Ergodic(o) if o.method == MethodName::Mub => Some((0.355, 0.525)),
+            PolicySpec::Ergodic(o) => {
+                let d = ErgodicOptions::default();
+                let papers = o.method == MethodName::Mub
+                    && (o.horizon, o.rollouts, o.replan_every)
+                        == (d.horizon, d.rollouts, d.replan_every)
+                    && o.w_min == d.w_min;
+                papers.then_some((0.355, 0.525))
+            }
             _ => None,
         }
     }
 
     /// Parses `--policy`: `all` (every policy), `paper` (random, greedy, ergodic) or a comma-separated
     /// list of [`POLICY_NAMES`]. Ergodic policies take `options`.
-    pub fn parse_list(text: &str, options: &ErgodicOptions) -> Result<Vec<PolicySpec>, ScenarioError> {
+    pub fn parse_list(
+        text: &str,
+        options: &ErgodicOptions,
+    ) -> Result<Vec<PolicySpec>, ScenarioError> {
         let mut out = Vec::new();
         for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             match name {
@@ -173,13 +191,20 @@ impl PolicySpec {
                     ScenarioError::invalid(
                         "command line",
                         "--policy",
-                        format!("unknown policy {other:?} (expected all, paper or one of {})", POLICY_NAMES.join(", ")),
+                        format!(
+                            "unknown policy {other:?} (expected all, paper or one of {})",
+                            POLICY_NAMES.join(", ")
+                        ),
                     )
                 })?),
             }
         }
         if out.is_empty() {
-            return Err(ScenarioError::invalid("command line", "--policy", "no policy given"));
+            return Err(ScenarioError::invalid(
+                "command line",
+                "--policy",
+                "no policy given",
+            ));
         }
         let mut seen = Vec::new();
         out.retain(|p| {

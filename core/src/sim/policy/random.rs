@@ -13,11 +13,21 @@ impl Policy for RandomPolicy {
         "random".into()
     }
 
-    fn choose(&mut self, view: &PolicyView<'_>, rng: &mut ChaCha8Rng) -> Result<Choice, PolicyError> {
+    fn choose(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Choice, PolicyError> {
         let out = view.graph.out_neighbours(view.current);
         if out.is_empty() {
-            return Err(PolicyError(format!("region {} has no out-neighbours", view.current)));
+            return Err(PolicyError(format!(
+                "region {} has no out-neighbours",
+                view.current
+            )));
         }
-        Ok(Choice { next: out[rng.random_range(0..out.len())], plan: None })
+        Ok(Choice {
+            next: out[rng.random_range(0..out.len())],
+            plan: None,
+        })
     }
 }

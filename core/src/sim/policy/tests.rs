@@ -4,7 +4,12 @@ use super::*;
 use crate::sequencer::RegionGraph;
 use rand::SeedableRng;
 
-fn view<'a>(graph: &'a RegionGraph, current: usize, entropy: &'a [f64], visits: &'a [usize]) -> PolicyView<'a> {
+fn view<'a>(
+    graph: &'a RegionGraph,
+    current: usize,
+    entropy: &'a [f64],
+    visits: &'a [usize],
+) -> PolicyView<'a> {
     PolicyView {
         graph,
         current,
@@ -24,7 +29,10 @@ fn random_is_uniform_over_out_neighbours_and_never_stays() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut counts = [0usize; 9];
     for _ in 0..8000 {
-        counts[RandomPolicy.choose(&view(&g, 4, &h, &v), &mut rng).unwrap().next] += 1;
+        counts[RandomPolicy
+            .choose(&view(&g, 4, &h, &v), &mut rng)
+            .unwrap()
+            .next] += 1;
     }
     // Region 4's out-neighbours are 1, 3, 5, 7: 2000 each (sd ~39).
     for r in 0..9 {
@@ -37,7 +45,13 @@ fn random_is_uniform_over_out_neighbours_and_never_stays() {
     // On the directed grid, 1 -> 4 is one-way: from 4 the robot cannot go to 1.
     let g = RegionGraph::tank_grid(true);
     for _ in 0..200 {
-        assert_ne!(RandomPolicy.choose(&view(&g, 4, &h, &v), &mut rng).unwrap().next, 1);
+        assert_ne!(
+            RandomPolicy
+                .choose(&view(&g, 4, &h, &v), &mut rng)
+                .unwrap()
+                .next,
+            1
+        );
     }
 }
 
@@ -48,11 +62,20 @@ fn greedy_takes_the_most_uncertain_neighbour_and_breaks_ties_at_random() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     // The current region has the highest entropy, but greedy never stays.
     let h = [0.1, 0.3, 0.2, 0.6, 0.69, 0.5, 0.0, 0.65, 0.4];
-    assert_eq!(GreedyPolicy.choose(&view(&g, 4, &h, &v), &mut rng).unwrap().next, 7);
+    assert_eq!(
+        GreedyPolicy
+            .choose(&view(&g, 4, &h, &v), &mut rng)
+            .unwrap()
+            .next,
+        7
+    );
     let h = [0.1, 0.6, 0.2, 0.6, 0.69, 0.5, 0.0, 0.6, 0.4];
     let mut seen = [0usize; 9];
     for _ in 0..3000 {
-        seen[GreedyPolicy.choose(&view(&g, 4, &h, &v), &mut rng).unwrap().next] += 1;
+        seen[GreedyPolicy
+            .choose(&view(&g, 4, &h, &v), &mut rng)
+            .unwrap()
+            .next] += 1;
     }
     assert_eq!(seen[5], 0);
     for r in [1, 3, 7] {
@@ -66,7 +89,10 @@ fn ergodic_moves_to_the_plans_second_region_and_replans_as_told() {
     let h = [0.2, 0.3, 0.4, 0.5, 0.6, 0.2, 0.3, 0.4, 0.5];
     let v = vec![0; 9];
     for method in [MethodName::Mh, MethodName::Mub] {
-        let options = ErgodicOptions { method, ..ErgodicOptions::default() };
+        let options = ErgodicOptions {
+            method,
+            ..ErgodicOptions::default()
+        };
         let mut p = PolicySpec::Ergodic(options).build();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let c = p.choose(&view(&g, 0, &h, &v), &mut rng).unwrap();
@@ -86,23 +112,33 @@ fn ergodic_moves_to_the_plans_second_region_and_replans_as_told() {
             let pw: f64 = (0..9).map(|k| chain[(j, k)] * plan.target_w[k]).sum();
             assert!((pw - plan.target_w[j]).abs() < 1e-6);
         }
-        assert!((crate::sequencer::tv_distance(&plan.sequence, &plan.target_w) - plan.tv).abs() < 1e-15);
+        assert!(
+            (crate::sequencer::tv_distance(&plan.sequence, &plan.target_w) - plan.tv).abs() < 1e-15
+        );
         // Same target again: the chain is reused, not designed again.
         let c2 = p.choose(&view(&g, c.next, &h, &v), &mut rng).unwrap();
         assert_eq!(c2.plan.unwrap().sequence[0], c.next);
         let s = p.stats();
-        assert_eq!((s.chain_designs, s.chain_reuses, s.plans), (1, 1, 2), "{method:?}");
+        assert_eq!(
+            (s.chain_designs, s.chain_reuses, s.plans),
+            (1, 1, 2),
+            "{method:?}"
+        );
     }
     // Replanning every 3 moves follows the plan in between.
-    let options = ErgodicOptions { replan_every: 3, method: MethodName::Mh, ..ErgodicOptions::default() };
+    let options = ErgodicOptions {
+        replan_every: 3,
+        method: MethodName::Mh,
+        ..ErgodicOptions::default()
+    };
     let mut p = PolicySpec::Ergodic(options).build();
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let first = p.choose(&view(&g, 0, &h, &v), &mut rng).unwrap();
     let seq = first.plan.as_ref().unwrap().sequence.clone();
     let mut at = first.next;
-    for k in 2..=3 {
+    for &planned in &seq[2..=3] {
         let c = p.choose(&view(&g, at, &h, &v), &mut rng).unwrap();
-        assert_eq!(c.next, seq[k]);
+        assert_eq!(c.next, planned);
         assert!(!c.plan.unwrap().replanned);
         at = c.next;
     }
@@ -118,7 +154,10 @@ fn ergodic_exact_plans_the_tv_optimal_walk() {
     // 2 once: 0 1 1 2 1 (or 0 1 2 1 1...): TV 0; the exact search returns the lexicographically first.
     let h = [0.2, 0.6, 0.2];
     let v = vec![0; 3];
-    let options = ErgodicOptions { horizon: 5, ..ErgodicOptions::default() };
+    let options = ErgodicOptions {
+        horizon: 5,
+        ..ErgodicOptions::default()
+    };
     let mut p = PolicySpec::ErgodicExact(options).build();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let c = p.choose(&view(&g, 0, &h, &v), &mut rng).unwrap();
@@ -134,7 +173,10 @@ fn when_every_region_is_known_the_planner_says_so_and_patrols_uniformly() {
     let g = RegionGraph::tank_grid(false);
     let h = [0.0; 9];
     let v = vec![0; 9];
-    for spec in [PolicySpec::Ergodic(ErgodicOptions::default()), PolicySpec::ErgodicExact(ErgodicOptions::default())] {
+    for spec in [
+        PolicySpec::Ergodic(ErgodicOptions::default()),
+        PolicySpec::ErgodicExact(ErgodicOptions::default()),
+    ] {
         let mut p = spec.build();
         let mut rng = ChaCha8Rng::seed_from_u64(6);
         let c = p.choose(&view(&g, 4, &h, &v), &mut rng).unwrap();
@@ -153,25 +195,74 @@ fn parameters_are_checked_by_name() {
         other => panic!("{other:?}"),
     };
     let o = ErgodicOptions::default();
-    assert_eq!(field(PolicySpec::Ergodic(ErgodicOptions { horizon: 0, ..o.clone() })), "horizon");
-    assert_eq!(field(PolicySpec::ErgodicExact(ErgodicOptions { horizon: 1, ..o.clone() })), "horizon");
-    assert_eq!(field(PolicySpec::Ergodic(ErgodicOptions { rollouts: 0, ..o.clone() })), "rollouts");
-    assert_eq!(field(PolicySpec::Ergodic(ErgodicOptions { replan_every: 0, ..o.clone() })), "replan_every");
-    assert_eq!(field(PolicySpec::Ergodic(ErgodicOptions { w_min: 0.2, ..o.clone() })), "w_min");
+    assert_eq!(
+        field(PolicySpec::Ergodic(ErgodicOptions {
+            horizon: 0,
+            ..o.clone()
+        })),
+        "horizon"
+    );
+    assert_eq!(
+        field(PolicySpec::ErgodicExact(ErgodicOptions {
+            horizon: 1,
+            ..o.clone()
+        })),
+        "horizon"
+    );
+    assert_eq!(
+        field(PolicySpec::Ergodic(ErgodicOptions {
+            rollouts: 0,
+            ..o.clone()
+        })),
+        "rollouts"
+    );
+    assert_eq!(
+        field(PolicySpec::Ergodic(ErgodicOptions {
+            replan_every: 0,
+            ..o.clone()
+        })),
+        "replan_every"
+    );
+    assert_eq!(
+        field(PolicySpec::Ergodic(ErgodicOptions {
+            w_min: 0.2,
+            ..o.clone()
+        })),
+        "w_min"
+    );
     assert!(PolicySpec::Ergodic(o.clone()).check(9).is_ok());
     assert!(PolicySpec::Random.check(9).is_ok());
 }
 
 #[test]
 fn policy_lists_parse() {
-    let o = ErgodicOptions { method: MethodName::Fmrmc, ..ErgodicOptions::default() };
-    let labels = |text: &str| PolicySpec::parse_list(text, &o).unwrap().iter().map(PolicySpec::label).collect::<Vec<_>>();
-    assert_eq!(labels("all"), ["random", "greedy", "ergodic-fmrmc", "ergodic-exact"]);
+    let o = ErgodicOptions {
+        method: MethodName::Fmrmc,
+        ..ErgodicOptions::default()
+    };
+    let labels = |text: &str| {
+        PolicySpec::parse_list(text, &o)
+            .unwrap()
+            .iter()
+            .map(PolicySpec::label)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        labels("all"),
+        ["random", "greedy", "ergodic-fmrmc", "ergodic-exact"]
+    );
     assert_eq!(labels("paper"), ["random", "greedy", "ergodic-fmrmc"]);
     assert_eq!(labels("greedy, random,greedy"), ["greedy", "random"]);
     let e = PolicySpec::parse_list("random,sideways", &o).unwrap_err();
-    assert!(e.to_string().contains("--policy: unknown policy \"sideways\""), "{e}");
+    assert!(
+        e.to_string()
+            .contains("--policy: unknown policy \"sideways\""),
+        "{e}"
+    );
     assert!(PolicySpec::parse_list(" , ", &o).is_err());
-    assert_eq!(PolicySpec::Ergodic(ErgodicOptions::default()).paper_figures(), Some((0.355, 0.525)));
+    assert_eq!(
+        PolicySpec::Ergodic(ErgodicOptions::default()).paper_figures(),
+        Some((0.355, 0.525))
+    );
     assert_eq!(PolicySpec::Ergodic(o).paper_figures(), None);
 }

@@ -31,33 +31,80 @@ pub fn paper_tank(directed: bool) -> ScenarioFile {
         .map(|r| RegionSpec {
             name: format!("bay-{r}"),
             // As the sequencer's `RegionGraph::tank_grid`: [1500 col, 1500 row, 0].
-            position: Some([BAY_SPACING * (r % 3) as f64, BAY_SPACING * (r / 3) as f64, 0.0]),
+            position: Some([
+                BAY_SPACING * (r % 3) as f64,
+                BAY_SPACING * (r / 3) as f64,
+                0.0,
+            ]),
             bounds: None,
         })
         .collect();
-    let undirected: [[usize; 2]; 12] =
-        [[0, 1], [1, 2], [3, 4], [4, 5], [6, 7], [7, 8], [0, 3], [3, 6], [1, 4], [4, 7], [2, 5], [5, 8]];
+    let undirected: [[usize; 2]; 12] = [
+        [0, 1],
+        [1, 2],
+        [3, 4],
+        [4, 5],
+        [6, 7],
+        [7, 8],
+        [0, 3],
+        [3, 6],
+        [1, 4],
+        [4, 7],
+        [2, 5],
+        [5, 8],
+    ];
     let one_way = [[1, 4], [6, 7]];
     let (edges, two_way) = if directed {
-        (one_way.to_vec(), undirected.iter().copied().filter(|e| !one_way.contains(e)).collect())
+        (
+            one_way.to_vec(),
+            undirected
+                .iter()
+                .copied()
+                .filter(|e| !one_way.contains(e))
+                .collect(),
+        )
     } else {
         (Vec::new(), undirected.to_vec())
     };
     ScenarioFile {
         format: SCENARIO_FORMAT.into(),
         version: SCENARIO_VERSION,
-        name: if directed { "paper-tank-directed".into() } else { "paper-tank".into() },
+        name: if directed {
+            "paper-tank-directed".into()
+        } else {
+            "paper-tank".into()
+        },
         description: Some(format!(
             "The paper's inspection study (SPEC 3.3): a 3x3 grid of tank bays, an I-beam in each{}.",
-            if directed { "; edges 1->4 and 6->7 one-way" } else { "" }
+            if directed {
+                "; edges 1->4 and 6->7 one-way"
+            } else {
+                ""
+            }
         )),
         units: Some("mm".into()),
-        structure: StructureSpec::IBeams { beam: IBeam::default(), points_per_region: 500, seed: 0 },
+        structure: StructureSpec::IBeams {
+            beam: IBeam::default(),
+            points_per_region: 500,
+            seed: 0,
+        },
         regions,
-        graph: GraphSpec { edges, two_way, self_loops: true },
+        graph: GraphSpec {
+            edges,
+            two_way,
+            self_loops: true,
+        },
         detector: DetectorParams::default(),
-        sensor: SensorSpec { noise_variances: Some([40.0; 3]), noise_covariance: None, points_per_visit: 250 },
-        anomaly: AnomalySpec::CubeOnTop { size: 100.0, points: 250, skip_bottom: true },
+        sensor: SensorSpec {
+            noise_variances: Some([40.0; 3]),
+            noise_covariance: None,
+            points_per_visit: 250,
+        },
+        anomaly: AnomalySpec::CubeOnTop {
+            size: 100.0,
+            points: 250,
+            skip_bottom: true,
+        },
         trial: TrialSpec::default(),
         start: 0,
         steps: 20,

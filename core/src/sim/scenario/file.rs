@@ -169,7 +169,11 @@ fn default_points_per_visit() -> usize {
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self { noise_variances: None, noise_covariance: None, points_per_visit: default_points_per_visit() }
+        Self {
+            noise_variances: None,
+            noise_covariance: None,
+            points_per_visit: default_points_per_visit(),
+        }
     }
 }
 
@@ -230,19 +234,13 @@ pub struct ObjectSpec {
 }
 
 /// How a trial draws its truth and priors (SPEC 3.3).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrialSpec {
     #[serde(default)]
     pub anomaly_probability: ProbabilitySpec,
     #[serde(default)]
     pub prior: PriorSpec,
-}
-
-impl Default for TrialSpec {
-    fn default() -> Self {
-        Self { anomaly_probability: ProbabilitySpec::default(), prior: PriorSpec::default() }
-    }
 }
 
 /// The per-region anomaly probability `a_i`.
@@ -295,9 +293,18 @@ impl ScenarioFile {
         match probe.format.as_deref() {
             Some(SCENARIO_FORMAT) => {}
             Some(other) => {
-                return Err(ScenarioError::Format { source_name: source.into(), found: other.into() });
+                return Err(ScenarioError::Format {
+                    source_name: source.into(),
+                    found: other.into(),
+                });
             }
-            None => return Err(ScenarioError::invalid(source, "format", "missing (expected \"ergoscan-scenario\")")),
+            None => {
+                return Err(ScenarioError::invalid(
+                    source,
+                    "format",
+                    "missing (expected \"ergoscan-scenario\")",
+                ));
+            }
         }
         match probe.version {
             Some(SCENARIO_VERSION) => {}
@@ -323,19 +330,30 @@ impl ScenarioFile {
 
     /// Checks every value that can be checked without the geometry; the error names the field.
     pub fn check(&self, source: &str) -> Result<(), ScenarioError> {
-        let bad = |field: String, reason: String| Err(ScenarioError::invalid(source, field, reason));
+        let bad =
+            |field: String, reason: String| Err(ScenarioError::invalid(source, field, reason));
         let n = self.regions.len();
         if n == 0 {
-            return bad("regions".into(), "no regions (a scenario needs at least one)".into());
+            return bad(
+                "regions".into(),
+                "no regions (a scenario needs at least one)".into(),
+            );
         }
         let is_beams = matches!(self.structure, StructureSpec::IBeams { .. });
         match &self.structure {
-            StructureSpec::IBeams { beam, points_per_region, .. } => {
+            StructureSpec::IBeams {
+                beam,
+                points_per_region,
+                ..
+            } => {
                 if let Err((field, reason)) = beam.check() {
                     return bad(format!("structure.beam.{field}"), reason);
                 }
                 if *points_per_region == 0 {
-                    return bad("structure.points_per_region".into(), "must be at least 1".into());
+                    return bad(
+                        "structure.points_per_region".into(),
+                        "must be at least 1".into(),
+                    );
                 }
             }
             StructureSpec::Mesh { path, points, .. } => {
@@ -359,17 +377,31 @@ impl ScenarioFile {
             }
             if is_beams {
                 if r.position.is_none() {
-                    return bad(field("position"), "required for i-beams (where the beam stands)".into());
+                    return bad(
+                        field("position"),
+                        "required for i-beams (where the beam stands)".into(),
+                    );
                 }
                 if r.bounds.is_some() {
                     return bad(field("box"), "only meshes are cut by boxes".into());
                 }
             } else {
                 let Some(b) = r.bounds else {
-                    return bad(field("box"), "required for a mesh (the box that cuts the region out of it)".into());
+                    return bad(
+                        field("box"),
+                        "required for a mesh (the box that cuts the region out of it)".into(),
+                    );
                 };
-                if (0..3).any(|k| !(b.min[k].is_finite() && b.max[k].is_finite() && b.min[k] < b.max[k])) {
-                    return bad(field("box"), format!("min {:?} must be below max {:?} on every axis", b.min, b.max));
+                if (0..3)
+                    .any(|k| !(b.min[k].is_finite() && b.max[k].is_finite() && b.min[k] < b.max[k]))
+                {
+                    return bad(
+                        field("box"),
+                        format!(
+                            "min {:?} must be below max {:?} on every axis",
+                            b.min, b.max
+                        ),
+                    );
                 }
             }
             if let Some(j) = self.regions[..i].iter().position(|o| o.name == r.name) {
@@ -382,12 +414,19 @@ impl ScenarioFile {
                     return Err(ScenarioError::invalid(
                         source,
                         field.clone(),
-                        format!("region {v} does not exist (the scenario has {n} regions, 0..{})", n - 1),
+                        format!(
+                            "region {v} does not exist (the scenario has {n} regions, 0..{})",
+                            n - 1
+                        ),
                     ));
                 }
             }
             if e[0] == e[1] {
-                return Err(ScenarioError::invalid(source, field, "a self-loop; use graph.self_loops instead".to_string()));
+                return Err(ScenarioError::invalid(
+                    source,
+                    field,
+                    "a self-loop; use graph.self_loops instead".to_string(),
+                ));
             }
             Ok(())
         };
@@ -398,35 +437,59 @@ impl ScenarioFile {
             check_edge(format!("graph.two_way[{i}]"), e)?;
         }
         if self.graph.edges.is_empty() && self.graph.two_way.is_empty() && n > 1 {
-            return bad("graph".into(), "no edges: the robot could never leave the start".into());
+            return bad(
+                "graph".into(),
+                "no edges: the robot could never leave the start".into(),
+            );
         }
         if self.start >= n {
-            return bad("start".into(), format!("region {} does not exist ({n} regions)", self.start));
+            return bad(
+                "start".into(),
+                format!("region {} does not exist ({n} regions)", self.start),
+            );
         }
         if self.steps == 0 {
-            return bad("steps".into(), "must be at least 1 (moves after the first observation)".into());
+            return bad(
+                "steps".into(),
+                "must be at least 1 (moves after the first observation)".into(),
+            );
         }
         let d = &self.detector;
         if !(d.epsilon.is_finite() && d.epsilon > 0.0) {
-            return bad("detector.epsilon".into(), format!("must be positive, got {}", d.epsilon));
+            return bad(
+                "detector.epsilon".into(),
+                format!("must be positive, got {}", d.epsilon),
+            );
         }
         if d.k == 0 {
             return bad("detector.k".into(), "must be at least 1".into());
         }
         if !(d.smoothing.is_finite() && d.smoothing >= 0.0) {
-            return bad("detector.smoothing".into(), format!("must be >= 0, got {}", d.smoothing));
+            return bad(
+                "detector.smoothing".into(),
+                format!("must be >= 0, got {}", d.smoothing),
+            );
         }
         if !(d.dof_per_point.is_finite() && d.dof_per_point > 0.0) {
-            return bad("detector.dof_per_point".into(), format!("must be positive, got {}", d.dof_per_point));
+            return bad(
+                "detector.dof_per_point".into(),
+                format!("must be positive, got {}", d.dof_per_point),
+            );
         }
         let s = &self.sensor;
         if s.noise_variances.is_some() && s.noise_covariance.is_some() {
-            return bad("sensor".into(), "give noise_variances or noise_covariance, not both".into());
+            return bad(
+                "sensor".into(),
+                "give noise_variances or noise_covariance, not both".into(),
+            );
         }
         if let Some(v) = s.noise_variances {
             for (k, x) in v.iter().enumerate() {
                 if !(x.is_finite() && *x > 0.0) {
-                    return bad(format!("sensor.noise_variances[{k}]"), format!("a variance must be positive, got {x}"));
+                    return bad(
+                        format!("sensor.noise_variances[{k}]"),
+                        format!("a variance must be positive, got {x}"),
+                    );
                 }
             }
         }
@@ -439,18 +502,27 @@ impl ScenarioFile {
             }
         }
         if s.points_per_visit == 0 {
-            return bad("sensor.points_per_visit".into(), "must be at least 1".into());
+            return bad(
+                "sensor.points_per_visit".into(),
+                "must be at least 1".into(),
+            );
         }
         if d.k > s.points_per_visit {
             return bad(
                 "detector.k".into(),
-                format!("{} is larger than the scan size {} (sensor.points_per_visit)", d.k, s.points_per_visit),
+                format!(
+                    "{} is larger than the scan size {} (sensor.points_per_visit)",
+                    d.k, s.points_per_visit
+                ),
             );
         }
         match &self.anomaly {
             AnomalySpec::CubeOnTop { size, points, .. } => {
                 if !(size.is_finite() && *size > 0.0) {
-                    return bad("anomaly.size".into(), format!("must be positive, got {size}"));
+                    return bad(
+                        "anomaly.size".into(),
+                        format!("must be positive, got {size}"),
+                    );
                 }
                 if *points == 0 {
                     return bad("anomaly.points".into(), "must be at least 1".into());
@@ -459,17 +531,29 @@ impl ScenarioFile {
             AnomalySpec::Objects { objects } => {
                 for (i, o) in objects.iter().enumerate() {
                     if o.size.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-                        return bad(format!("anomaly.objects[{i}].size"), format!("must be positive, got {:?}", o.size));
+                        return bad(
+                            format!("anomaly.objects[{i}].size"),
+                            format!("must be positive, got {:?}", o.size),
+                        );
                     }
                     if o.centre.iter().any(|x| !x.is_finite()) {
-                        return bad(format!("anomaly.objects[{i}].centre"), format!("not finite: {:?}", o.centre));
+                        return bad(
+                            format!("anomaly.objects[{i}].centre"),
+                            format!("not finite: {:?}", o.centre),
+                        );
                     }
                     if o.points == 0 {
-                        return bad(format!("anomaly.objects[{i}].points"), "must be at least 1".into());
+                        return bad(
+                            format!("anomaly.objects[{i}].points"),
+                            "must be at least 1".into(),
+                        );
                     }
                     if let Some(r) = o.region {
                         if r >= n {
-                            return bad(format!("anomaly.objects[{i}].region"), format!("region {r} does not exist ({n} regions)"));
+                            return bad(
+                                format!("anomaly.objects[{i}].region"),
+                                format!("region {r} does not exist ({n} regions)"),
+                            );
                         }
                     }
                 }
@@ -480,7 +564,11 @@ impl ScenarioFile {
             if (0.0..=1.0).contains(&x) {
                 Ok(())
             } else {
-                Err(ScenarioError::invalid(source, field, format!("{x} is not a probability in [0, 1]")))
+                Err(ScenarioError::invalid(
+                    source,
+                    field,
+                    format!("{x} is not a probability in [0, 1]"),
+                ))
             }
         };
         match &self.trial.anomaly_probability {
@@ -488,12 +576,18 @@ impl ScenarioFile {
                 unit("trial.anomaly_probability.range[0]", *lo)?;
                 unit("trial.anomaly_probability.range[1]", *hi)?;
                 if lo > hi {
-                    return bad("trial.anomaly_probability.range".into(), format!("[{lo}, {hi}] is empty"));
+                    return bad(
+                        "trial.anomaly_probability.range".into(),
+                        format!("[{lo}, {hi}] is empty"),
+                    );
                 }
             }
             ProbabilitySpec::Values(v) => {
                 if v.len() != n {
-                    return bad("trial.anomaly_probability.values".into(), format!("{} values for {n} regions", v.len()));
+                    return bad(
+                        "trial.anomaly_probability.values".into(),
+                        format!("{} values for {n} regions", v.len()),
+                    );
                 }
                 for (i, x) in v.iter().enumerate() {
                     unit(&format!("trial.anomaly_probability.values[{i}]"), *x)?;
@@ -503,12 +597,18 @@ impl ScenarioFile {
         match &self.trial.prior {
             PriorSpec::NoiseSd(sd) => {
                 if !(sd.is_finite() && *sd >= 0.0) {
-                    return bad("trial.prior.noise_sd".into(), format!("must be >= 0, got {sd}"));
+                    return bad(
+                        "trial.prior.noise_sd".into(),
+                        format!("must be >= 0, got {sd}"),
+                    );
                 }
             }
             PriorSpec::Values(v) => {
                 if v.len() != n {
-                    return bad("trial.prior.values".into(), format!("{} values for {n} regions", v.len()));
+                    return bad(
+                        "trial.prior.values".into(),
+                        format!("{} values for {n} regions", v.len()),
+                    );
                 }
                 for (i, x) in v.iter().enumerate() {
                     unit(&format!("trial.prior.values[{i}]"), *x)?;
@@ -521,14 +621,11 @@ impl ScenarioFile {
 
 /// The lower Cholesky factor of a symmetric positive definite 3×3 matrix, or `None`.
 pub fn cholesky(c: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
-    for i in 0..3 {
-        for j in 0..3 {
-            if !c[i][j].is_finite() || (c[i][j] - c[j][i]).abs() > 1e-12 * (c[i][j].abs() + c[j][i].abs()) {
-                return None;
-            }
-        }
-    }
     let m = nalgebra::Matrix3::from_fn(|i, j| c[i][j]);
+    let asymmetry = (m - m.transpose()).abs().max();
+    if !m.iter().all(|x| x.is_finite()) || asymmetry > 1e-12 * m.abs().max() {
+        return None;
+    }
     let l = nalgebra::Cholesky::new(m)?.l();
     Some([0, 1, 2].map(|i| [0, 1, 2].map(|j| l[(i, j)])))
 }

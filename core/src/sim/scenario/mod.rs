@@ -12,8 +12,9 @@ mod tests;
 
 pub use builtin::{BUILTIN_NAMES, builtin, paper_tank};
 pub use file::{
-    AnomalySpec, Bounds, GraphSpec, ObjectSpec, PriorSpec, ProbabilitySpec, RegionSpec, SCENARIO_FORMAT,
-    SCENARIO_VERSION, ScenarioFile, SensorSpec, StructureSpec, TrialSpec, cholesky,
+    AnomalySpec, Bounds, GraphSpec, ObjectSpec, PriorSpec, ProbabilitySpec, RegionSpec,
+    SCENARIO_FORMAT, SCENARIO_VERSION, ScenarioFile, SensorSpec, StructureSpec, TrialSpec,
+    cholesky,
 };
 
 use super::backend::{DetectorParams, GraphRegion, ReferenceIndex, ReferenceModel, RegionGraph};
@@ -49,23 +50,56 @@ pub struct Sensor {
 pub enum Candidate {
     /// A cube of side `size` resting at height `z` on the region's top, its centre uniform in
     /// `[lo, hi]` along `axis` (0 = x, 1 = y) and at `across` on the other horizontal axis.
-    Cube { size: f64, points: usize, skip_bottom: bool, axis: usize, lo: f64, hi: f64, across: f64, z: f64 },
+    Cube {
+        size: f64,
+        points: usize,
+        skip_bottom: bool,
+        axis: usize,
+        lo: f64,
+        hi: f64,
+        across: f64,
+        z: f64,
+    },
     /// A placed box.
-    Object { shape: BoxShape, points: usize, skip_bottom: bool },
+    Object {
+        shape: BoxShape,
+        points: usize,
+        skip_bottom: bool,
+    },
 }
 
 impl Candidate {
     /// The box this candidate becomes, drawing what is random (the cube's position).
     fn place(&self, rng: &mut impl Rng) -> (BoxShape, usize, bool) {
         match *self {
-            Candidate::Cube { size, points, skip_bottom, axis, lo, hi, across, z } => {
+            Candidate::Cube {
+                size,
+                points,
+                skip_bottom,
+                axis,
+                lo,
+                hi,
+                across,
+                z,
+            } => {
                 let along = lo + (hi - lo) * rng.random::<f64>();
                 let mut centre = [0.0, 0.0, z + size / 2.0];
                 centre[axis] = along;
                 centre[1 - axis] = across;
-                (BoxShape { centre, size: [size; 3] }, points, skip_bottom)
+                (
+                    BoxShape {
+                        centre,
+                        size: [size; 3],
+                    },
+                    points,
+                    skip_bottom,
+                )
             }
-            Candidate::Object { shape, points, skip_bottom } => (shape, points, skip_bottom),
+            Candidate::Object {
+                shape,
+                points,
+                skip_bottom,
+            } => (shape, points, skip_bottom),
         }
     }
 }
@@ -81,7 +115,9 @@ pub enum Presence {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Prior {
     /// `a_i + N(0, sd²)`, redrawn until in [0, 1].
-    Noisy { sd: f64 },
+    Noisy {
+        sd: f64,
+    },
     Fixed(Vec<f64>),
 }
 
@@ -118,7 +154,14 @@ impl std::fmt::Debug for Scenario {
         f.debug_struct("Scenario")
             .field("name", &self.name)
             .field("source", &self.source)
-            .field("regions", &self.regions.iter().map(|r| (&r.name, r.members.len())).collect::<Vec<_>>())
+            .field(
+                "regions",
+                &self
+                    .regions
+                    .iter()
+                    .map(|r| (&r.name, r.members.len()))
+                    .collect::<Vec<_>>(),
+            )
             .field("edges", &self.edges)
             .field("self_loops", &self.self_loops)
             .field("detector", &self.detector)
@@ -152,7 +195,11 @@ const MAX_PRIOR_DRAWS: usize = 100_000;
 impl Scenario {
     /// Builds a scenario from a checked file. `mesh_model` is the mesh sampled into reference points
     /// (needed when the structure is a mesh; ignored for I-beams).
-    pub fn build(file: &ScenarioFile, source: &str, mesh_model: Option<ReferenceModel>) -> Result<Self, ScenarioError> {
+    pub fn build(
+        file: &ScenarioFile,
+        source: &str,
+        mesh_model: Option<ReferenceModel>,
+    ) -> Result<Self, ScenarioError> {
         file.check(source)?;
         let n = file.regions.len();
         // 1. Reference points per region.
@@ -160,7 +207,11 @@ impl Scenario {
         let mut normals = Vec::new();
         let mut regions = Vec::with_capacity(n);
         match &file.structure {
-            StructureSpec::IBeams { beam, points_per_region, seed } => {
+            StructureSpec::IBeams {
+                beam,
+                points_per_region,
+                seed,
+            } => {
                 for (r, spec) in file.regions.iter().enumerate() {
                     let base = spec.position.unwrap_or([0.0; 3]);
                     let mut g = rng(*seed, Stream::Reference, &[r as u64]);
@@ -168,19 +219,35 @@ impl Scenario {
                     let start = points.len();
                     points.extend(p);
                     normals.extend(nn);
-                    regions.push(region(spec.name.clone(), base, (start..points.len()).collect(), &points));
+                    regions.push(region(
+                        spec.name.clone(),
+                        base,
+                        (start..points.len()).collect(),
+                        &points,
+                    ));
                 }
             }
             StructureSpec::Mesh { path, .. } => {
                 let Some(model) = mesh_model else {
-                    return Err(ScenarioError::MeshMissing { source_name: source.into(), path: path.clone() });
+                    return Err(ScenarioError::MeshMissing {
+                        source_name: source.into(),
+                        path: path.clone(),
+                    });
                 };
                 if model.points.len() != model.normals.len() {
-                    return Err(ScenarioError::invalid(source, "structure", "the sampled model has as many normals as points"));
+                    return Err(ScenarioError::invalid(
+                        source,
+                        "structure",
+                        "the sampled model has as many normals as points",
+                    ));
                 }
                 let mut assigned: Vec<Vec<usize>> = vec![Vec::new(); n];
                 for (i, p) in model.points.iter().enumerate() {
-                    if let Some(r) = file.regions.iter().position(|s| s.bounds.is_some_and(|b| b.contains(*p))) {
+                    if let Some(r) = file
+                        .regions
+                        .iter()
+                        .position(|s| s.bounds.is_some_and(|b| b.contains(*p)))
+                    {
                         assigned[r].push(i);
                     }
                 }
@@ -197,15 +264,27 @@ impl Scenario {
                         points.push(model.points[i]);
                         normals.push(model.normals[i]);
                     }
-                    let pos = spec.position.or(spec.bounds.map(|b| b.centre())).unwrap_or([0.0; 3]);
-                    regions.push(region(spec.name.clone(), pos, (start..points.len()).collect(), &points));
+                    let pos = spec
+                        .position
+                        .or(spec.bounds.map(|b| b.centre()))
+                        .unwrap_or([0.0; 3]);
+                    regions.push(region(
+                        spec.name.clone(),
+                        pos,
+                        (start..points.len()).collect(),
+                        &points,
+                    ));
                 }
             }
         }
         let mut point_region = vec![0u32; points.len()];
         for (r, reg) in regions.iter().enumerate() {
             if reg.members.is_empty() {
-                return Err(ScenarioError::invalid(source, format!("regions[{r}] ({})", reg.name), "no reference points"));
+                return Err(ScenarioError::invalid(
+                    source,
+                    format!("regions[{r}] ({})", reg.name),
+                    "no reference points",
+                ));
             }
             for &m in &reg.members {
                 point_region[m] = r as u32;
@@ -213,9 +292,18 @@ impl Scenario {
         }
         // 2. Sensor and detector.
         let covariance = file.sensor.covariance();
-        let chol = cholesky(&covariance)
-            .ok_or_else(|| ScenarioError::invalid(source, "sensor", format!("noise covariance {covariance:?} is not positive definite")))?;
-        let sensor = Sensor { covariance, chol, points_per_visit: file.sensor.points_per_visit };
+        let chol = cholesky(&covariance).ok_or_else(|| {
+            ScenarioError::invalid(
+                source,
+                "sensor",
+                format!("noise covariance {covariance:?} is not positive definite"),
+            )
+        })?;
+        let sensor = Sensor {
+            covariance,
+            chol,
+            points_per_visit: file.sensor.points_per_visit,
+        };
         for (r, reg) in regions.iter().enumerate() {
             let scan = sensor.points_per_visit.min(reg.members.len());
             if file.detector.k > scan {
@@ -232,22 +320,29 @@ impl Scenario {
             }
         }
         let detector = file.detector;
-        detector.validate().map_err(|e| ScenarioError::invalid(source, "detector", e.to_string()))?;
+        detector
+            .validate()
+            .map_err(|e| ScenarioError::invalid(source, "detector", e.to_string()))?;
         // 3. Graph (the sequencer checks it: known regions, no duplicate edge, strongly connected).
         let edges = file.graph.directed_edges();
         let graph_regions = regions
             .iter()
-            .map(|r| GraphRegion { name: Some(r.name.clone()), position: Some(r.position) })
+            .map(|r| GraphRegion {
+                name: Some(r.name.clone()),
+                position: Some(r.position),
+            })
             .collect();
         let graph = RegionGraph::with_regions(graph_regions, &edges, file.graph.self_loops)
             .map_err(|e| ScenarioError::invalid(source, "graph", e.to_string()))?;
         // 4. Anomalies.
         let candidates = candidates(file, source, &regions)?;
         // 5. The index, built once.
-        let index = ReferenceIndex::new(ReferenceModel { points, normals }).map_err(|e| ScenarioError::Detector {
-            source_name: source.into(),
-            context: "reference model".into(),
-            message: e.to_string(),
+        let index = ReferenceIndex::new(ReferenceModel { points, normals }).map_err(|e| {
+            ScenarioError::Detector {
+                source_name: source.into(),
+                context: "reference model".into(),
+                message: e.to_string(),
+            }
         })?;
         let presence = match &file.trial.anomaly_probability {
             ProbabilitySpec::Range([lo, hi]) => Presence::Uniform { lo: *lo, hi: *hi },
@@ -330,7 +425,11 @@ impl Scenario {
             };
             let (points, shape) = if present {
                 let cands = &self.candidates[r];
-                let c = if cands.len() == 1 { 0 } else { g.random_range(0..cands.len()) };
+                let c = if cands.len() == 1 {
+                    0
+                } else {
+                    g.random_range(0..cands.len())
+                };
                 let (shape, count, skip_bottom) = cands[c].place(&mut g);
                 let (p, _) = sample_faces(&shape.faces(skip_bottom), count, &mut g);
                 (p, Some(shape))
@@ -348,7 +447,10 @@ impl Scenario {
 
     /// The initial belief of every reference point: its region's prior.
     pub fn initial_beliefs(&self, setup: &TrialSetup) -> Vec<f64> {
-        self.point_region.iter().map(|&r| setup.priors[r as usize]).collect()
+        self.point_region
+            .iter()
+            .map(|&r| setup.priors[r as usize])
+            .collect()
     }
 
     /// The true points of a region in a trial: its reference points, then the anomaly's points.
@@ -358,7 +460,12 @@ impl Scenario {
 
     /// One visit's scan of `region`: `min(points_per_visit, true points)` points drawn uniformly
     /// without replacement from the region's true points, each plus Gaussian noise `N(0, Σ)`.
-    pub fn draw_scan(&self, setup: &TrialSetup, region: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
+    pub fn draw_scan(
+        &self,
+        setup: &TrialSetup,
+        region: usize,
+        rng: &mut impl Rng,
+    ) -> Vec<[f64; 3]> {
         let members = &self.regions[region].members;
         let extra = &setup.anomaly_points[region];
         let total = members.len() + extra.len();
@@ -368,7 +475,11 @@ impl Scenario {
         let picks = rand::seq::index::sample(rng, total, m);
         let mut out = Vec::with_capacity(m);
         for i in picks.iter() {
-            let p = if i < members.len() { model.points[members[i]] } else { extra[i - members.len()] };
+            let p = if i < members.len() {
+                model.points[members[i]]
+            } else {
+                extra[i - members.len()]
+            };
             let z: [f64; 3] = [
                 StandardNormal.sample(rng),
                 StandardNormal.sample(rng),
@@ -393,14 +504,28 @@ fn region(name: String, position: [f64; 3], members: Vec<usize>, points: &[[f64;
             max[k] = max[k].max(points[m][k]);
         }
     }
-    Region { name, position, members, min, max }
+    Region {
+        name,
+        position,
+        members,
+        min,
+        max,
+    }
 }
 
-fn candidates(file: &ScenarioFile, source: &str, regions: &[Region]) -> Result<Vec<Vec<Candidate>>, ScenarioError> {
+fn candidates(
+    file: &ScenarioFile,
+    source: &str,
+    regions: &[Region],
+) -> Result<Vec<Vec<Candidate>>, ScenarioError> {
     let n = regions.len();
     let mut out = vec![Vec::new(); n];
     match &file.anomaly {
-        AnomalySpec::CubeOnTop { size, points, skip_bottom } => {
+        AnomalySpec::CubeOnTop {
+            size,
+            points,
+            skip_bottom,
+        } => {
             for (r, reg) in regions.iter().enumerate() {
                 let ext = [reg.max[0] - reg.min[0], reg.max[1] - reg.min[1]];
                 let axis = if ext[1] > ext[0] { 1 } else { 0 };
@@ -408,7 +533,10 @@ fn candidates(file: &ScenarioFile, source: &str, regions: &[Region]) -> Result<V
                     return Err(ScenarioError::invalid(
                         source,
                         "anomaly.size",
-                        format!("a cube of {size} does not fit on region {r} ({}), {} long", reg.name, ext[axis]),
+                        format!(
+                            "a cube of {size} does not fit on region {r} ({}), {} long",
+                            reg.name, ext[axis]
+                        ),
                     ));
                 }
                 out[r].push(Candidate::Cube {
@@ -435,12 +563,18 @@ fn candidates(file: &ScenarioFile, source: &str, regions: &[Region]) -> Result<V
                             ScenarioError::invalid(
                                 source,
                                 format!("anomaly.objects[{i}].centre"),
-                                format!("{:?} is inside no region's box; give its region", o.centre),
+                                format!(
+                                    "{:?} is inside no region's box; give its region",
+                                    o.centre
+                                ),
                             )
                         })?,
                 };
                 out[r].push(Candidate::Object {
-                    shape: BoxShape { centre: o.centre, size: o.size },
+                    shape: BoxShape {
+                        centre: o.centre,
+                        size: o.size,
+                    },
                     points: o.points,
                     skip_bottom: o.skip_bottom,
                 });

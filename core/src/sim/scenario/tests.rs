@@ -44,7 +44,10 @@ fn paper_tank_is_specs_scenario() {
     let beam = crate::sim::geometry::IBeam::default();
     for (r, reg) in s.regions.iter().enumerate() {
         assert_eq!(reg.members, (500 * r..500 * (r + 1)).collect::<Vec<_>>());
-        assert_eq!(reg.position, [1500.0 * (r % 3) as f64, 1500.0 * (r / 3) as f64, 0.0]);
+        assert_eq!(
+            reg.position,
+            [1500.0 * (r % 3) as f64, 1500.0 * (r / 3) as f64, 0.0]
+        );
         // Every point lies on the beam's surface (inside its bounding box, on one of the faces).
         for &m in &reg.members {
             let p = s.model().points[m];
@@ -59,7 +62,10 @@ fn paper_tank_is_specs_scenario() {
                     (local[axis] - f.origin[axis]).abs() < 1e-9
                 }
             });
-            assert!(on_face, "point {m} {local:?} is on no face with normal {n:?}");
+            assert!(
+                on_face,
+                "point {m} {local:?} is on no face with normal {n:?}"
+            );
         }
         assert_eq!(reg.max[2], reg.max[2].min(300.0));
     }
@@ -75,7 +81,10 @@ fn paper_tank_is_specs_scenario() {
         assert!(s.self_loops && grid.self_loops());
     }
     assert_eq!(s.detector, crate::detector::DetectorParams::default());
-    assert_eq!(s.sensor.covariance, [[40.0, 0.0, 0.0], [0.0, 40.0, 0.0], [0.0, 0.0, 40.0]]);
+    assert_eq!(
+        s.sensor.covariance,
+        [[40.0, 0.0, 0.0], [0.0, 40.0, 0.0], [0.0, 0.0, 40.0]]
+    );
     assert_eq!((s.start, s.steps, s.sensor.points_per_visit), (0, 20, 250));
 }
 
@@ -83,10 +92,19 @@ fn paper_tank_is_specs_scenario() {
 fn reference_points_follow_area() {
     // The web's two sides are 520000 of the beam's 1386400 units²: 37.5 % of the points.
     let s = paper();
-    let web = s.model().normals.iter().zip(&s.model().points).filter(|(n, p)| n[1] != 0.0 && p[2] > 20.0 && p[2] < 280.0).count();
+    let web = s
+        .model()
+        .normals
+        .iter()
+        .zip(&s.model().points)
+        .filter(|(n, p)| n[1] != 0.0 && p[2] > 20.0 && p[2] < 280.0)
+        .count();
     let expected = 4500.0 * 520_000.0 / 1_386_400.0;
     let sd = (4500.0 * 0.375 * 0.625f64).sqrt();
-    assert!((web as f64 - expected).abs() < 4.0 * sd, "web points {web}, expected {expected:.0} ± {sd:.0}");
+    assert!(
+        (web as f64 - expected).abs() < 4.0 * sd,
+        "web points {web}, expected {expected:.0} ± {sd:.0}"
+    );
 }
 
 #[test]
@@ -115,10 +133,16 @@ fn trials_are_reproducible_and_follow_the_protocol() {
                 assert!((cube.centre[1] - pos[1]).abs() < 1e-9);
                 assert!((cube.centre[0] - pos[0]).abs() <= 450.0 + 1e-9);
                 assert_eq!(setup.anomaly_points[r].len(), 250);
-                let grown = crate::sim::geometry::BoxShape { centre: cube.centre, size: [100.0 + 1e-9; 3] };
+                let grown = crate::sim::geometry::BoxShape {
+                    centre: cube.centre,
+                    size: [100.0 + 1e-9; 3],
+                };
                 for p in &setup.anomaly_points[r] {
                     assert!(grown.contains(*p));
-                    assert!(p[2] > 300.0 - 1e-9, "no point on the face the cube rests on");
+                    assert!(
+                        p[2] > 300.0 - 1e-9,
+                        "no point on the face the cube rests on"
+                    );
                 }
             } else {
                 assert!(setup.anomaly_points[r].is_empty() && setup.anomaly_box[r].is_none());
@@ -152,7 +176,10 @@ fn a_scan_draws_without_replacement_from_the_true_points() {
     let mut file = paper_tank(false);
     file.sensor.noise_variances = Some([1e-30; 3]);
     let s = Scenario::build(&file, "t", None).unwrap();
-    let setup = (0..50).map(|t| s.draw_trial(2, t)).find(|t| t.anomalous[4]).unwrap();
+    let setup = (0..50)
+        .map(|t| s.draw_trial(2, t))
+        .find(|t| t.anomalous[4])
+        .unwrap();
     let mut g = rng(2, Stream::Scan, &[0, 4, 0]);
     let scan = s.draw_scan(&setup, 4, &mut g);
     assert_eq!(scan.len(), 250);
@@ -164,19 +191,31 @@ fn a_scan_draws_without_replacement_from_the_true_points() {
         .collect();
     let mut picked: Vec<usize> = scan
         .iter()
-        .map(|p| truth.iter().position(|q| (0..3).all(|k| (p[k] - q[k]).abs() < 1e-9)).expect("a true point"))
+        .map(|p| {
+            truth
+                .iter()
+                .position(|q| (0..3).all(|k| (p[k] - q[k]).abs() < 1e-9))
+                .expect("a true point")
+        })
         .collect();
     picked.sort_unstable();
     picked.dedup();
     assert_eq!(picked.len(), 250, "no point drawn twice");
     // A region with fewer true points than the scan size gives all of them.
     let mut file = paper_tank(false);
-    file.structure = StructureSpec::IBeams { beam: Default::default(), points_per_region: 100, seed: 0 };
+    file.structure = StructureSpec::IBeams {
+        beam: Default::default(),
+        points_per_region: 100,
+        seed: 0,
+    };
     file.sensor.points_per_visit = 250;
     let s = Scenario::build(&file, "t", None).unwrap();
     let setup = s.draw_trial(1, 0);
     let mut g = rng(1, Stream::Scan, &[0, 0, 0]);
-    assert_eq!(s.draw_scan(&setup, 0, &mut g).len(), s.true_point_count(&setup, 0));
+    assert_eq!(
+        s.draw_scan(&setup, 0, &mut g).len(),
+        s.true_point_count(&setup, 0)
+    );
 }
 
 #[test]
@@ -212,11 +251,19 @@ fn scan_noise_has_the_given_covariance() {
     }
     for i in 0..3 {
         // 50000 samples: the mean's standard error is below 0.03.
-        assert!((mean[i] / count).abs() < 0.15, "mean[{i}] = {}", mean[i] / count);
+        assert!(
+            (mean[i] / count).abs() < 0.15,
+            "mean[{i}] = {}",
+            mean[i] / count
+        );
         for j in 0..3 {
             let est = sum[i][j] / count;
             // The standard error of these (co)variances is at most 0.3.
-            assert!((est - cov[i][j]).abs() < 1.2, "cov[{i}][{j}] = {est}, expected {}", cov[i][j]);
+            assert!(
+                (est - cov[i][j]).abs() < 1.2,
+                "cov[{i}][{j}] = {est}, expected {}",
+                cov[i][j]
+            );
         }
     }
 }
@@ -225,7 +272,17 @@ fn scan_noise_has_the_given_covariance() {
 fn format_version_and_unknown_fields_are_refused_by_name() {
     let text = paper_tank(false).to_json();
     let e = parse(&text.replace("\"version\": 1", "\"version\": 2")).unwrap_err();
-    assert!(matches!(e, ScenarioError::Version { found: 2, supported: 1, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            ScenarioError::Version {
+                found: 2,
+                supported: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
     assert!(e.to_string().contains("version 2"));
     let e = parse(&text.replace("ergoscan-scenario", "ergoscan-graph")).unwrap_err();
     assert!(matches!(e, ScenarioError::Format { .. }), "{e}");
@@ -248,35 +305,97 @@ fn format_version_and_unknown_fields_are_refused_by_name() {
 #[test]
 fn impossible_values_name_their_field() {
     use serde_json::json;
-    let cases: Vec<(Box<dyn FnOnce(&mut serde_json::Value)>, &str)> = vec![
+    type Edit = Box<dyn FnOnce(&mut serde_json::Value)>;
+    let cases: Vec<(Edit, &str)> = vec![
         (Box::new(|v| v["regions"] = json!([])), "regions"),
-        (Box::new(|v| v["graph"]["two_way"][3] = json!([4, 12])), "graph.two_way[3]"),
-        (Box::new(|v| v["graph"]["two_way"][0] = json!([2, 2])), "graph.two_way[0]"),
-        (Box::new(|v| v["graph"]["two_way"] = json!([[0, 1], [1, 2]])), "graph"),
-        (Box::new(|v| v["sensor"]["noise_variances"] = json!([40, -1, 40])), "sensor.noise_variances[1]"),
-        (Box::new(|v| v["sensor"]["points_per_visit"] = json!(0)), "sensor.points_per_visit"),
+        (
+            Box::new(|v| v["graph"]["two_way"][3] = json!([4, 12])),
+            "graph.two_way[3]",
+        ),
+        (
+            Box::new(|v| v["graph"]["two_way"][0] = json!([2, 2])),
+            "graph.two_way[0]",
+        ),
+        (
+            Box::new(|v| v["graph"]["two_way"] = json!([[0, 1], [1, 2]])),
+            "graph",
+        ),
+        (
+            Box::new(|v| v["sensor"]["noise_variances"] = json!([40, -1, 40])),
+            "sensor.noise_variances[1]",
+        ),
+        (
+            Box::new(|v| v["sensor"]["points_per_visit"] = json!(0)),
+            "sensor.points_per_visit",
+        ),
         (Box::new(|v| v["detector"]["k"] = json!(300)), "detector.k"),
-        (Box::new(|v| v["detector"]["epsilon"] = json!(-2.0)), "detector.epsilon"),
+        (
+            Box::new(|v| v["detector"]["epsilon"] = json!(-2.0)),
+            "detector.epsilon",
+        ),
         (Box::new(|v| v["steps"] = json!(0)), "steps"),
         (Box::new(|v| v["start"] = json!(9)), "start"),
-        (Box::new(|v| v["trial"]["anomaly_probability"] = json!({"range": [0.2, 1.5]})), "trial.anomaly_probability.range[1]"),
-        (Box::new(|v| v["trial"]["anomaly_probability"] = json!({"range": [0.7, 0.2]})), "trial.anomaly_probability.range"),
-        (Box::new(|v| v["trial"]["prior"] = json!({"values": [0.5, 0.5]})), "trial.prior.values"),
-        (Box::new(|v| v["trial"]["prior"] = json!({"noise_sd": -0.1})), "trial.prior.noise_sd"),
-        (Box::new(|v| v["structure"]["points_per_region"] = json!(0)), "structure.points_per_region"),
-        (Box::new(|v| v["structure"]["beam"] = json!({"height": 30.0})), "structure.beam.flange_thickness"),
-        (Box::new(|v| v["anomaly"]["size"] = json!(0.0)), "anomaly.size"),
-        (Box::new(|v| v["anomaly"]["size"] = json!(5000.0)), "anomaly.size"),
-        (Box::new(|v| v["regions"][2]["box"] = json!({"min": [0, 0, 0], "max": [1, 1, 1]})), "regions[2] (bay-2).box"),
-        (Box::new(|v| v["regions"][5].as_object_mut().unwrap().remove("position").map(|_| ()).unwrap()), "regions[5] (bay-5).position"),
-        (Box::new(|v| v["regions"][1]["name"] = json!("bay-0")), "regions[1] (bay-0).name"),
+        (
+            Box::new(|v| v["trial"]["anomaly_probability"] = json!({"range": [0.2, 1.5]})),
+            "trial.anomaly_probability.range[1]",
+        ),
+        (
+            Box::new(|v| v["trial"]["anomaly_probability"] = json!({"range": [0.7, 0.2]})),
+            "trial.anomaly_probability.range",
+        ),
+        (
+            Box::new(|v| v["trial"]["prior"] = json!({"values": [0.5, 0.5]})),
+            "trial.prior.values",
+        ),
+        (
+            Box::new(|v| v["trial"]["prior"] = json!({"noise_sd": -0.1})),
+            "trial.prior.noise_sd",
+        ),
+        (
+            Box::new(|v| v["structure"]["points_per_region"] = json!(0)),
+            "structure.points_per_region",
+        ),
+        (
+            Box::new(|v| v["structure"]["beam"] = json!({"height": 30.0})),
+            "structure.beam.flange_thickness",
+        ),
+        (
+            Box::new(|v| v["anomaly"]["size"] = json!(0.0)),
+            "anomaly.size",
+        ),
+        (
+            Box::new(|v| v["anomaly"]["size"] = json!(5000.0)),
+            "anomaly.size",
+        ),
+        (
+            Box::new(|v| v["regions"][2]["box"] = json!({"min": [0, 0, 0], "max": [1, 1, 1]})),
+            "regions[2] (bay-2).box",
+        ),
+        (
+            Box::new(|v| {
+                v["regions"][5]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("position")
+                    .map(|_| ())
+                    .unwrap()
+            }),
+            "regions[5] (bay-5).position",
+        ),
+        (
+            Box::new(|v| v["regions"][1]["name"] = json!("bay-0")),
+            "regions[1] (bay-0).name",
+        ),
     ];
     for (edit, field) in cases {
         assert_eq!(invalid_field(&edited(edit)), field);
     }
     // A noise covariance that is not positive definite.
     let text = edited(|v| {
-        v["sensor"].as_object_mut().unwrap().remove("noise_variances");
+        v["sensor"]
+            .as_object_mut()
+            .unwrap()
+            .remove("noise_variances");
         v["sensor"]["noise_covariance"] = json!([[1, 2, 0], [2, 1, 0], [0, 0, 1]]);
     });
     assert_eq!(invalid_field(&text), "sensor.noise_covariance");
@@ -312,16 +431,35 @@ fn mesh_scenarios_cut_regions_by_boxes() {
     let s = Scenario::build(&file, "squares.json", Some(model.clone())).unwrap();
     assert_eq!(s.regions[0].members.len(), 400);
     assert_eq!(s.regions[1].members.len(), 400);
-    assert_eq!(s.regions[0].position, [0.5, 0.5, 0.0], "the box centre by default");
+    assert_eq!(
+        s.regions[0].position,
+        [0.5, 0.5, 0.0],
+        "the box centre by default"
+    );
     assert_eq!(s.regions[1].position, [10.5, 0.5, 0.0]);
-    assert!(s.candidates[0].is_empty() && s.candidates[1].len() == 1, "the object is in region b");
-    assert!(s.regions[1].members.iter().all(|&m| s.model().points[m][0] >= 10.0));
+    assert!(
+        s.candidates[0].is_empty() && s.candidates[1].len() == 1,
+        "the object is in region b"
+    );
+    assert!(
+        s.regions[1]
+            .members
+            .iter()
+            .all(|&m| s.model().points[m][0] >= 10.0)
+    );
     // A region whose box holds no reference point.
-    v["regions"].as_array_mut().unwrap().push(json!({"name": "c", "box": {"min": [50, 50, 50], "max": [51, 51, 51]}}));
+    v["regions"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"name": "c", "box": {"min": [50, 50, 50], "max": [51, 51, 51]}}));
     v["graph"]["two_way"] = json!([[0, 1], [1, 2]]);
     let file = ScenarioFile::from_json(v.to_string().as_bytes(), "squares.json").unwrap();
     let e = Scenario::build(&file, "squares.json", Some(model.clone())).unwrap_err();
-    assert!(e.to_string().contains("regions[2] (c).box: no reference points"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("regions[2] (c).box: no reference points"),
+        "{e}"
+    );
     // An object outside every box.
     v["regions"].as_array_mut().unwrap().pop();
     v["graph"]["two_way"] = json!([[0, 1]]);
