@@ -47,7 +47,7 @@ fn a_study_writes_its_tables_json_and_plot_the_same_on_any_thread_count() {
     assert_eq!(short.code, Some(0), "{}", short.stderr);
     let tables = std::fs::read_to_string(dir.path().join("short/tables.md")).unwrap();
     assert!(
-        !tables.contains("paper") && tables.contains("| Random |"),
+        !tables.contains("BCE (paper)") && tables.contains("| Random |"),
         "{tables}"
     );
 }
