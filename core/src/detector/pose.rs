@@ -9,7 +9,7 @@
 //!
 //! **3-D** (`X ∈ SE(3)`, [`Pose3`]): the 6×6 covariance lives in the tangent space, ordered
 //! **translation first, then rotation**: `ξ = (ρ, φ)`. Two perturbation conventions
-//! ([`Perturbation`], **[choice]**, default `Right`):
+//! ([`Perturbation`], **\[choice\]**, default `Right`):
 //! - `Right` (body frame): `X ⊕ ξ = X · Exp(ξ)`, `J = [R, −R [p]×]`. This is what the seed
 //!   authors' code uses and what most SLAM back ends report (GTSAM, for instance, uses the right
 //!   perturbation but orders rotation first: swap the two 3×3 blocks before passing its
@@ -79,7 +79,7 @@ pub fn propagate_2d(
     )
 }
 
-/// Where a pose perturbation `ξ = (ρ, φ)` acts (SPEC 1.1 **[choice]**).
+/// Where a pose perturbation `ξ = (ρ, φ)` acts (SPEC 1.1 **\[choice\]**).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Perturbation {
@@ -366,6 +366,7 @@ pub fn scan_to_world(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops read like the matrix algebra
 mod tests {
     use super::*;
 
@@ -591,6 +592,25 @@ mod tests {
         ]);
         let err = scan_to_world(&pts, &per, &x, &pose_cov, Perturbation::Right).unwrap_err();
         assert!(err.to_string().contains("scan point 1"), "{err}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn world_covariances_are_positive_definite(
+            xi in proptest::array::uniform6(-3.0f64..3.0), p in proptest::array::uniform3(-50.0f64..50.0),
+            sd in proptest::array::uniform6(0.0f64..0.5), sp in proptest::array::uniform3(1e-4f64..0.1),
+            left in proptest::bool::ANY
+        ) {
+            let x = Pose3::exp(xi);
+            let mut pose_cov = [[0.0; 6]; 6];
+            for i in 0..6 { pose_cov[i][i] = sd[i] * sd[i]; }
+            pose_cov[0][4] = 0.3 * sd[0] * sd[4];
+            pose_cov[4][0] = pose_cov[0][4];
+            let sensor = ScanCovariance::diagonal([sp[0] * sp[0], sp[1] * sp[1], sp[2] * sp[2]]);
+            let conv = if left { Perturbation::Left } else { Perturbation::Right };
+            let scan = scan_to_world(&[p], &sensor, &x, &pose_cov, conv).unwrap();
+            proptest::prop_assert_eq!(scan.validate(), Ok(()));
+        }
     }
 
     #[test]

@@ -27,6 +27,7 @@
 //!   semidefinite.
 //! - `point_covariance` (optional): one 3×3 sensor-frame covariance for all points, symmetric positive
 //!   definite. Without it the points file's per-point `cxx … czz` are used, else `--sigma`.
+//!
 //! Unknown fields are refused, so a typo is an error and not a silently ignored setting.
 
 use nalgebra::DMatrix;
@@ -497,5 +498,12 @@ mod tests {
         );
         let msg = parse_manifest(&q, "m.json").unwrap_err().to_string();
         assert!(msg.contains("unit quaternion"), "{msg}");
+        // A quoted value with a newline in it stays on one line (found by fuzzing).
+        let t = SE3.replace("\"sensor\"", "\"sen\\nsor\"");
+        let msg = parse_manifest(&t, "m.json").unwrap_err().to_string();
+        assert!(
+            msg.contains("unknown variant `sen\\nsor`") && !msg.contains('\n'),
+            "{msg}"
+        );
     }
 }

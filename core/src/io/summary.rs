@@ -54,6 +54,12 @@ pub struct ScanSummary {
     pub reference_points_updated: usize,
     /// Bayes updates applied.
     pub updates: usize,
+    /// Wall-clock seconds spent reading the scan (and moving it to the world frame) and in the
+    /// detector's update (measured by the caller; 0 where not measured).
+    #[serde(default)]
+    pub read_seconds: f64,
+    #[serde(default)]
+    pub update_seconds: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -139,9 +145,9 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
         }
     }
     let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for s in 0..flagged.len() {
+    for (s, &i) in flagged.iter().enumerate() {
         let r = find(&mut parent, s);
-        groups.entry(r).or_default().push(flagged[s]);
+        groups.entry(r).or_default().push(i);
     }
     let mut out: Vec<Cluster> = groups
         .into_values()
@@ -168,7 +174,7 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
             }
         })
         .collect();
-    out.sort_by(|a, b| b.points.cmp(&a.points));
+    out.sort_by_key(|c| std::cmp::Reverse(c.points));
     out
 }
 

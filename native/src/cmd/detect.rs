@@ -28,6 +28,7 @@ use super::error::CliError;
 
 const DEFAULT_POINTS: usize = 100_000;
 
+/// The flags of `ergoscan detect` (boxed: they are many, and `main`'s subcommand enum stays small).
 #[derive(clap::Args)]
 #[command(
     allow_negative_numbers = true,
@@ -42,6 +43,12 @@ are the paper's millimetre-scale values; for a model in metres use e.g. --epsilo
 --regions examples/beam-regions.json --out out/beliefs.ply --summary out/summary.json"
 )]
 pub struct Args {
+    #[command(flatten)]
+    flags: Box<Flags>,
+}
+
+#[derive(clap::Args)]
+pub struct Flags {
     /// Reference model: a mesh (.stl binary or ASCII, .obj, .ply with faces), sampled uniformly by
     /// area, or a point cloud with normals nx ny nz (.ply without faces, .pcd), used as it is.
     #[arg(long, value_name = "FILE")]
@@ -152,7 +159,10 @@ fn io_err(e: io::IoError) -> CliError {
 }
 
 /// Checks the flags that need no file, with the flag's name in the message.
-fn check_flags(a: &Args) -> Result<(DetectorParams, Option<[[f64; 3]; 3]>), CliError> {
+/// A shared sensor covariance (3×3), as `--sigma` gives it.
+type Covariance = [[f64; 3]; 3];
+
+fn check_flags(a: &Flags) -> Result<(DetectorParams, Option<Covariance>), CliError> {
     let bad = |flag: &str, what: &str, v: f64| {
         Err(CliError::new(format!("--{flag} must be {what}, got {v}")))
     };
@@ -212,7 +222,7 @@ fn check_flags(a: &Args) -> Result<(DetectorParams, Option<[[f64; 3]; 3]>), CliE
 }
 
 /// Reads the reference: a mesh (sampled) or a point cloud with normals.
-fn read_reference(a: &Args) -> Result<(ReferenceModel, ReferenceSummary), CliError> {
+fn read_reference(a: &Flags) -> Result<(ReferenceModel, ReferenceSummary), CliError> {
     let name = show(&a.reference);
     let bytes = read(&a.reference)?;
     let ext = a
@@ -319,6 +329,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
+    let args = *args.flags;
     let start = Instant::now();
     let (params, sigma) = check_flags(&args)?;
     // The region file is checked before the heavy work, so a typo fails fast.
@@ -341,14 +352,17 @@ pub fn run(args: Args) -> Result<(), CliError> {
         Some((r, name)) => Some(region_members(r, &index.model().points, name).map_err(io_err)?),
     };
     let mut detector = Detector::with_prior(Arc::clone(&index), args.prior, params)
-        .map_err(|e| CliError::new(e.to_string()))?;
+        .map_err(|e| CliError::new(format!("{}: {e}", show(&args.reference))))?;
     let mut observed = vec![false; index.len()];
     let mut scans = Vec::new();
     for path in &args.scan {
+        let t0 = Instant::now();
         let (scan, frame) = read_scan(path, sigma)?;
+        let t1 = Instant::now();
         let report = detector
             .update(&scan)
             .map_err(|e| CliError::new(format!("{}: {e}", show(path))))?;
+        let t2 = Instant::now();
         for &i in &report.updated {
             observed[i] = true;
         }
@@ -358,6 +372,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
             points: scan.points.len(),
             reference_points_updated: report.updated.len(),
             updates: report.updates,
+            read_seconds: (t1 - t0).as_secs_f64(),
+            update_seconds: (t2 - t1).as_secs_f64(),
         });
     }
     let beliefs = detector.beliefs().to_vec();
@@ -438,8 +454,14 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
     }
     for sc in &s.scans {
         println!(
-            "scan {} ({} frame): {} points, {} reference points updated",
-            sc.file, sc.frame, sc.points, sc.reference_points_updated
+            "scan {} ({} frame): {} points, {} reference points updated (read {:.2} s, detector \
+             {:.2} s)",
+            sc.file,
+            sc.frame,
+            sc.points,
+            sc.reference_points_updated,
+            sc.read_seconds,
+            sc.update_seconds
         );
     }
     let b = &s.beliefs;
