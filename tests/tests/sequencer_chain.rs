@@ -1,6 +1,7 @@
 //! Chain designs held to known optima and to the invariants of SPEC 2.3.
 
 use ergoscan_core::sequencer::chain::check_chain;
+use ergoscan_core::sequencer::slem;
 use ergoscan_core::sequencer::{
     Chain, ChainError, ChainMethod, DesignOptions, RegionGraph, SolverChoice, SolverUsed,
     design_chain,
@@ -169,15 +170,36 @@ fn undirected_invariants(opts: &DesignOptions) {
         assert!(mub.objective <= fmrmc.objective + 1e-7);
         assert!(mub.slem <= mub.objective + 1e-7);
         assert!(ub.slem <= ub.objective + 1e-7);
-        // Undirected: the reversal average of a MUB solution is reversible, so the optima agree,
-        // and the interior-point solution (central path) is the reversible one: same SLEM.
+        // Undirected: the optima agree exactly (the reversal average of a MUB solution is
+        // reversible, feasible for FMRMC and no worse), so MUB reaches the FMRMC SLEM: its SLEM is
+        // at most its objective. It can be lower when the solver returns a non-reversible optimum.
         assert!(
-            (mub.slem - fmrmc.slem).abs() < 1e-6,
+            (mub.objective - fmrmc.objective).abs() < 1e-6,
+            "mub objective {} vs fmrmc {}",
+            mub.objective,
+            fmrmc.objective
+        );
+        assert!(
+            mub.slem <= fmrmc.slem + 1e-7,
             "mub {} vs fmrmc {}",
             mub.slem,
             fmrmc.slem
         );
-        assert!((mub.objective - fmrmc.objective).abs() < 1e-6);
+        // (P + W Pᵀ W⁻¹) / 2: the average of the chain and its time reversal.
+        let mut averaged = mub.p.clone();
+        let w = &mub.target;
+        for i in 0..9 {
+            for j in 0..9 {
+                averaged[(i, j)] = 0.5 * (mub.p[(i, j)] + w[i] * mub.p[(j, i)] / w[j]);
+            }
+        }
+        check_chain(ChainMethod::Fmrmc, &graph, &mub.target, &averaged, 1e-9).unwrap();
+        let avg_slem = slem(&averaged).unwrap();
+        assert!(
+            (avg_slem - fmrmc.slem).abs() < 1e-6,
+            "reversal average of MUB: slem {avg_slem} vs fmrmc {}",
+            fmrmc.slem
+        );
         fmrmc_sum += fmrmc.slem;
         ub_sum += ub.slem;
     }
@@ -216,6 +238,33 @@ fn directed_invariants(opts: &DesignOptions) {
         mub_sum < fmrmc_sum,
         "MUB must beat FMRMC on average on the directed grid"
     );
+}
+
+/// The upper-bound programme's optimum can be reducible: here (trial 364 of the seed-0 study) it
+/// makes region 1 absorbing. The modified upper bound's objective stays below 1, so its chain mixes.
+#[test]
+fn upper_bound_can_return_a_reducible_chain() {
+    let w = [
+        0.007429788235,
+        0.082575221315,
+        0.004161546138,
+        0.046167673679,
+        0.314669378046,
+        0.090054478797,
+        0.033568302788,
+        0.293446391454,
+        0.127927219549,
+    ];
+    let graph = RegionGraph::tank_grid(true);
+    for opts in solvers() {
+        let ub = design_with(&graph, &w, ChainMethod::UpperBound, &opts);
+        assert!(ub.objective > 1.0);
+        assert!(!ub.is_irreducible());
+        assert_eq!(ub.unreached_regions(), vec![1]);
+        assert!((ub.slem - 1.0).abs() < 1e-8);
+        let mub = design_with(&graph, &w, ChainMethod::ModifiedUpperBound, &opts);
+        assert!(mub.is_irreducible() && mub.objective < 1.0);
+    }
 }
 
 #[test]

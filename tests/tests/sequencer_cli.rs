@@ -364,11 +364,10 @@ fn slem_study_writes_its_outputs_and_is_thread_independent() {
             assert!(s["mean"].as_f64().unwrap() > 0.0 && s["sd"].as_f64().unwrap() >= 0.0);
         }
     }
+    let m = &summary["paired"]["undirected_mub_vs_fmrmc"];
     assert!(
-        summary["paired"]["undirected_max_abs_mub_minus_fmrmc"]
-            .as_f64()
-            .unwrap()
-            < 1e-6
+        m["max_a_minus_b"].as_f64().unwrap() < 1e-7,
+        "MUB never above FMRMC: {m}"
     );
     for graph in ["undirected", "directed"] {
         let png = image::open(one.join(format!("slem_{graph}.png"))).unwrap();

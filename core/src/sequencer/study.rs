@@ -63,6 +63,8 @@ pub struct TrialResult {
     pub outcome: Result<(f64, f64), String>,
     /// The solver that designed the chain (`None` when the design failed).
     pub solver: Option<SolverUsed>,
+    /// Whether the designed chain is reducible (see [`crate::sequencer::Chain::unreached_regions`]).
+    pub reducible: bool,
 }
 
 /// Mean, sample standard deviation and range of the SLEM of one method on one graph.
@@ -72,10 +74,26 @@ pub struct SlemSummary {
     pub method: ChainMethod,
     pub count: usize,
     pub failures: usize,
+    /// Designs whose chain is reducible (counted in the statistics: it is the programme's optimum).
+    pub reducible: usize,
     pub mean: f64,
     pub sd: f64,
     pub min: f64,
     pub max: f64,
+}
+
+/// [`SlemStudy::compare`]'s answer for methods `a` and `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairedComparison {
+    pub pairs: usize,
+    /// Fraction of trials with `slem_a < slem_b − tol`.
+    pub fraction_below: f64,
+    /// Fraction of trials with `|slem_a − slem_b| ≤ tol`.
+    pub fraction_within: f64,
+    /// Largest `slem_a − slem_b`.
+    pub max_diff: f64,
+    /// Smallest `slem_a − slem_b`.
+    pub min_diff: f64,
 }
 
 /// The whole study: the targets and every result, in trial order.
@@ -108,6 +126,7 @@ pub fn run_slem_study(config: &SlemStudyConfig, on_trial: &(dyn Fn() + Sync)) ->
             for &method in &config.methods {
                 let chain = design_chain(graph, &w, method, &config.design);
                 let solver = chain.as_ref().ok().map(|c| c.solver);
+                let reducible = chain.as_ref().is_ok_and(|c| !c.is_irreducible());
                 out.push(TrialResult {
                     trial,
                     graph: *g,
@@ -116,6 +135,7 @@ pub fn run_slem_study(config: &SlemStudyConfig, on_trial: &(dyn Fn() + Sync)) ->
                         .map(|c| (c.slem, c.objective))
                         .map_err(|e| e.to_string()),
                     solver,
+                    reducible,
                 });
             }
         }
@@ -186,6 +206,11 @@ impl SlemStudy {
                     .iter()
                     .filter(|r| r.graph == graph && r.method == method && r.outcome.is_err())
                     .count();
+                let reducible = self
+                    .results
+                    .iter()
+                    .filter(|r| r.graph == graph && r.method == method && r.reducible)
+                    .count();
                 let count = v.len();
                 let mean = if count > 0 {
                     v.iter().sum::<f64>() / count as f64
@@ -202,6 +227,7 @@ impl SlemStudy {
                     method,
                     count,
                     failures,
+                    reducible,
                     mean,
                     sd,
                     min: v.iter().copied().fold(f64::INFINITY, f64::min),
@@ -212,15 +238,15 @@ impl SlemStudy {
         out
     }
 
-    /// Over the trials where both succeeded: the fraction where `a`'s SLEM is below `b`'s by more
-    /// than `tol`, and the largest `|slem_a − slem_b|`.
+    /// Paired comparison over the trials where both designs succeeded: the fraction where `a`'s SLEM
+    /// is below `b`'s by more than `tol`, and the largest and smallest `slem_a − slem_b`.
     pub fn compare(
         &self,
         graph: StudyGraph,
         a: ChainMethod,
         b: ChainMethod,
         tol: f64,
-    ) -> (f64, f64) {
+    ) -> PairedComparison {
         let pick = |m: ChainMethod| -> Vec<Option<f64>> {
             let mut v = vec![None; self.config.trials];
             for r in &self.results {
@@ -236,12 +262,16 @@ impl SlemStudy {
             .zip(&vb)
             .filter_map(|(x, y)| Some(((*x)?, (*y)?)))
             .collect();
-        if pairs.is_empty() {
-            return (f64::NAN, f64::NAN);
-        }
         let better = pairs.iter().filter(|(x, y)| x < &(y - tol)).count();
-        let max_diff = pairs.iter().map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-        (better as f64 / pairs.len() as f64, max_diff)
+        let within = pairs.iter().filter(|(x, y)| (x - y).abs() <= tol).count();
+        let diffs = pairs.iter().map(|(x, y)| x - y);
+        PairedComparison {
+            pairs: pairs.len(),
+            fraction_below: better as f64 / pairs.len().max(1) as f64,
+            fraction_within: within as f64 / pairs.len().max(1) as f64,
+            max_diff: diffs.clone().fold(f64::NEG_INFINITY, f64::max),
+            min_diff: diffs.fold(f64::INFINITY, f64::min),
+        }
     }
 }
 

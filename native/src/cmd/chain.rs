@@ -141,7 +141,19 @@ pub fn design_timed(
     };
     let start = Instant::now();
     let chain = design_chain(graph, w, method, &opts).map_err(|e| CliError::new(e.to_string()))?;
-    Ok((chain, start.elapsed().as_secs_f64()))
+    let seconds = start.elapsed().as_secs_f64();
+    let unreached = chain.unreached_regions();
+    if !unreached.is_empty() {
+        let list: Vec<String> = unreached.iter().map(|&i| graph.label(i)).collect();
+        eprintln!(
+            "warning: the {} chain is reducible (SLEM {:.6}): region 0 and region(s) {} do not reach each other, \
+             so its visit frequencies do not converge to the target",
+            method.long_name(),
+            chain.slem,
+            list.join(", ")
+        );
+    }
+    Ok((chain, seconds))
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {

@@ -116,10 +116,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
             s.sd,
             s.min,
             s.max,
-            if s.failures > 0 {
-                format!("  ({} failed)", s.failures)
-            } else {
-                String::new()
+            match (s.failures, s.reducible) {
+                (0, 0) => String::new(),
+                (f, 0) => format!("  ({f} failed)"),
+                (0, r) => format!("  ({r} reducible)"),
+                (f, r) => format!("  ({f} failed, {r} reducible)"),
             }
         );
     }
@@ -200,18 +201,30 @@ fn summary_json(study: &SlemStudy, seconds: f64) -> serde_json::Value {
                 s.method.short_name().into(),
                 serde_json::json!({
                     "mean": s.mean, "sd": s.sd, "min": s.min, "max": s.max,
-                    "count": s.count, "failures": s.failures,
+                    "count": s.count, "failures": s.failures, "reducible": s.reducible,
                 }),
             );
         }
         graphs.insert(graph.name().into(), methods.into());
     }
-    let (f, m) = (ChainMethod::Fmrmc, ChainMethod::ModifiedUpperBound);
-    let (_, undirected_max_diff) = study.compare(StudyGraph::Undirected, m, f, 0.0);
-    let (fmrmc_beats_ub, _) =
-        study.compare(StudyGraph::Undirected, f, ChainMethod::UpperBound, 1e-9);
-    let (mub_beats_fmrmc, _) = study.compare(StudyGraph::Directed, m, f, 1e-9);
-    let (fmrmc_beats_mub, _) = study.compare(StudyGraph::Directed, f, m, 1e-9);
+    let (f, m, u) = (
+        ChainMethod::Fmrmc,
+        ChainMethod::ModifiedUpperBound,
+        ChainMethod::UpperBound,
+    );
+    let pair = |graph, a, b, tol| {
+        let c = study.compare(graph, a, b, tol);
+        serde_json::json!({
+            "pairs": c.pairs, "tolerance": tol,
+            "fraction_a_below_b": c.fraction_below, "fraction_within": c.fraction_within,
+            "max_a_minus_b": c.max_diff, "min_a_minus_b": c.min_diff,
+        })
+    };
+    let paired = serde_json::json!({
+        "undirected_mub_vs_fmrmc": pair(StudyGraph::Undirected, m, f, 1e-6),
+        "undirected_fmrmc_vs_ub": pair(StudyGraph::Undirected, f, u, 1e-9),
+        "directed_mub_vs_fmrmc": pair(StudyGraph::Directed, m, f, 1e-9),
+    });
     serde_json::json!({
         "trials": study.config.trials,
         "seed": study.config.seed,
@@ -222,12 +235,7 @@ fn summary_json(study: &SlemStudy, seconds: f64) -> serde_json::Value {
             .into_iter()
             .map(|(s, n)| (s.name().to_string(), serde_json::Value::from(n)))
             .collect::<serde_json::Map<_, _>>(),
-        "paired": {
-            "undirected_max_abs_mub_minus_fmrmc": undirected_max_diff,
-            "undirected_fraction_fmrmc_below_ub": fmrmc_beats_ub,
-            "directed_fraction_mub_below_fmrmc": mub_beats_fmrmc,
-            "directed_fraction_fmrmc_below_mub": fmrmc_beats_mub,
-        },
+        "paired": paired,
     })
 }
 

@@ -163,6 +163,43 @@ pub struct Chain {
     pub target: Vec<f64>,
 }
 
+impl Chain {
+    /// Regions the chain cannot reach from region 0, or from which it cannot get back to 0 (empty
+    /// when the chain is irreducible). A designed chain always has `w` as a stationary distribution,
+    /// but it can be reducible: the upper-bound programme's optimum sometimes makes a region
+    /// absorbing (its objective can exceed 1 and then does not force mixing). Visit frequencies of
+    /// a reducible chain do not converge to `w`.
+    pub fn unreached_regions(&self) -> Vec<usize> {
+        let n = self.p.nrows();
+        let reach = |forward: bool| {
+            let mut seen = vec![false; n];
+            let mut stack = vec![0usize];
+            seen[0] = true;
+            while let Some(a) = stack.pop() {
+                for (b, s) in seen.iter_mut().enumerate() {
+                    let v = if forward {
+                        self.p[(b, a)]
+                    } else {
+                        self.p[(a, b)]
+                    };
+                    if v > 0.0 && !*s {
+                        *s = true;
+                        stack.push(b);
+                    }
+                }
+            }
+            seen
+        };
+        let (f, b) = (reach(true), reach(false));
+        (0..n).filter(|&i| !f[i] || !b[i]).collect()
+    }
+
+    /// Whether every region reaches every other (see [`Chain::unreached_regions`]).
+    pub fn is_irreducible(&self) -> bool {
+        self.unreached_regions().is_empty()
+    }
+}
+
 /// The conic programme of a convex design (FMRMC, upper bound, modified upper bound) on `graph` for
 /// the target `weights` (normalised here). `None` for Metropolis-Hastings, which is in closed form.
 pub fn formulate(
