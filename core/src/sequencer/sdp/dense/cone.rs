@@ -9,8 +9,8 @@
 //! (CVXOPT takes an SVD of `L_zᵀ L` instead, avoiding the square; nalgebra 0.35's SVD is not reliable,
 //! dimforge/nalgebra#1172, its symmetric eigensolver is.)
 
-use super::linalg::{cholesky_in_place, congruence, min_eigenvalue, sym_product};
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use super::linalg::{cholesky_in_place, congruence, min_eigenvalue, sym_product, symmetric_eigen};
+use nalgebra::{DMatrix, DVector};
 
 /// An element of the cone's space: the orthant part and one symmetric matrix per LMI block.
 #[derive(Clone, Debug, PartialEq)]
@@ -167,8 +167,12 @@ impl BlockScaling {
         if !self.p.iter().all(|v| v.is_finite()) {
             return Err(NotInterior);
         }
-        let eig = SymmetricEigen::new(self.p.clone());
-        for (i, &e) in eig.eigenvalues.iter().enumerate() {
+        // Q and Λ² in place of Lᵀ z L.
+        if !symmetric_eigen(&mut self.p, &mut self.d, &mut self.e) {
+            return Err(NotInterior);
+        }
+        for i in 0..n {
+            let e = self.d[i];
             if !(e > 0.0 && e.is_finite()) {
                 return Err(NotInterior);
             }
@@ -176,7 +180,7 @@ impl BlockScaling {
             self.inv_sqrt_lambda[i] = 1.0 / self.lambda[i].sqrt();
         }
         // R^{-T} = z R Λ⁻¹ = (z L) Q Λ^{-3/2}.
-        self.rti.gemm(1.0, &self.tmp, &eig.eigenvectors, 0.0);
+        self.rti.gemm(1.0, &self.tmp, &self.p, 0.0);
         for j in 0..n {
             let f = self.inv_sqrt_lambda[j] / self.lambda[j];
             self.rti.column_mut(j).scale_mut(f);
@@ -225,9 +229,8 @@ impl BlockScaling {
     }
 
     /// The largest `α ≥ 0` with `Λ + α d ⪰ 0` for the scaled direction `d`, capped at
-    /// [`STEP_CAP`] (a lower bound within 1e-7 relative below the cap: the step is a fraction of the
-    /// distance to the boundary anyway).
-    pub fn max_step(&mut self, d: &DMatrix<f64>) -> f64 {
+    /// [`STEP_CAP`]: a lower bound within `rel_tol` (relative) below the cap.
+    pub fn max_step(&mut self, d: &DMatrix<f64>, rel_tol: f64) -> f64 {
         let n = self.lambda.len();
         if n == 0 {
             return STEP_CAP;
@@ -249,7 +252,7 @@ impl BlockScaling {
         if cholesky_in_place(&mut self.tmp) {
             return STEP_CAP;
         }
-        let min = min_eigenvalue(&mut self.tmp2, &mut self.d, &mut self.e, 1e-7);
+        let min = min_eigenvalue(&mut self.tmp2, &mut self.d, &mut self.e, rel_tol);
         if min < 0.0 { (-1.0 / min).min(STEP_CAP) } else { STEP_CAP }
     }
 }
@@ -327,8 +330,9 @@ impl Scaling {
         }
     }
 
-    /// The largest `α` with `λ + α d` in the cone, for a scaled direction `d`.
-    pub fn max_step(&mut self, d: &ConeVec) -> f64 {
+    /// The largest `α` with `λ + α d` in the cone, for a scaled direction `d` (capped at
+    /// [`STEP_CAP`]; within `rel_tol` below the exact value).
+    pub fn max_step(&mut self, d: &ConeVec, rel_tol: f64) -> f64 {
         let mut alpha = STEP_CAP;
         for i in 0..d.lp.len() {
             if d.lp[i] < 0.0 {
@@ -338,7 +342,7 @@ impl Scaling {
             }
         }
         for (b, db) in self.blocks.iter_mut().zip(&d.sdp) {
-            alpha = alpha.min(b.max_step(db));
+            alpha = alpha.min(b.max_step(db, rel_tol));
         }
         alpha
     }

@@ -238,6 +238,7 @@ pub(super) fn run(
             break Stop::Numerical;
         }
         last = Some(metrics);
+        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("it {iterations} tau {:.3e} kappa {:.3e} pres {:.2e} dres {:.2e} gap {:.2e}", w.tau, w.kappa, metrics.pres, metrics.dres, metrics.gap_rel); }
         if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
             break Stop::Solved;
         }
@@ -265,7 +266,7 @@ pub(super) fn run(
         // Predictor (affine scaling): σ = 0, r_c = −λ.
         scaling.complementarity_rhs(0.0, None, &mut w.rc);
         let rkappa = -w.tau * w.kappa;
-        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa);
+        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa, true);
         let sigma = (1.0 - alpha_aff.min(1.0)).powi(3);
         // Corrector: centring plus Mehrotra's second-order term.
         std::mem::swap(&mut w.dst_aff, &mut w.dst);
@@ -273,8 +274,9 @@ pub(super) fn run(
         let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
         scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
         let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
-        let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa);
+        let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa, false);
         let mut alpha = (opts.step_fraction * alpha_max).min(1.0);
+        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("   alpha_aff {alpha_aff:.4} sigma {sigma:.2e} alpha {alpha:.4} mu {mu:.2e}"); }
         if !(alpha > STALL_STEP) {
             break Stop::Numerical;
         }
@@ -435,6 +437,7 @@ fn newton_direction(
     w: &mut Work,
     eta: f64,
     rkappa: f64,
+    affine: bool,
 ) -> f64 {
     w.u.copy_from(&w.rc);
     w.u.scale_add(-1.0, -eta, &w.rzt);
@@ -459,7 +462,10 @@ fn newton_direction(
     w.dkappa = (rkappa - w.kappa * dtau) / tau;
     w.dst.copy_from(&w.rc);
     w.dst.axpy(-1.0, &w.dzt);
-    let mut alpha = scaling.max_step(&w.dst).min(scaling.max_step(&w.dzt));
+    // The predictor's step only sets the centring σ: a coarse value will do; the corrector's is
+    // taken at a fraction (0.97) of the distance anyway.
+    let rel_tol = if affine { 1e-2 } else { 1e-4 };
+    let mut alpha = scaling.max_step(&w.dst, rel_tol).min(scaling.max_step(&w.dzt, rel_tol));
     if w.dtau < 0.0 {
         alpha = alpha.min(-w.tau / w.dtau);
     }

@@ -106,13 +106,13 @@ pub(super) fn min_eigenvalue(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64],
         return f64::INFINITY;
     }
     tridiagonalise(a, d, e);
-    // Gershgorin interval of the tridiagonal matrix.
+    // Bracket: Gershgorin's lower bound, and the smallest diagonal entry (a Rayleigh quotient).
     let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
+    let mut hi = f64::INFINITY;
     for i in 0..n {
         let r = (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
         lo = lo.min(d[i] - r);
-        hi = hi.max(d[i] + r);
+        hi = hi.min(d[i]);
     }
     if !(lo.is_finite() && hi.is_finite()) {
         return f64::NAN;
@@ -219,6 +219,205 @@ fn tridiagonalise(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
     d[n - 1] = data[at(n - 1, n - 1)];
 }
 
+/// Eigendecomposition of the symmetric matrix `v` in place: on return `v` holds orthonormal
+/// eigenvectors (columns) and `d` the eigenvalues (unordered), `v_in = V diag(d) Vᵀ`. `e` is scratch of
+/// length `n`. Householder tridiagonalisation with accumulated transformations, then the implicit QL
+/// iteration with Wilkinson shifts: EISPACK's `tred2`/`tql2`, after the public-domain JAMA version.
+/// Returns `false` if the QL iteration does not converge (only for non-finite input, in practice).
+///
+/// Written out rather than `nalgebra::SymmetricEigen` because it runs in place on the solver's
+/// workspaces (no allocation) and is several times faster at the block sizes of the chain designs.
+pub(super) fn symmetric_eigen(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) -> bool {
+    let n = v.nrows();
+    if n == 0 {
+        return true;
+    }
+    if n == 1 {
+        d[0] = v[(0, 0)];
+        v[(0, 0)] = 1.0;
+        return d[0].is_finite();
+    }
+    tred2(v, d, e);
+    tql2(v, d, e)
+}
+
+fn tred2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
+    let n = v.nrows();
+    for j in 0..n {
+        d[j] = v[(n - 1, j)];
+    }
+    for i in (1..n).rev() {
+        let mut scale = 0.0;
+        let mut h = 0.0;
+        for k in 0..i {
+            scale += d[k].abs();
+        }
+        if scale == 0.0 {
+            e[i] = d[i - 1];
+            for j in 0..i {
+                d[j] = v[(i - 1, j)];
+                v[(i, j)] = 0.0;
+                v[(j, i)] = 0.0;
+            }
+        } else {
+            for k in 0..i {
+                d[k] /= scale;
+                h += d[k] * d[k];
+            }
+            let mut f = d[i - 1];
+            let mut g = h.sqrt();
+            if f > 0.0 {
+                g = -g;
+            }
+            e[i] = scale * g;
+            h -= f * g;
+            d[i - 1] = f - g;
+            for ej in e.iter_mut().take(i) {
+                *ej = 0.0;
+            }
+            for j in 0..i {
+                f = d[j];
+                v[(j, i)] = f;
+                g = e[j] + v[(j, j)] * f;
+                for k in j + 1..i {
+                    g += v[(k, j)] * d[k];
+                    e[k] += v[(k, j)] * f;
+                }
+                e[j] = g;
+            }
+            f = 0.0;
+            for j in 0..i {
+                e[j] /= h;
+                f += e[j] * d[j];
+            }
+            let hh = f / (h + h);
+            for j in 0..i {
+                e[j] -= hh * d[j];
+            }
+            for j in 0..i {
+                f = d[j];
+                g = e[j];
+                for k in j..i {
+                    v[(k, j)] -= f * e[k] + g * d[k];
+                }
+                d[j] = v[(i - 1, j)];
+                v[(i, j)] = 0.0;
+            }
+        }
+        d[i] = h;
+    }
+    // Accumulate the transformations.
+    for i in 0..n - 1 {
+        v[(n - 1, i)] = v[(i, i)];
+        v[(i, i)] = 1.0;
+        let h = d[i + 1];
+        if h != 0.0 {
+            for k in 0..=i {
+                d[k] = v[(k, i + 1)] / h;
+            }
+            for j in 0..=i {
+                let mut g = 0.0;
+                for k in 0..=i {
+                    g += v[(k, i + 1)] * v[(k, j)];
+                }
+                for k in 0..=i {
+                    v[(k, j)] -= g * d[k];
+                }
+            }
+        }
+        for k in 0..=i {
+            v[(k, i + 1)] = 0.0;
+        }
+    }
+    for j in 0..n {
+        d[j] = v[(n - 1, j)];
+        v[(n - 1, j)] = 0.0;
+    }
+    v[(n - 1, n - 1)] = 1.0;
+    e[0] = 0.0;
+}
+
+fn tql2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) -> bool {
+    let n = v.nrows();
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    let mut f = 0.0;
+    let mut tst1: f64 = 0.0;
+    let eps = f64::EPSILON;
+    for l in 0..n {
+        tst1 = tst1.max(d[l].abs() + e[l].abs());
+        let mut m = l;
+        while m < n - 1 {
+            if e[m].abs() <= eps * tst1 {
+                break;
+            }
+            m += 1;
+        }
+        if m > l {
+            let mut iter = 0;
+            loop {
+                iter += 1;
+                if iter > 60 {
+                    return false;
+                }
+                let mut g = d[l];
+                let mut p = (d[l + 1] - g) / (2.0 * e[l]);
+                let mut r = (p * p + 1.0).sqrt();
+                if p < 0.0 {
+                    r = -r;
+                }
+                d[l] = e[l] / (p + r);
+                d[l + 1] = e[l] * (p + r);
+                let dl1 = d[l + 1];
+                let mut h = g - d[l];
+                for di in d.iter_mut().take(n).skip(l + 2) {
+                    *di -= h;
+                }
+                f += h;
+                p = d[m];
+                let mut c = 1.0;
+                let mut c2 = c;
+                let mut c3 = c;
+                let el1 = e[l + 1];
+                let mut s = 0.0;
+                let mut s2 = 0.0;
+                for i in (l..m).rev() {
+                    c3 = c2;
+                    c2 = c;
+                    s2 = s;
+                    g = c * e[i];
+                    h = c * p;
+                    r = (p * p + e[i] * e[i]).sqrt();
+                    e[i + 1] = s * r;
+                    s = e[i] / r;
+                    c = p / r;
+                    p = c * d[i] - s * g;
+                    d[i + 1] = h + s * (c * g + s * d[i]);
+                    let (left, right) = v.as_mut_slice().split_at_mut((i + 1) * n);
+                    let col_i = &mut left[i * n..];
+                    let col_i1 = &mut right[..n];
+                    for k in 0..n {
+                        let hk = col_i1[k];
+                        col_i1[k] = s * col_i[k] + c * hk;
+                        col_i[k] = c * col_i[k] - s * hk;
+                    }
+                }
+                p = -s * s2 * c3 * el1 * e[l] / dl1;
+                e[l] = s * p;
+                d[l] = c * p;
+                if !(e[l].abs() > eps * tst1) {
+                    break;
+                }
+            }
+        }
+        d[l] += f;
+        e[l] = 0.0;
+    }
+    d.iter().take(n).all(|x| x.is_finite())
+}
+
 /// Replaces `a` by `(a + aᵀ) / 2`.
 pub(super) fn symmetrise(a: &mut DMatrix<f64>) {
     let n = a.nrows();
@@ -276,6 +475,35 @@ mod tests {
                 let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
                 let got = min_eigenvalue(&mut work, &mut d, &mut e, 0.0);
                 assert!((got - want).abs() <= 1e-12 * a.norm().max(1e-300), "n {n} kind {kind}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn symmetric_eigendecomposition_reconstructs_the_matrix() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % 20_001) as f64 / 10_000.0 - 1.0
+        };
+        for n in 1..30 {
+            for kind in 0..4 {
+                let b = DMatrix::from_fn(n, n, |_, _| next());
+                let a = match kind {
+                    0 => &b + b.transpose(),
+                    1 => DMatrix::from_element(n, n, 1.0),
+                    2 => DMatrix::identity(n, n) * 3.0,
+                    _ => &b * b.transpose() * 1e-8 + DMatrix::identity(n, n) * 1e-12,
+                };
+                let mut v = a.clone();
+                let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
+                assert!(symmetric_eigen(&mut v, &mut d, &mut e));
+                let back = &v * DMatrix::from_diagonal(&DVector::from_column_slice(&d)) * v.transpose();
+                let scale = a.norm().max(1e-300);
+                assert!((back - &a).norm() <= 1e-13 * scale, "n {n} kind {kind}");
+                assert!((v.transpose() * &v - DMatrix::identity(n, n)).norm() < 1e-13, "n {n} kind {kind}");
             }
         }
     }

@@ -83,7 +83,7 @@ impl Default for DenseOptions {
             tol_infeas: 1e-8,
             reduced_tol: 5e-5,
             max_iter: 100,
-            step_fraction: 0.99,
+            step_fraction: 0.97,
             rank_tol: 1e-10,
         }
     }

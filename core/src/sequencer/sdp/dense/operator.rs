@@ -14,6 +14,8 @@ pub(super) struct Operator<'a> {
     gf: DVector<f64>,
     mx: DMatrix<f64>,
     mxn: DMatrix<f64>,
+    /// `Nᵀ` (plain products are faster than nalgebra's transposed ones).
+    basis_t: Option<DMatrix<f64>>,
     work: Vec<BlockWork>,
 }
 
@@ -28,6 +30,7 @@ impl<'a> Operator<'a> {
             mx: DMatrix::zeros(m, m),
             mxn: DMatrix::zeros(m, nz),
             work: compiled.blocks.iter().map(|b| BlockWork::new(b.size)).collect(),
+            basis_t: red.basis.as_ref().map(|n| n.transpose()),
             red,
         }
     }
@@ -36,6 +39,7 @@ impl<'a> Operator<'a> {
     pub fn restrict(&mut self, keep: &DMatrix<f64>) {
         self.red.restrict(keep);
         self.mxn = DMatrix::zeros(self.compiled.n_vars, self.red.dim());
+        self.basis_t = self.red.basis.as_ref().map(|n| n.transpose());
     }
 
     pub fn dim(&self) -> usize {
@@ -102,13 +106,13 @@ impl<'a> Operator<'a> {
                 }
             }
         }
-        match &self.red.basis {
-            Some(n) => {
+        match (&self.red.basis, &self.basis_t) {
+            (Some(n), Some(nt)) => {
                 self.mxn.gemm(1.0, &self.mx, n, 0.0);
-                out.gemm_tr(1.0, n, &self.mxn, 0.0);
+                out.gemm(1.0, nt, &self.mxn, 0.0);
                 super::linalg::symmetrise(out);
             }
-            None => out.copy_from(&self.mx),
+            _ => out.copy_from(&self.mx),
         }
     }
 }

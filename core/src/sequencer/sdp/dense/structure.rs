@@ -164,14 +164,19 @@ impl SparseBlock {
             let f1 = (ea.min(2 * n) * n * n) + rest;
             let entries_a = &self.full[self.fptr[ka]..self.fptr[ka + 1]];
             if f3 <= f1 {
+                let vd = v.as_slice();
                 for kb in ka..nv {
                     let b = self.vars[kb];
                     let entries_b = &self.full[self.fptr[kb]..self.fptr[kb + 1]];
                     let mut acc = 0.0;
                     for &(r, c, va) in entries_a {
+                        // V[c, p] = vd[c + p n] and V[q, r] = vd[q + r n] (= V[r, q]).
+                        let col_r = &vd[r * n..r * n + n];
+                        let mut inner = 0.0;
                         for &(p, q, vb) in entries_b {
-                            acc += va * vb * v[(c, p)] * v[(q, r)];
+                            inner += vb * vd[c + p * n] * col_r[q];
                         }
+                        acc += va * inner;
                     }
                     m[(a, b)] += acc;
                     if a != b {
