@@ -97,6 +97,10 @@ struct Report {
     worst_case: String,
     dense_iterations: usize,
     clarabel_iterations: usize,
+    /// Instances where Clarabel needed its looser default tolerances.
+    clarabel_retried: usize,
+    /// Instances where Clarabel did not solve at all (listed, not compared).
+    no_reference: Vec<String>,
     failures: Vec<String>,
 }
 
@@ -105,6 +109,12 @@ fn cross_check(instances: usize, seed: u64) -> Report {
     let mut report = Report::default();
     let dense_opts = DenseOptions::default();
     let clarabel_opts = ClarabelSettings::default();
+    let looser = ClarabelSettings {
+        tol_gap_abs: 1e-8,
+        tol_gap_rel: 1e-8,
+        tol_feas: 1e-8,
+        ..ClarabelSettings::default()
+    };
     for k in 0..instances {
         let (name, g) = graph(k / 3, &mut rng);
         let (kind, w) = target(g.len(), k / 18, &mut rng);
@@ -119,11 +129,24 @@ fn cross_check(instances: usize, seed: u64) -> Report {
             }
             other => panic!("{case}: {other:?}"),
         };
-        let reference = clarabel::solve(&formulation.problem, &clarabel_opts).unwrap();
+        let mut reference = clarabel::solve(&formulation.problem, &clarabel_opts).unwrap();
+        if reference.status != SolveStatus::Solved {
+            // Clarabel stalls now and then at 1e-9; its own default tolerances (1e-8) then decide.
+            report.clarabel_retried += 1;
+            reference = clarabel::solve(&formulation.problem, &looser).unwrap();
+        }
         let ours = dense::solve(&formulation.problem, &dense_opts).unwrap();
         if reference.status != SolveStatus::Solved {
-            // Not a comparison: Clarabel itself failed; count it so it is visible.
-            report.failures.push(format!("{case}: Clarabel {:?}", reference.status));
+            // No reference: the dense answer must still be solved and near Clarabel's inaccurate one.
+            report.no_reference.push(format!("{case}: Clarabel {:?}", reference.status));
+            if ours.status != SolveStatus::Solved
+                || !((ours.objective - reference.objective).abs() <= 1e-5)
+            {
+                report.failures.push(format!(
+                    "{case}: dense {:?} {} vs inaccurate Clarabel {}",
+                    ours.status, ours.objective, reference.objective
+                ));
+            }
             continue;
         }
         report.compared += 1;
@@ -154,15 +177,20 @@ fn cross_check(instances: usize, seed: u64) -> Report {
 
 fn check(report: &Report) {
     println!(
-        "compared {} (skipped {}: FMRMC without a connected two-way subgraph), worst |Δobjective| {:.2e} ({}), \
-         mean iterations dense {:.1} / Clarabel {:.1}",
+        "compared {} (skipped {}: FMRMC without a connected two-way subgraph; Clarabel retried at 1e-8: {}; \
+         no Clarabel reference: {}), worst |Δobjective| {:.2e} ({}), mean iterations dense {:.1} / Clarabel {:.1}",
         report.compared,
         report.skipped,
+        report.clarabel_retried,
+        report.no_reference.len(),
         report.worst,
         report.worst_case,
         report.dense_iterations as f64 / report.compared.max(1) as f64,
         report.clarabel_iterations as f64 / report.compared.max(1) as f64,
     );
+    for line in &report.no_reference {
+        println!("  no reference: {line}");
+    }
     assert!(report.failures.is_empty(), "{} failures:\n{}", report.failures.len(), report.failures.join("\n"));
     assert!(report.compared > 0);
 }
