@@ -9,7 +9,9 @@
 //! (CVXOPT takes an SVD of `L_zᵀ L` instead, avoiding the square; nalgebra 0.35's SVD is not reliable,
 //! dimforge/nalgebra#1172, its symmetric eigensolver is.)
 
-use super::linalg::{cholesky_in_place, congruence, min_eigenvalue, sym_product, symmetric_eigen};
+use super::linalg::{
+    cholesky_in_place, congruence, matmul, min_eigenvalue, sym_product, symmetric_eigen,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// An element of the cone's space: the orthant part and one symmetric matrix per LMI block.
@@ -100,9 +102,10 @@ impl ConeVec {
             worst = worst.max(-v);
         }
         for b in &self.sdp {
-            if b.nrows() > 0 {
-                let eig = b.symmetric_eigenvalues();
-                worst = worst.max(-eig.min());
+            let n = b.nrows();
+            if n > 0 {
+                let (mut work, mut d, mut e) = (b.clone(), vec![0.0; n], vec![0.0; n]);
+                worst = worst.max(-min_eigenvalue(&mut work, &mut d, &mut e, 0.0));
             }
         }
         worst
@@ -180,13 +183,13 @@ impl BlockScaling {
             self.inv_sqrt_lambda[i] = 1.0 / self.lambda[i].sqrt();
         }
         // R^{-T} = z R Λ⁻¹ = (z L) Q Λ^{-3/2}.
-        self.rti.gemm(1.0, &self.tmp, &self.p, 0.0);
+        matmul(&mut self.rti, &self.tmp, &self.p);
         for j in 0..n {
             let f = self.inv_sqrt_lambda[j] / self.lambda[j];
             self.rti.column_mut(j).scale_mut(f);
         }
         self.rti.transpose_to(&mut self.rtit);
-        self.winv.gemm(1.0, &self.rti, &self.rtit, 0.0);
+        matmul(&mut self.winv, &self.rti, &self.rtit);
         super::linalg::symmetrise(&mut self.winv);
         Ok(())
     }

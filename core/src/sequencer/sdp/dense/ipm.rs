@@ -12,12 +12,12 @@
 
 use super::DenseOptions;
 use super::cone::{ConeVec, Scaling};
-use super::linalg::{cholesky_in_place, cholesky_solve};
+use super::linalg::{cholesky_in_place, cholesky_solve, symmetric_eigen};
 use super::operator::Operator;
 use super::reduce::Reduction;
 use super::structure::Compiled;
 use crate::sequencer::sdp::problem::{ConicProblem, ConicSolution, SolveStatus};
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector};
 
 /// Convergence measures of an iterate.
 #[derive(Clone, Copy, Debug)]
@@ -120,16 +120,20 @@ pub(super) fn run(
         l.copy_from(&gram);
         if !well_conditioned_cholesky(&mut l, &gram) {
             let nz = op.dim();
-            let eig = SymmetricEigen::new(gram.clone());
-            let max = eig.eigenvalues.max().max(0.0);
+            let mut vectors = gram.clone();
+            let (mut values, mut scratch) = (vec![0.0; nz], vec![0.0; nz]);
+            if !symmetric_eigen(&mut vectors, &mut values, &mut scratch) {
+                return finish_numerical(&op);
+            }
+            let max = values.iter().copied().fold(0.0, f64::max);
             let keep: Vec<usize> = (0..nz)
-                .filter(|&i| eig.eigenvalues[i] > GRAM_RANK_TOL * max)
+                .filter(|&i| values[i] > GRAM_RANK_TOL * max)
                 .collect();
             let mut c_u = DVector::zeros(nz);
             op.red.project(&c_full, &mut c_u);
             let mut dropped = DVector::zeros(nz);
             for i in (0..nz).filter(|i| !keep.contains(i)) {
-                let v = eig.eigenvectors.column(i);
+                let v = vectors.column(i);
                 dropped.axpy(v.dot(&c_u), &v, 1.0);
             }
             let dn2 = dropped.norm_squared();
@@ -140,7 +144,7 @@ pub(super) fn run(
             }
             let mut vk = DMatrix::zeros(nz, keep.len());
             for (k, &i) in keep.iter().enumerate() {
-                vk.column_mut(k).copy_from(&eig.eigenvectors.column(i));
+                vk.column_mut(k).copy_from(&vectors.column(i));
             }
             op.restrict(&vk);
             let nz = op.dim();
@@ -267,7 +271,8 @@ pub(super) fn run(
         scaling.complementarity_rhs(0.0, None, &mut w.rc);
         let rkappa = -w.tau * w.kappa;
         let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa, true);
-        let sigma = (1.0 - alpha_aff.min(1.0)).powi(3);
+        let gap = 1.0 - alpha_aff.min(1.0);
+        let sigma = gap * gap * gap;
         // Corrector: centring plus Mehrotra's second-order term.
         std::mem::swap(&mut w.dst_aff, &mut w.dst);
         std::mem::swap(&mut w.dzt_aff, &mut w.dzt);

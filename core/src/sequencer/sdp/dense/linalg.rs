@@ -1,10 +1,60 @@
-//! In-place Cholesky factorisation and triangular solves on nalgebra's column-major storage.
+//! The dense kernels of the solver, on nalgebra's column-major storage, written out so that they run
+//! in place on preallocated workspaces and give bit-identical results on every target.
 //!
-//! Written out (rather than `nalgebra::Cholesky`) so that the factor overwrites a preallocated
-//! workspace and a failure leaves the caller's matrix to retry with regularisation; every loop runs
-//! down a column, the contiguous direction.
+//! - Matrix products ([`matmul`]): nalgebra's `gemm` goes through `matrixmultiply`, whose kernel is
+//!   chosen at run time (AVX2/FMA natively, a portable one on WASM), so native and browser results
+//!   differ in the last bits, and the SLEM of a non-reversible optimal chain (a defective eigenvalue)
+//!   amplifies that to 1e-6. Here every entry is summed in the same order with separate multiplies
+//!   and adds (Rust never fuses them), so the solver is deterministic across targets; at the
+//!   9-region block size (18) this kernel is also faster than `matrixmultiply`.
+//! - Cholesky factorisation and solves; a symmetric eigensolver; the smallest eigenvalue.
 
 use nalgebra::{DMatrix, DVector};
+
+/// `c = a b` (`c` overwritten). Columns of `c` in groups of four share each column of `a`; every entry
+/// is `Σ_p a[i, p] b[p, j]` summed in order `p = 0, 1, …`.
+pub(super) fn matmul(c: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    let (n, k) = a.shape();
+    let m = b.ncols();
+    debug_assert_eq!(b.nrows(), k);
+    debug_assert_eq!(c.shape(), (n, m));
+    let cs = c.as_mut_slice();
+    let a_data = a.as_slice();
+    let b_data = b.as_slice();
+    cs.fill(0.0);
+    let mut j = 0;
+    while j + 4 <= m {
+        let (c0, rest) = cs[j * n..(j + 4) * n].split_at_mut(n);
+        let (c1, rest) = rest.split_at_mut(n);
+        let (c2, c3) = rest.split_at_mut(n);
+        for p in 0..k {
+            let ap = &a_data[p * n..(p + 1) * n];
+            let b0 = b_data[p + j * k];
+            let b1 = b_data[p + (j + 1) * k];
+            let b2 = b_data[p + (j + 2) * k];
+            let b3 = b_data[p + (j + 3) * k];
+            for i in 0..n {
+                let x = ap[i];
+                c0[i] += x * b0;
+                c1[i] += x * b1;
+                c2[i] += x * b2;
+                c3[i] += x * b3;
+            }
+        }
+        j += 4;
+    }
+    while j < m {
+        let cj = &mut cs[j * n..(j + 1) * n];
+        for p in 0..k {
+            let bpj = b_data[p + j * k];
+            let ap = &a_data[p * n..(p + 1) * n];
+            for i in 0..n {
+                cj[i] += ap[i] * bpj;
+            }
+        }
+        j += 1;
+    }
+}
 
 /// Overwrites the lower triangle of the symmetric matrix `a` (only its lower triangle is read) with its
 /// Cholesky factor `L` (`a = L Lᵀ`) and zeroes the strict upper triangle. Returns `false` (leaving `a`
@@ -69,20 +119,12 @@ pub(super) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 
 /// `out = a ∘ b = (a b + b a) / 2` for symmetric `a`, `b`.
 pub(super) fn sym_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    out.gemm(0.5, a, b, 0.0);
-    let n = out.nrows();
-    for j in 0..n {
-        for i in 0..j {
-            let s = out[(i, j)] + out[(j, i)];
-            out[(i, j)] = s;
-            out[(j, i)] = s;
-        }
-        out[(j, j)] *= 2.0;
-    }
+    matmul(out, a, b);
+    symmetrise(out);
 }
 
-/// `out = pᵀ x p` for symmetric `x`, given `pt = pᵀ` (`tmp` is scratch of the same size). Two plain
-/// products (nalgebra's `gemm_tr` runs dot products, several times slower at these sizes).
+/// `out = pᵀ x p` for symmetric `x`, given `pt = pᵀ` (`tmp` is scratch of the same size): two plain
+/// products.
 pub(super) fn congruence(
     pt: &DMatrix<f64>,
     p: &DMatrix<f64>,
@@ -90,8 +132,8 @@ pub(super) fn congruence(
     tmp: &mut DMatrix<f64>,
     out: &mut DMatrix<f64>,
 ) {
-    tmp.gemm(1.0, x, p, 0.0);
-    out.gemm(1.0, pt, tmp, 0.0);
+    matmul(tmp, x, p);
+    matmul(out, pt, tmp);
     symmetrise(out);
 }
 
@@ -505,6 +547,17 @@ mod tests {
                 assert!((back - &a).norm() <= 1e-13 * scale, "n {n} kind {kind}");
                 assert!((v.transpose() * &v - DMatrix::identity(n, n)).norm() < 1e-13, "n {n} kind {kind}");
             }
+        }
+    }
+
+    #[test]
+    fn matmul_matches_nalgebra() {
+        for (n, k, m) in [(1, 1, 1), (3, 5, 2), (18, 18, 18), (7, 4, 9)] {
+            let a = DMatrix::from_fn(n, k, |i, j| (i as f64 - 0.3 * j as f64).sin());
+            let b = DMatrix::from_fn(k, m, |i, j| (0.7 * i as f64 + j as f64).cos());
+            let mut c = DMatrix::from_element(n, m, 9.0);
+            matmul(&mut c, &a, &b);
+            assert!((c - &a * &b).norm() < 1e-12);
         }
     }
 

@@ -108,8 +108,8 @@ impl<'a> Operator<'a> {
         }
         match (&self.red.basis, &self.basis_t) {
             (Some(n), Some(nt)) => {
-                self.mxn.gemm(1.0, &self.mx, n, 0.0);
-                out.gemm(1.0, nt, &self.mxn, 0.0);
+                super::linalg::matmul(&mut self.mxn, &self.mx, n);
+                super::linalg::matmul(out, nt, &self.mxn);
                 super::linalg::symmetrise(out);
             }
             _ => out.copy_from(&self.mx),

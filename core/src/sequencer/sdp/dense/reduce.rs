@@ -55,7 +55,11 @@ impl Reduction {
     /// Keeps only the directions `basis · keep` (`keep` has orthonormal columns).
     pub fn restrict(&mut self, keep: &DMatrix<f64>) {
         self.basis = Some(match &self.basis {
-            Some(n) => n * keep,
+            Some(n) => {
+                let mut out = DMatrix::zeros(n.nrows(), keep.ncols());
+                super::linalg::matmul(&mut out, n, keep);
+                out
+            }
             None => keep.clone(),
         });
     }
@@ -90,7 +94,8 @@ pub fn eliminate_equalities(problem: &ConicProblem, rank_tol: f64) -> Option<Red
         y[i] = acc / qr.qr[(i, i)];
     }
     let q = qr.full_q();
-    let x0 = &q * &y;
+    let mut x0 = DVector::zeros(m);
+    x0.gemv(1.0, &q, &y, 0.0);
     let residual = (&a * &x0 - &b).norm();
     let scale = 1.0 + b.norm() + a.norm() * x0.norm();
     if !(residual <= 1e-9 * scale) {

@@ -206,8 +206,8 @@ impl SparseBlock {
                     for &(r, c, va) in entries_a {
                         g[(r, c)] += va;
                     }
-                    work.t.gemm(1.0, g, v, 0.0);
-                    bmat.gemm(1.0, v, &work.t, 0.0);
+                    super::linalg::matmul(&mut work.t, g, v);
+                    super::linalg::matmul(bmat, v, &work.t);
                 }
                 for kb in ka..nv {
                     let b = self.vars[kb];
