@@ -5,9 +5,9 @@
 //! `cargo test -p ergoscan-tests --test sdp_dense_crosscheck` runs 300 instances; the ignored
 //! `thousands_of_instances` runs 3000 (`-- --ignored`).
 
-use ergoscan_core::sequencer::sdp::SolveStatus;
 use ergoscan_core::sequencer::sdp::clarabel::{self, ClarabelSettings};
 use ergoscan_core::sequencer::sdp::dense::{self, DenseOptions};
+use ergoscan_core::sequencer::sdp::SolveStatus;
 use ergoscan_core::sequencer::{ChainError, ChainMethod, RegionGraph, formulate};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -61,18 +61,12 @@ fn graph(k: usize, rng: &mut ChaCha8Rng) -> (String, RegionGraph) {
         0 | 1 => {
             let n = rng.random_range(3..=12);
             let p = rng.random_range(0.05..0.5);
-            (
-                format!("directed n={n} p={p:.2}"),
-                random_directed(n, p, rng),
-            )
+            (format!("directed n={n} p={p:.2}"), random_directed(n, p, rng))
         }
         2 | 3 => {
             let n = rng.random_range(3..=12);
             let p = rng.random_range(0.0..0.4);
-            (
-                format!("undirected n={n} p={p:.2}"),
-                random_undirected(n, p, rng),
-            )
+            (format!("undirected n={n} p={p:.2}"), random_undirected(n, p, rng))
         }
         4 => {
             let (r, c) = (rng.random_range(2..=3), rng.random_range(2..=4));
@@ -80,10 +74,7 @@ fn graph(k: usize, rng: &mut ChaCha8Rng) -> (String, RegionGraph) {
         }
         _ => {
             let directed = rng.random::<bool>();
-            (
-                format!("tank grid directed={directed}"),
-                RegionGraph::tank_grid(directed),
-            )
+            (format!("tank grid directed={directed}"), RegionGraph::tank_grid(directed))
         }
     }
 }
@@ -92,22 +83,9 @@ fn graph(k: usize, rng: &mut ChaCha8Rng) -> (String, RegionGraph) {
 /// or a spread over three orders of magnitude.
 fn target(n: usize, k: usize, rng: &mut ChaCha8Rng) -> (&'static str, Vec<f64>) {
     match k % 3 {
-        0 => (
-            "uniform",
-            (0..n).map(|_| rng.random_range(1e-3..1.0)).collect(),
-        ),
-        1 => (
-            "u^4",
-            (0..n)
-                .map(|_| rng.random_range(0.05..1.0f64).powi(4))
-                .collect(),
-        ),
-        _ => (
-            "log-uniform",
-            (0..n)
-                .map(|_| 10f64.powf(rng.random_range(-3.0..0.0)))
-                .collect(),
-        ),
+        0 => ("uniform", (0..n).map(|_| rng.random_range(1e-3..1.0)).collect()),
+        1 => ("u^4", (0..n).map(|_| rng.random_range(0.05..1.0f64).powi(4)).collect()),
+        _ => ("log-uniform", (0..n).map(|_| 10f64.powf(rng.random_range(-3.0..0.0))).collect()),
     }
 }
 
@@ -119,6 +97,10 @@ struct Report {
     worst_case: String,
     dense_iterations: usize,
     clarabel_iterations: usize,
+    /// Instances where Clarabel needed its looser default tolerances.
+    clarabel_retried: usize,
+    /// Instances where Clarabel did not solve at all (listed, not compared).
+    no_reference: Vec<String>,
     failures: Vec<String>,
 }
 
@@ -127,6 +109,12 @@ fn cross_check(instances: usize, seed: u64) -> Report {
     let mut report = Report::default();
     let dense_opts = DenseOptions::default();
     let clarabel_opts = ClarabelSettings::default();
+    let looser = ClarabelSettings {
+        tol_gap_abs: 1e-8,
+        tol_gap_rel: 1e-8,
+        tol_feas: 1e-8,
+        ..ClarabelSettings::default()
+    };
     for k in 0..instances {
         let (name, g) = graph(k / 3, &mut rng);
         let (kind, w) = target(g.len(), k / 18, &mut rng);
@@ -141,23 +129,31 @@ fn cross_check(instances: usize, seed: u64) -> Report {
             }
             other => panic!("{case}: {other:?}"),
         };
-        let reference = clarabel::solve(&formulation.problem, &clarabel_opts).unwrap();
+        let mut reference = clarabel::solve(&formulation.problem, &clarabel_opts).unwrap();
+        if reference.status != SolveStatus::Solved {
+            // Clarabel stalls now and then at 1e-9; its own default tolerances (1e-8) then decide.
+            report.clarabel_retried += 1;
+            reference = clarabel::solve(&formulation.problem, &looser).unwrap();
+        }
         let ours = dense::solve(&formulation.problem, &dense_opts).unwrap();
         if reference.status != SolveStatus::Solved {
-            // Not a comparison: Clarabel itself failed; count it so it is visible.
-            report
-                .failures
-                .push(format!("{case}: Clarabel {:?}", reference.status));
+            // No reference: the dense answer must still be solved and near Clarabel's inaccurate one.
+            report.no_reference.push(format!("{case}: Clarabel {:?}", reference.status));
+            if ours.status != SolveStatus::Solved
+                || !((ours.objective - reference.objective).abs() <= 1e-5)
+            {
+                report.failures.push(format!(
+                    "{case}: dense {:?} {} vs inaccurate Clarabel {}",
+                    ours.status, ours.objective, reference.objective
+                ));
+            }
             continue;
         }
         report.compared += 1;
         report.dense_iterations += ours.iterations;
         report.clarabel_iterations += reference.iterations;
         if ours.status != SolveStatus::Solved {
-            report.failures.push(format!(
-                "{case}: dense {:?} after {} iterations",
-                ours.status, ours.iterations
-            ));
+            report.failures.push(format!("{case}: dense {:?} after {} iterations", ours.status, ours.iterations));
             continue;
         }
         let diff = (ours.objective - reference.objective).abs();
@@ -181,21 +177,21 @@ fn cross_check(instances: usize, seed: u64) -> Report {
 
 fn check(report: &Report) {
     println!(
-        "compared {} (skipped {}: FMRMC without a connected two-way subgraph), worst |Δobjective| {:.2e} ({}), \
-         mean iterations dense {:.1} / Clarabel {:.1}",
+        "compared {} (skipped {}: FMRMC without a connected two-way subgraph; Clarabel retried at 1e-8: {}; \
+         no Clarabel reference: {}), worst |Δobjective| {:.2e} ({}), mean iterations dense {:.1} / Clarabel {:.1}",
         report.compared,
         report.skipped,
+        report.clarabel_retried,
+        report.no_reference.len(),
         report.worst,
         report.worst_case,
         report.dense_iterations as f64 / report.compared.max(1) as f64,
         report.clarabel_iterations as f64 / report.compared.max(1) as f64,
     );
-    assert!(
-        report.failures.is_empty(),
-        "{} failures:\n{}",
-        report.failures.len(),
-        report.failures.join("\n")
-    );
+    for line in &report.no_reference {
+        println!("  no reference: {line}");
+    }
+    assert!(report.failures.is_empty(), "{} failures:\n{}", report.failures.len(), report.failures.join("\n"));
     assert!(report.compared > 0);
 }
 

@@ -12,12 +12,12 @@
 
 use super::DenseOptions;
 use super::cone::{ConeVec, Scaling};
-use super::linalg::{cholesky_in_place, cholesky_solve};
+use super::linalg::{cholesky_in_place, cholesky_solve, symmetric_eigen};
 use super::operator::Operator;
 use super::reduce::Reduction;
 use super::structure::Compiled;
 use crate::sequencer::sdp::problem::{ConicProblem, ConicSolution, SolveStatus};
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DVector};
 
 /// Convergence measures of an iterate.
 #[derive(Clone, Copy, Debug)]
@@ -36,9 +36,7 @@ struct Metrics {
 
 impl Metrics {
     fn solved(&self, feas: f64, gap_abs: f64, gap_rel: f64) -> bool {
-        self.pres <= feas
-            && self.dres <= feas
-            && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
+        self.pres <= feas && self.dres <= feas && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
     }
 }
 
@@ -122,16 +120,20 @@ pub(super) fn run(
         l.copy_from(&gram);
         if !well_conditioned_cholesky(&mut l, &gram) {
             let nz = op.dim();
-            let eig = SymmetricEigen::new(gram.clone());
-            let max = eig.eigenvalues.max().max(0.0);
+            let mut vectors = gram.clone();
+            let (mut values, mut scratch) = (vec![0.0; nz], vec![0.0; nz]);
+            if !symmetric_eigen(&mut vectors, &mut values, &mut scratch) {
+                return finish_numerical(&op);
+            }
+            let max = values.iter().copied().fold(0.0, f64::max);
             let keep: Vec<usize> = (0..nz)
-                .filter(|&i| eig.eigenvalues[i] > GRAM_RANK_TOL * max)
+                .filter(|&i| values[i] > GRAM_RANK_TOL * max)
                 .collect();
             let mut c_u = DVector::zeros(nz);
             op.red.project(&c_full, &mut c_u);
             let mut dropped = DVector::zeros(nz);
             for i in (0..nz).filter(|i| !keep.contains(i)) {
-                let v = eig.eigenvectors.column(i);
+                let v = vectors.column(i);
                 dropped.axpy(v.dot(&c_u), &v, 1.0);
             }
             let dn2 = dropped.norm_squared();
@@ -142,7 +144,7 @@ pub(super) fn run(
             }
             let mut vk = DMatrix::zeros(nz, keep.len());
             for (k, &i) in keep.iter().enumerate() {
-                vk.column_mut(k).copy_from(&eig.eigenvectors.column(i));
+                vk.column_mut(k).copy_from(&vectors.column(i));
             }
             op.restrict(&vk);
             let nz = op.dim();
@@ -240,6 +242,7 @@ pub(super) fn run(
             break Stop::Numerical;
         }
         last = Some(metrics);
+        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("it {iterations} tau {:.3e} kappa {:.3e} pres {:.2e} dres {:.2e} gap {:.2e}", w.tau, w.kappa, metrics.pres, metrics.dres, metrics.gap_rel); }
         if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
             break Stop::Solved;
         }
@@ -267,16 +270,18 @@ pub(super) fn run(
         // Predictor (affine scaling): σ = 0, r_c = −λ.
         scaling.complementarity_rhs(0.0, None, &mut w.rc);
         let rkappa = -w.tau * w.kappa;
-        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa);
-        let sigma = (1.0 - alpha_aff.min(1.0)).powi(3);
+        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa, true);
+        let gap = 1.0 - alpha_aff.min(1.0);
+        let sigma = gap * gap * gap;
         // Corrector: centring plus Mehrotra's second-order term.
         std::mem::swap(&mut w.dst_aff, &mut w.dst);
         std::mem::swap(&mut w.dzt_aff, &mut w.dzt);
         let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
         scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
         let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
-        let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa);
+        let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa, false);
         let mut alpha = (opts.step_fraction * alpha_max).min(1.0);
+        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("   alpha_aff {alpha_aff:.4} sigma {sigma:.2e} alpha {alpha:.4} mu {mu:.2e}"); }
         if !(alpha > STALL_STEP) {
             break Stop::Numerical;
         }
@@ -311,8 +316,7 @@ pub(super) fn run(
         iterations += 1;
     };
 
-    let reduced_ok =
-        last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
+    let reduced_ok = last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
     let status = match stop {
         Stop::Solved => SolveStatus::Solved,
         Stop::PrimalInfeasible => SolveStatus::PrimalInfeasible,
@@ -438,6 +442,7 @@ fn newton_direction(
     w: &mut Work,
     eta: f64,
     rkappa: f64,
+    affine: bool,
 ) -> f64 {
     w.u.copy_from(&w.rc);
     w.u.scale_add(-1.0, -eta, &w.rzt);
@@ -462,7 +467,10 @@ fn newton_direction(
     w.dkappa = (rkappa - w.kappa * dtau) / tau;
     w.dst.copy_from(&w.rc);
     w.dst.axpy(-1.0, &w.dzt);
-    let mut alpha = scaling.max_step(&w.dst).min(scaling.max_step(&w.dzt));
+    // The predictor's step only sets the centring σ: a coarse value will do; the corrector's is
+    // taken at a fraction (0.97) of the distance anyway.
+    let rel_tol = if affine { 1e-2 } else { 1e-4 };
+    let mut alpha = scaling.max_step(&w.dst, rel_tol).min(scaling.max_step(&w.dzt, rel_tol));
     if w.dtau < 0.0 {
         alpha = alpha.min(-w.tau / w.dtau);
     }
