@@ -324,7 +324,8 @@ fn histogram_png(study: &SlemStudy, graph: StudyGraph) -> Result<Vec<u8>, CliErr
             .y_desc("trials")
             .label_style((FONT_FAMILY, 15))
             .axis_desc_style((FONT_FAMILY, 17))
-            .light_line_style(RGBColor(235, 235, 235))
+            .light_line_style(WHITE)
+            .bold_line_style(RGBColor(225, 225, 225))
             .draw()
             .map_err(|e| plot_err(e.to_string()))?;
         let summaries = study.summaries();
@@ -334,7 +335,7 @@ fn histogram_png(study: &SlemStudy, graph: StudyGraph) -> Result<Vec<u8>, CliErr
             chart
                 .draw_series(c.iter().enumerate().map(|(k, &n)| {
                     let x0 = lo + k as f64 * width_bin;
-                    Rectangle::new([(x0, 0), (x0 + width_bin, n)], col.mix(0.18).filled())
+                    Rectangle::new([(x0, 0), (x0 + width_bin, n)], col.mix(0.12).filled())
                 }))
                 .map_err(|e| plot_err(e.to_string()))?;
             let mut step = vec![(lo, 0usize)];
@@ -347,8 +348,14 @@ fn histogram_png(study: &SlemStudy, graph: StudyGraph) -> Result<Vec<u8>, CliErr
             let s = summaries
                 .iter()
                 .find(|s| s.graph == graph && s.method == *method);
+            let dash_note = if dashed { " (dashed)" } else { "" };
             let label = match s {
-                Some(s) => format!("{}: {:.4} ± {:.4}", method.long_name(), s.mean, s.sd),
+                Some(s) => format!(
+                    "{}{dash_note}: {:.4} ± {:.4}",
+                    method.long_name(),
+                    s.mean,
+                    s.sd
+                ),
                 None => method.long_name().to_string(),
             };
             let style = col.stroke_width(2);
@@ -370,7 +377,7 @@ fn histogram_png(study: &SlemStudy, graph: StudyGraph) -> Result<Vec<u8>, CliErr
             .label_font((FONT_FAMILY, 16))
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .draw()
             .map_err(|e| plot_err(e.to_string()))?;
         root.present().map_err(|e| plot_err(e.to_string()))?;
