@@ -5,9 +5,9 @@
 //! `cargo test -p ergoscan-tests --test sdp_dense_crosscheck` runs 300 instances; the ignored
 //! `thousands_of_instances` runs 3000 (`-- --ignored`).
 
+use ergoscan_core::sequencer::sdp::SolveStatus;
 use ergoscan_core::sequencer::sdp::clarabel::{self, ClarabelSettings};
 use ergoscan_core::sequencer::sdp::dense::{self, DenseOptions};
-use ergoscan_core::sequencer::sdp::SolveStatus;
 use ergoscan_core::sequencer::{ChainError, ChainMethod, RegionGraph, formulate};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -61,12 +61,18 @@ fn graph(k: usize, rng: &mut ChaCha8Rng) -> (String, RegionGraph) {
         0 | 1 => {
             let n = rng.random_range(3..=12);
             let p = rng.random_range(0.05..0.5);
-            (format!("directed n={n} p={p:.2}"), random_directed(n, p, rng))
+            (
+                format!("directed n={n} p={p:.2}"),
+                random_directed(n, p, rng),
+            )
         }
         2 | 3 => {
             let n = rng.random_range(3..=12);
             let p = rng.random_range(0.0..0.4);
-            (format!("undirected n={n} p={p:.2}"), random_undirected(n, p, rng))
+            (
+                format!("undirected n={n} p={p:.2}"),
+                random_undirected(n, p, rng),
+            )
         }
         4 => {
             let (r, c) = (rng.random_range(2..=3), rng.random_range(2..=4));
@@ -74,7 +80,10 @@ fn graph(k: usize, rng: &mut ChaCha8Rng) -> (String, RegionGraph) {
         }
         _ => {
             let directed = rng.random::<bool>();
-            (format!("tank grid directed={directed}"), RegionGraph::tank_grid(directed))
+            (
+                format!("tank grid directed={directed}"),
+                RegionGraph::tank_grid(directed),
+            )
         }
     }
 }
@@ -83,9 +92,22 @@ fn graph(k: usize, rng: &mut ChaCha8Rng) -> (String, RegionGraph) {
 /// or a spread over three orders of magnitude.
 fn target(n: usize, k: usize, rng: &mut ChaCha8Rng) -> (&'static str, Vec<f64>) {
     match k % 3 {
-        0 => ("uniform", (0..n).map(|_| rng.random_range(1e-3..1.0)).collect()),
-        1 => ("u^4", (0..n).map(|_| rng.random_range(0.05..1.0f64).powi(4)).collect()),
-        _ => ("log-uniform", (0..n).map(|_| 10f64.powf(rng.random_range(-3.0..0.0))).collect()),
+        0 => (
+            "uniform",
+            (0..n).map(|_| rng.random_range(1e-3..1.0)).collect(),
+        ),
+        1 => (
+            "u^4",
+            (0..n)
+                .map(|_| rng.random_range(0.05..1.0f64).powi(4))
+                .collect(),
+        ),
+        _ => (
+            "log-uniform",
+            (0..n)
+                .map(|_| 10f64.powf(rng.random_range(-3.0..0.0)))
+                .collect(),
+        ),
     }
 }
 
@@ -115,10 +137,17 @@ fn cross_check(instances: usize, seed: u64) -> Report {
         tol_feas: 1e-8,
         ..ClarabelSettings::default()
     };
+    // `XCHECK_ONLY=k` reruns instance k alone (the sequence is the same).
+    let only: Option<usize> = std::env::var("XCHECK_ONLY")
+        .ok()
+        .and_then(|v| v.parse().ok());
     for k in 0..instances {
         let (name, g) = graph(k / 3, &mut rng);
         let (kind, w) = target(g.len(), k / 18, &mut rng);
         let method = METHODS[k % 3];
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
         let case = format!("#{k} {name} w={kind} {method}");
         let formulation = match formulate(&g, &w, method) {
             Ok(Some(f)) => f,
@@ -138,9 +167,12 @@ fn cross_check(instances: usize, seed: u64) -> Report {
         let ours = dense::solve(&formulation.problem, &dense_opts).unwrap();
         if reference.status != SolveStatus::Solved {
             // No reference: the dense answer must still be solved and near Clarabel's inaccurate one.
-            report.no_reference.push(format!("{case}: Clarabel {:?}", reference.status));
+            report
+                .no_reference
+                .push(format!("{case}: Clarabel {:?}", reference.status));
             if ours.status != SolveStatus::Solved
-                || !((ours.objective - reference.objective).abs() <= 1e-5)
+                || (ours.objective - reference.objective).abs().is_nan()
+                || (ours.objective - reference.objective).abs() > 1e-5
             {
                 report.failures.push(format!(
                     "{case}: dense {:?} {} vs inaccurate Clarabel {}",
@@ -153,7 +185,10 @@ fn cross_check(instances: usize, seed: u64) -> Report {
         report.dense_iterations += ours.iterations;
         report.clarabel_iterations += reference.iterations;
         if ours.status != SolveStatus::Solved {
-            report.failures.push(format!("{case}: dense {:?} after {} iterations", ours.status, ours.iterations));
+            report.failures.push(format!(
+                "{case}: dense {:?} after {} iterations",
+                ours.status, ours.iterations
+            ));
             continue;
         }
         let diff = (ours.objective - reference.objective).abs();
@@ -191,7 +226,12 @@ fn check(report: &Report) {
     for line in &report.no_reference {
         println!("  no reference: {line}");
     }
-    assert!(report.failures.is_empty(), "{} failures:\n{}", report.failures.len(), report.failures.join("\n"));
+    assert!(
+        report.failures.is_empty(),
+        "{} failures:\n{}",
+        report.failures.len(),
+        report.failures.join("\n")
+    );
     assert!(report.compared > 0);
 }
 

@@ -49,7 +49,11 @@ fn build_module() -> PathBuf {
 
 fn run_in_node(module: &Path) -> Vec<Option<f64>> {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../wasm-parity/run.mjs");
-    let output = Command::new("node").arg(&script).arg(module).output().expect("node runs");
+    let output = Command::new("node")
+        .arg(&script)
+        .arg(module)
+        .output()
+        .expect("node runs");
     assert!(
         output.status.success(),
         "node failed:\n{}",

@@ -256,7 +256,11 @@ impl BlockScaling {
             return STEP_CAP;
         }
         let min = min_eigenvalue(&mut self.tmp2, &mut self.d, &mut self.e, rel_tol);
-        if min < 0.0 { (-1.0 / min).min(STEP_CAP) } else { STEP_CAP }
+        if min < 0.0 {
+            (-1.0 / min).min(STEP_CAP)
+        } else {
+            STEP_CAP
+        }
     }
 }
 

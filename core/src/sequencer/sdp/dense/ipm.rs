@@ -36,7 +36,9 @@ struct Metrics {
 
 impl Metrics {
     fn solved(&self, feas: f64, gap_abs: f64, gap_rel: f64) -> bool {
-        self.pres <= feas && self.dres <= feas && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
+        self.pres <= feas
+            && self.dres <= feas
+            && (self.gap_abs <= gap_abs || self.gap_rel <= gap_rel)
     }
 }
 
@@ -77,6 +79,11 @@ struct Work {
     // Newton systems.
     m: DMatrix<f64>,
     l: DMatrix<f64>,
+    // Iterative refinement.
+    du: DVector<f64>,
+    adu: ConeVec,
+    ddzt: ConeVec,
+    ddz: ConeVec,
     u: ConeVec,
     t: ConeVec,
     rhs: DVector<f64>,
@@ -194,6 +201,10 @@ pub(super) fn run(
         u: cone(),
         t: cone(),
         rhs: vec(),
+        du: vec(),
+        adu: cone(),
+        ddzt: cone(),
+        ddz: cone(),
         dx: vec(),
         adx: cone(),
         dzt: cone(),
@@ -242,7 +253,6 @@ pub(super) fn run(
             break Stop::Numerical;
         }
         last = Some(metrics);
-        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("it {iterations} tau {:.3e} kappa {:.3e} pres {:.2e} dres {:.2e} gap {:.2e}", w.tau, w.kappa, metrics.pres, metrics.dres, metrics.gap_rel); }
         if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
             break Stop::Solved;
         }
@@ -270,7 +280,7 @@ pub(super) fn run(
         // Predictor (affine scaling): σ = 0, r_c = −λ.
         scaling.complementarity_rhs(0.0, None, &mut w.rc);
         let rkappa = -w.tau * w.kappa;
-        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa, true);
+        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa, None);
         let gap = 1.0 - alpha_aff.min(1.0);
         let sigma = gap * gap * gap;
         // Corrector: centring plus Mehrotra's second-order term.
@@ -279,15 +289,21 @@ pub(super) fn run(
         let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
         scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
         let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
-        let alpha_max = newton_direction(&mut op, &mut scaling, &mut w, 1.0 - sigma, rkappa, false);
+        let refine = metrics.dres <= REFINE_BELOW;
+        let alpha_max = newton_direction(
+            &mut op,
+            &mut scaling,
+            &mut w,
+            1.0 - sigma,
+            rkappa,
+            Some(refine),
+        );
         let mut alpha = (opts.step_fraction * alpha_max).min(1.0);
-        if std::env::var_os("DENSE_TRACE").is_some() { eprintln!("   alpha_aff {alpha_aff:.4} sigma {sigma:.2e} alpha {alpha:.4} mu {mu:.2e}"); }
-        if !(alpha > STALL_STEP) {
+        if alpha.is_nan() || alpha <= STALL_STEP {
             break Stop::Numerical;
         }
-        // Unscaled directions: dz = W⁻¹ dz̃; ds from the primal equation −A dx + ds − h dτ = −η r_z,
-        // so that the primal residual falls by exactly (1 − αη).
-        scaling.apply_wi(&w.dzt, &mut w.dz);
+        // ds from the primal equation −A dx + ds − h dτ = −η r_z, so that the primal residual falls
+        // by exactly (1 − αη).
         w.ds.copy_from(&w.adx);
         w.ds.axpy(w.dtau, &w.h);
         w.ds.axpy(-(1.0 - sigma), &w.rz);
@@ -316,7 +332,8 @@ pub(super) fn run(
         iterations += 1;
     };
 
-    let reduced_ok = last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
+    let reduced_ok =
+        last.is_some_and(|m| m.solved(opts.reduced_tol, opts.reduced_tol, opts.reduced_tol));
     let status = match stop {
         Stop::Solved => SolveStatus::Solved,
         Stop::PrimalInfeasible => SolveStatus::PrimalInfeasible,
@@ -332,6 +349,11 @@ pub(super) fn run(
 const GRAM_RANK_TOL: f64 = 1e-13;
 /// A step below this ends the iteration as stalled.
 const STALL_STEP: f64 = 1e-10;
+/// Below this relative dual residual the corrector's direction gets one step of iterative
+/// refinement (see [`refine_dual`]).
+const REFINE_BELOW: f64 = 1e-5;
+/// At most this many refinement steps (a regularised Schur factor may need more than one).
+const REFINE_STEPS: usize = 3;
 /// Halvings of a step whose end point round-off put outside the cone.
 const BACKTRACKS: usize = 4;
 
@@ -398,8 +420,10 @@ fn measure(w: &Work, c0: f64, norm_c: f64, norm_h: f64) -> Metrics {
         f64::INFINITY
     };
     Metrics {
-        pres: w.rz.norm() / tau / (1.0 + norm_h),
-        dres: w.rx.norm() / tau / (1.0 + norm_c),
+        // Relative to the terms the residuals are made of (as Clarabel does), so that the round-off
+        // floor of computing them stays below the tolerance however large the iterates get.
+        pres: w.rz.norm() / tau / (norm_h + (w.s.norm() + w.ax.norm()) / tau).max(1.0),
+        dres: w.rx.norm() / tau / (norm_c + w.atz.norm() / tau).max(1.0),
         gap_abs,
         gap_rel: gap_abs / pcost.abs().min(dcost.abs()).max(1.0),
         pinf,
@@ -442,8 +466,9 @@ fn newton_direction(
     w: &mut Work,
     eta: f64,
     rkappa: f64,
-    affine: bool,
+    corrector: Option<bool>,
 ) -> f64 {
+    let affine = corrector.is_none();
     w.u.copy_from(&w.rc);
     w.u.scale_add(-1.0, -eta, &w.rzt);
     scaling.apply_wi(&w.u, &mut w.t);
@@ -465,12 +490,24 @@ fn newton_direction(
     w.dzt.axpy(dtau, &w.z1t);
     w.dtau = dtau;
     w.dkappa = (rkappa - w.kappa * dtau) / tau;
+    if let Some(refine) = corrector {
+        scaling.apply_wi(&w.dzt, &mut w.dz);
+        if refine {
+            for _ in 0..REFINE_STEPS {
+                if !refine_dual(op, scaling, w, eta) {
+                    break;
+                }
+            }
+        }
+    }
     w.dst.copy_from(&w.rc);
     w.dst.axpy(-1.0, &w.dzt);
     // The predictor's step only sets the centring σ: a coarse value will do; the corrector's is
     // taken at a fraction (0.97) of the distance anyway.
     let rel_tol = if affine { 1e-2 } else { 1e-4 };
-    let mut alpha = scaling.max_step(&w.dst, rel_tol).min(scaling.max_step(&w.dzt, rel_tol));
+    let mut alpha = scaling
+        .max_step(&w.dst, rel_tol)
+        .min(scaling.max_step(&w.dzt, rel_tol));
     if w.dtau < 0.0 {
         alpha = alpha.min(-w.tau / w.dtau);
     }
@@ -478,6 +515,30 @@ fn newton_direction(
         alpha = alpha.min(-w.kappa / w.dkappa);
     }
     if alpha.is_nan() { 0.0 } else { alpha }
+}
+
+/// One step of iterative refinement of the corrector's direction against the dual equation
+/// `−Aᵀdz + c dτ = −η r_x`. The Schur complement `M` (summed from `V = R^{-T}R⁻¹`) and the
+/// congruences that produce `dz` agree only to about `ε·cond(V)`, which near the optimum leaves the
+/// dual residual stuck around the tolerance: with `ρ = −η r_x − c dτ + Aᵀdz`, `δx = M⁻¹ρ`,
+/// `dx += δx`, `dz̃ −= W^{-T} A δx` (and `dz`, `A dx` alike).
+/// Returns whether the residual was still worth correcting (above round-off of `η r_x`).
+fn refine_dual(op: &mut Operator, scaling: &mut Scaling, w: &mut Work, eta: f64) -> bool {
+    op.adjoint(&w.dz, &mut w.du);
+    w.du.axpy(-eta, &w.rx, 1.0);
+    w.du.axpy(-w.dtau, &w.c, 1.0);
+    if w.du.norm() <= 1e-3 * eta * w.rx.norm() {
+        return false;
+    }
+    cholesky_solve(&w.l, &mut w.du);
+    w.dx.axpy(1.0, &w.du, 1.0);
+    op.apply(&w.du, &mut w.adu);
+    w.adx.axpy(1.0, &w.adu);
+    scaling.apply_wit(&w.adu, &mut w.ddzt);
+    w.dzt.axpy(-1.0, &w.ddzt);
+    scaling.apply_wi(&w.ddzt, &mut w.ddz);
+    w.dz.axpy(-1.0, &w.ddz);
+    true
 }
 
 /// The solution in the original variables: `x₀ + N u / τ`.

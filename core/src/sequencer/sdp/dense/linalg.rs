@@ -142,7 +142,12 @@ pub(super) fn congruence(
 /// tridiagonal form, then bisection on the Sturm sequence count. `d`, `e` are scratch of length `n`.
 /// No allocation; for the step to the boundary of the cone, where only this one eigenvalue is needed
 /// (a lower bound keeps the step inside the cone).
-pub(super) fn min_eigenvalue(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64], rel_tol: f64) -> f64 {
+pub(super) fn min_eigenvalue(
+    a: &mut DMatrix<f64>,
+    d: &mut [f64],
+    e: &mut [f64],
+    rel_tol: f64,
+) -> f64 {
     let n = a.nrows();
     if n == 0 {
         return f64::INFINITY;
@@ -152,7 +157,8 @@ pub(super) fn min_eigenvalue(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64],
     let mut lo = f64::INFINITY;
     let mut hi = f64::INFINITY;
     for i in 0..n {
-        let r = (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
+        let r =
+            (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
         lo = lo.min(d[i] - r);
         hi = hi.min(d[i]);
     }
@@ -183,7 +189,11 @@ fn has_eigenvalue_below(d: &[f64], e: &[f64], n: usize, x: f64) -> bool {
         return true;
     }
     for i in 1..n {
-        let qprev = if q == 0.0 { f64::EPSILON * (e[i - 1].abs() + f64::MIN_POSITIVE) } else { q };
+        let qprev = if q == 0.0 {
+            f64::EPSILON * (e[i - 1].abs() + f64::MIN_POSITIVE)
+        } else {
+            q
+        };
         q = d[i] - x - e[i - 1] * e[i - 1] / qprev;
         if q < 0.0 {
             return true;
@@ -291,8 +301,8 @@ fn tred2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
     for i in (1..n).rev() {
         let mut scale = 0.0;
         let mut h = 0.0;
-        for k in 0..i {
-            scale += d[k].abs();
+        for dk in d.iter().take(i) {
+            scale += dk.abs();
         }
         if scale == 0.0 {
             e[i] = d[i - 1];
@@ -302,9 +312,9 @@ fn tred2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
                 v[(j, i)] = 0.0;
             }
         } else {
-            for k in 0..i {
-                d[k] /= scale;
-                h += d[k] * d[k];
+            for dk in d.iter_mut().take(i) {
+                *dk /= scale;
+                h += *dk * *dk;
             }
             let mut f = d[i - 1];
             let mut g = h.sqrt();
@@ -449,7 +459,7 @@ fn tql2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) -> bool {
                 p = -s * s2 * c3 * el1 * e[l] / dl1;
                 e[l] = s * p;
                 d[l] = c * p;
-                if !(e[l].abs() > eps * tst1) {
+                if e[l].is_nan() || e[l].abs() <= eps * tst1 {
                     break;
                 }
             }
@@ -516,7 +526,10 @@ mod tests {
                 let mut work = a.clone();
                 let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
                 let got = min_eigenvalue(&mut work, &mut d, &mut e, 0.0);
-                assert!((got - want).abs() <= 1e-12 * a.norm().max(1e-300), "n {n} kind {kind}: {got} vs {want}");
+                assert!(
+                    (got - want).abs() <= 1e-12 * a.norm().max(1e-300),
+                    "n {n} kind {kind}: {got} vs {want}"
+                );
             }
         }
     }
@@ -542,10 +555,14 @@ mod tests {
                 let mut v = a.clone();
                 let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
                 assert!(symmetric_eigen(&mut v, &mut d, &mut e));
-                let back = &v * DMatrix::from_diagonal(&DVector::from_column_slice(&d)) * v.transpose();
+                let back =
+                    &v * DMatrix::from_diagonal(&DVector::from_column_slice(&d)) * v.transpose();
                 let scale = a.norm().max(1e-300);
                 assert!((back - &a).norm() <= 1e-13 * scale, "n {n} kind {kind}");
-                assert!((v.transpose() * &v - DMatrix::identity(n, n)).norm() < 1e-13, "n {n} kind {kind}");
+                assert!(
+                    (v.transpose() * &v - DMatrix::identity(n, n)).norm() < 1e-13,
+                    "n {n} kind {kind}"
+                );
             }
         }
     }

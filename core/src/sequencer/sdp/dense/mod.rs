@@ -34,8 +34,9 @@
 //!    projected, `M = Nᵀ M_x N`, and factorised by Cholesky. Three solves per iteration share it.
 //!
 //! # Stopping (see [`DenseOptions`])
-//! `Solved` when the relative primal residual `‖A u + h − s‖ / (1 + ‖h‖)` and dual residual
-//! `‖Aᵀz − c̃‖ / (1 + ‖c̃‖)` are at most `tol_feas` and the duality gap is at most `tol_gap_abs`
+//! `Solved` when the relative primal residual `‖h + A u − s‖ / max(1, ‖h‖ + ‖A u‖ + ‖s‖)` and dual
+//! residual `‖Aᵀz − c̃‖ / max(1, ‖c̃‖ + ‖Aᵀz‖)` (iterates divided by `τ`; relative to the terms, as in
+//! Clarabel) are at most `tol_feas` and the duality gap `|cᵀx − (−hᵀz)|` is at most `tol_gap_abs`
 //! (absolute) or `tol_gap_rel` (relative to the smaller objective, floored at 1). Infeasibility
 //! certificates (checked when `κ > τ`) are normalised rays that meet `tol_infeas`. An iteration limit,
 //! a stalled step or a failed factorisation ends the solve: [`SolveStatus::Inaccurate`] if the last

@@ -29,7 +29,11 @@ impl<'a> Operator<'a> {
             gf: DVector::zeros(m),
             mx: DMatrix::zeros(m, m),
             mxn: DMatrix::zeros(m, nz),
-            work: compiled.blocks.iter().map(|b| BlockWork::new(b.size)).collect(),
+            work: compiled
+                .blocks
+                .iter()
+                .map(|b| BlockWork::new(b.size))
+                .collect(),
             basis_t: red.basis.as_ref().map(|n| n.transpose()),
             red,
         }

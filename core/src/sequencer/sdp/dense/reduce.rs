@@ -98,7 +98,7 @@ pub fn eliminate_equalities(problem: &ConicProblem, rank_tol: f64) -> Option<Red
     x0.gemv(1.0, &q, &y, 0.0);
     let residual = (&a * &x0 - &b).norm();
     let scale = 1.0 + b.norm() + a.norm() * x0.norm();
-    if !(residual <= 1e-9 * scale) {
+    if residual.is_nan() || residual > 1e-9 * scale {
         return None;
     }
     Some(Reduction {
@@ -136,7 +136,7 @@ impl PivotedQr {
                     best_norm = nrm;
                 }
             }
-            if !(best_norm > threshold) {
+            if best_norm.is_nan() || best_norm <= threshold {
                 break;
             }
             qr.swap_columns(k, best);
@@ -232,7 +232,7 @@ mod tests {
             assert!(an.abs() < 1e-12);
         }
         // The least-norm solution is orthogonal to the null space.
-        assert!(red.x0.dot(&n.column(0)) .abs() < 1e-12);
+        assert!(red.x0.dot(&n.column(0)).abs() < 1e-12);
     }
 
     #[test]
@@ -240,7 +240,10 @@ mod tests {
         let problem = ConicProblem {
             n_vars: 2,
             objective: vec![0.0; 2],
-            equalities: vec![eq(&[(0, 1.0), (1, 1.0)], 1.0), eq(&[(0, 2.0), (1, 2.0)], 3.0)],
+            equalities: vec![
+                eq(&[(0, 1.0), (1, 1.0)], 1.0),
+                eq(&[(0, 2.0), (1, 2.0)], 3.0),
+            ],
             ..ConicProblem::default()
         };
         assert!(eliminate_equalities(&problem, 1e-10).is_none());

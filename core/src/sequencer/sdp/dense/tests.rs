@@ -65,7 +65,10 @@ fn two_by_two_lmi_gives_absolute_value() {
         };
         let sol = solved(&problem);
         let want = f64::abs(a);
-        assert!((sol.objective - want).abs() < 1e-7 * (1.0 + want), "a = {a}: {sol:?}");
+        assert!(
+            (sol.objective - want).abs() < 1e-7 * (1.0 + want),
+            "a = {a}: {sol:?}"
+        );
         assert!((sol.x[0] - want).abs() < 1e-7 * (1.0 + want));
     }
 }
@@ -105,7 +108,11 @@ fn largest_eigenvalue_minimisation() {
             m += a * sol.x[i + 1];
         }
         let lmax = m.symmetric_eigenvalues().max();
-        assert!((lmax - sol.objective).abs() < 1e-7, "trial {trial}: {lmax} vs {}", sol.objective);
+        assert!(
+            (lmax - sol.objective).abs() < 1e-7,
+            "trial {trial}: {lmax} vs {}",
+            sol.objective
+        );
         #[cfg(feature = "clarabel")]
         {
             let reference = crate::sequencer::sdp::clarabel::solve(
@@ -246,7 +253,10 @@ fn infeasible_programmes_are_reported() {
         ],
         ..ConicProblem::default()
     };
-    assert_eq!(solve_default(&inconsistent).status, SolveStatus::PrimalInfeasible);
+    assert_eq!(
+        solve_default(&inconsistent).status,
+        SolveStatus::PrimalInfeasible
+    );
 }
 
 #[test]
@@ -326,7 +336,10 @@ fn dense_and_sparse_schur_formulas_agree() {
         lmis: vec![Lmi {
             size: n,
             constant: upper(&a0, 1.0),
-            terms: vec![(0, upper(&dense, 1.0)), (1, vec![entry(0, 3, 1.0), entry(2, 2, 0.5)])],
+            terms: vec![
+                (0, upper(&dense, 1.0)),
+                (1, vec![entry(0, 3, 1.0), entry(2, 2, 0.5)]),
+            ],
         }],
         ..ConicProblem::default()
     });
@@ -350,7 +363,11 @@ fn dense_and_sparse_schur_formulas_agree() {
     for a in 0..2 {
         for c in 0..2 {
             let want = (&gs[a] * &v * &gs[c] * &v).trace();
-            assert!((m[(a, c)] - want).abs() < 1e-10, "({a}, {c}): {} vs {want}", m[(a, c)]);
+            assert!(
+                (m[(a, c)] - want).abs() < 1e-10,
+                "({a}, {c}): {} vs {want}",
+                m[(a, c)]
+            );
         }
     }
 }
