@@ -98,7 +98,7 @@ fn grids(c: &mut Criterion) {
             "mub-grid",
             &format!("{}", side * side),
             &problem,
-            side <= 5 || slow,
+            side <= 4 || slow,
         );
     }
 }
