@@ -4,8 +4,8 @@
 //!   planner's per-step programme; target ≤ 2 ms median on the 2-core reference machine).
 //! - `fmrmc/…`, `ub/…`: the other two convex designs on the undirected tank grid.
 //! - `mub-grid/{9,16,25,36,49}`: square grids, how solve time grows with the number of regions.
-//!   Clarabel runs up to 25 regions by default (it takes tens of seconds at 49); set
-//!   `ERGOSCAN_BENCH_SLOW=1` to include 36 and 49.
+//!   Clarabel runs up to 16 regions by default (seconds per solve beyond, tens of seconds at 49); set
+//!   `ERGOSCAN_BENCH_SLOW=1` to include 25, 36 and 49.
 //!
 //! Targets are fixed-seed `U[0, 1]` weights, so every run times the same programmes.
 //! `cargo bench -p ergoscan-core --bench sdp`.
@@ -33,7 +33,9 @@ fn programme(graph: &RegionGraph, method: ChainMethod) -> ConicProblem {
 
 fn bench_pair(c: &mut Criterion, group: &str, id: &str, problem: &ConicProblem, clarabel: bool) {
     let mut g = c.benchmark_group(group);
-    g.sample_size(20).warm_up_time(Duration::from_millis(500));
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
     let opts = DenseOptions::default();
     g.bench_with_input(BenchmarkId::new("dense", id), problem, |b, p| {
         b.iter(|| dense::solve(black_box(p), &opts).unwrap())
@@ -96,7 +98,7 @@ fn grids(c: &mut Criterion) {
             "mub-grid",
             &format!("{}", side * side),
             &problem,
-            side <= 5 || slow,
+            side <= 4 || slow,
         );
     }
 }

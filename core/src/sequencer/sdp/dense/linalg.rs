@@ -1,10 +1,60 @@
-//! In-place Cholesky factorisation and triangular solves on nalgebra's column-major storage.
+//! The dense kernels of the solver, on nalgebra's column-major storage, written out so that they run
+//! in place on preallocated workspaces and give bit-identical results on every target.
 //!
-//! Written out (rather than `nalgebra::Cholesky`) so that the factor overwrites a preallocated
-//! workspace and a failure leaves the caller's matrix to retry with regularisation; every loop runs
-//! down a column, the contiguous direction.
+//! - Matrix products ([`matmul`]): nalgebra's `gemm` goes through `matrixmultiply`, whose kernel is
+//!   chosen at run time (AVX2/FMA natively, a portable one on WASM), so native and browser results
+//!   differ in the last bits, and the SLEM of a non-reversible optimal chain (a defective eigenvalue)
+//!   amplifies that to 1e-6. Here every entry is summed in the same order with separate multiplies
+//!   and adds (Rust never fuses them), so the solver is deterministic across targets; at the
+//!   9-region block size (18) this kernel is also faster than `matrixmultiply`.
+//! - Cholesky factorisation and solves; a symmetric eigensolver; the smallest eigenvalue.
 
 use nalgebra::{DMatrix, DVector};
+
+/// `c = a b` (`c` overwritten). Columns of `c` in groups of four share each column of `a`; every entry
+/// is `Σ_p a[i, p] b[p, j]` summed in order `p = 0, 1, …`.
+pub(super) fn matmul(c: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    let (n, k) = a.shape();
+    let m = b.ncols();
+    debug_assert_eq!(b.nrows(), k);
+    debug_assert_eq!(c.shape(), (n, m));
+    let cs = c.as_mut_slice();
+    let a_data = a.as_slice();
+    let b_data = b.as_slice();
+    cs.fill(0.0);
+    let mut j = 0;
+    while j + 4 <= m {
+        let (c0, rest) = cs[j * n..(j + 4) * n].split_at_mut(n);
+        let (c1, rest) = rest.split_at_mut(n);
+        let (c2, c3) = rest.split_at_mut(n);
+        for p in 0..k {
+            let ap = &a_data[p * n..(p + 1) * n];
+            let b0 = b_data[p + j * k];
+            let b1 = b_data[p + (j + 1) * k];
+            let b2 = b_data[p + (j + 2) * k];
+            let b3 = b_data[p + (j + 3) * k];
+            for i in 0..n {
+                let x = ap[i];
+                c0[i] += x * b0;
+                c1[i] += x * b1;
+                c2[i] += x * b2;
+                c3[i] += x * b3;
+            }
+        }
+        j += 4;
+    }
+    while j < m {
+        let cj = &mut cs[j * n..(j + 1) * n];
+        for p in 0..k {
+            let bpj = b_data[p + j * k];
+            let ap = &a_data[p * n..(p + 1) * n];
+            for i in 0..n {
+                cj[i] += ap[i] * bpj;
+            }
+        }
+        j += 1;
+    }
+}
 
 /// Overwrites the lower triangle of the symmetric matrix `a` (only its lower triangle is read) with its
 /// Cholesky factor `L` (`a = L Lᵀ`) and zeroes the strict upper triangle. Returns `false` (leaving `a`
@@ -69,20 +119,12 @@ pub(super) fn cholesky_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 
 /// `out = a ∘ b = (a b + b a) / 2` for symmetric `a`, `b`.
 pub(super) fn sym_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    out.gemm(0.5, a, b, 0.0);
-    let n = out.nrows();
-    for j in 0..n {
-        for i in 0..j {
-            let s = out[(i, j)] + out[(j, i)];
-            out[(i, j)] = s;
-            out[(j, i)] = s;
-        }
-        out[(j, j)] *= 2.0;
-    }
+    matmul(out, a, b);
+    symmetrise(out);
 }
 
-/// `out = pᵀ x p` for symmetric `x`, given `pt = pᵀ` (`tmp` is scratch of the same size). Two plain
-/// products (nalgebra's `gemm_tr` runs dot products, several times slower at these sizes).
+/// `out = pᵀ x p` for symmetric `x`, given `pt = pᵀ` (`tmp` is scratch of the same size): two plain
+/// products.
 pub(super) fn congruence(
     pt: &DMatrix<f64>,
     p: &DMatrix<f64>,
@@ -90,8 +132,8 @@ pub(super) fn congruence(
     tmp: &mut DMatrix<f64>,
     out: &mut DMatrix<f64>,
 ) {
-    tmp.gemm(1.0, x, p, 0.0);
-    out.gemm(1.0, pt, tmp, 0.0);
+    matmul(tmp, x, p);
+    matmul(out, pt, tmp);
     symmetrise(out);
 }
 
@@ -111,14 +153,14 @@ pub(super) fn min_eigenvalue(
         return f64::INFINITY;
     }
     tridiagonalise(a, d, e);
-    // Gershgorin interval of the tridiagonal matrix.
+    // Bracket: Gershgorin's lower bound, and the smallest diagonal entry (a Rayleigh quotient).
     let mut lo = f64::INFINITY;
-    let mut hi = f64::NEG_INFINITY;
+    let mut hi = f64::INFINITY;
     for i in 0..n {
         let r =
             (if i > 0 { e[i - 1].abs() } else { 0.0 }) + (if i + 1 < n { e[i].abs() } else { 0.0 });
         lo = lo.min(d[i] - r);
-        hi = hi.max(d[i] + r);
+        hi = hi.min(d[i]);
     }
     if !(lo.is_finite() && hi.is_finite()) {
         return f64::NAN;
@@ -229,6 +271,205 @@ fn tridiagonalise(a: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
     d[n - 1] = data[at(n - 1, n - 1)];
 }
 
+/// Eigendecomposition of the symmetric matrix `v` in place: on return `v` holds orthonormal
+/// eigenvectors (columns) and `d` the eigenvalues (unordered), `v_in = V diag(d) Vᵀ`. `e` is scratch of
+/// length `n`. Householder tridiagonalisation with accumulated transformations, then the implicit QL
+/// iteration with Wilkinson shifts: EISPACK's `tred2`/`tql2`, after the public-domain JAMA version.
+/// Returns `false` if the QL iteration does not converge (only for non-finite input, in practice).
+///
+/// Written out rather than `nalgebra::SymmetricEigen` because it runs in place on the solver's
+/// workspaces (no allocation) and is several times faster at the block sizes of the chain designs.
+pub(super) fn symmetric_eigen(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) -> bool {
+    let n = v.nrows();
+    if n == 0 {
+        return true;
+    }
+    if n == 1 {
+        d[0] = v[(0, 0)];
+        v[(0, 0)] = 1.0;
+        return d[0].is_finite();
+    }
+    tred2(v, d, e);
+    tql2(v, d, e)
+}
+
+fn tred2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) {
+    let n = v.nrows();
+    for j in 0..n {
+        d[j] = v[(n - 1, j)];
+    }
+    for i in (1..n).rev() {
+        let mut scale = 0.0;
+        let mut h = 0.0;
+        for dk in d.iter().take(i) {
+            scale += dk.abs();
+        }
+        if scale == 0.0 {
+            e[i] = d[i - 1];
+            for j in 0..i {
+                d[j] = v[(i - 1, j)];
+                v[(i, j)] = 0.0;
+                v[(j, i)] = 0.0;
+            }
+        } else {
+            for dk in d.iter_mut().take(i) {
+                *dk /= scale;
+                h += *dk * *dk;
+            }
+            let mut f = d[i - 1];
+            let mut g = h.sqrt();
+            if f > 0.0 {
+                g = -g;
+            }
+            e[i] = scale * g;
+            h -= f * g;
+            d[i - 1] = f - g;
+            for ej in e.iter_mut().take(i) {
+                *ej = 0.0;
+            }
+            for j in 0..i {
+                f = d[j];
+                v[(j, i)] = f;
+                g = e[j] + v[(j, j)] * f;
+                for k in j + 1..i {
+                    g += v[(k, j)] * d[k];
+                    e[k] += v[(k, j)] * f;
+                }
+                e[j] = g;
+            }
+            f = 0.0;
+            for j in 0..i {
+                e[j] /= h;
+                f += e[j] * d[j];
+            }
+            let hh = f / (h + h);
+            for j in 0..i {
+                e[j] -= hh * d[j];
+            }
+            for j in 0..i {
+                f = d[j];
+                g = e[j];
+                for k in j..i {
+                    v[(k, j)] -= f * e[k] + g * d[k];
+                }
+                d[j] = v[(i - 1, j)];
+                v[(i, j)] = 0.0;
+            }
+        }
+        d[i] = h;
+    }
+    // Accumulate the transformations.
+    for i in 0..n - 1 {
+        v[(n - 1, i)] = v[(i, i)];
+        v[(i, i)] = 1.0;
+        let h = d[i + 1];
+        if h != 0.0 {
+            for k in 0..=i {
+                d[k] = v[(k, i + 1)] / h;
+            }
+            for j in 0..=i {
+                let mut g = 0.0;
+                for k in 0..=i {
+                    g += v[(k, i + 1)] * v[(k, j)];
+                }
+                for k in 0..=i {
+                    v[(k, j)] -= g * d[k];
+                }
+            }
+        }
+        for k in 0..=i {
+            v[(k, i + 1)] = 0.0;
+        }
+    }
+    for j in 0..n {
+        d[j] = v[(n - 1, j)];
+        v[(n - 1, j)] = 0.0;
+    }
+    v[(n - 1, n - 1)] = 1.0;
+    e[0] = 0.0;
+}
+
+fn tql2(v: &mut DMatrix<f64>, d: &mut [f64], e: &mut [f64]) -> bool {
+    let n = v.nrows();
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    let mut f = 0.0;
+    let mut tst1: f64 = 0.0;
+    let eps = f64::EPSILON;
+    for l in 0..n {
+        tst1 = tst1.max(d[l].abs() + e[l].abs());
+        let mut m = l;
+        while m < n - 1 {
+            if e[m].abs() <= eps * tst1 {
+                break;
+            }
+            m += 1;
+        }
+        if m > l {
+            let mut iter = 0;
+            loop {
+                iter += 1;
+                if iter > 60 {
+                    return false;
+                }
+                let mut g = d[l];
+                let mut p = (d[l + 1] - g) / (2.0 * e[l]);
+                let mut r = (p * p + 1.0).sqrt();
+                if p < 0.0 {
+                    r = -r;
+                }
+                d[l] = e[l] / (p + r);
+                d[l + 1] = e[l] * (p + r);
+                let dl1 = d[l + 1];
+                let mut h = g - d[l];
+                for di in d.iter_mut().take(n).skip(l + 2) {
+                    *di -= h;
+                }
+                f += h;
+                p = d[m];
+                let mut c = 1.0;
+                let mut c2 = c;
+                let mut c3 = c;
+                let el1 = e[l + 1];
+                let mut s = 0.0;
+                let mut s2 = 0.0;
+                for i in (l..m).rev() {
+                    c3 = c2;
+                    c2 = c;
+                    s2 = s;
+                    g = c * e[i];
+                    h = c * p;
+                    r = (p * p + e[i] * e[i]).sqrt();
+                    e[i + 1] = s * r;
+                    s = e[i] / r;
+                    c = p / r;
+                    p = c * d[i] - s * g;
+                    d[i + 1] = h + s * (c * g + s * d[i]);
+                    let (left, right) = v.as_mut_slice().split_at_mut((i + 1) * n);
+                    let col_i = &mut left[i * n..];
+                    let col_i1 = &mut right[..n];
+                    for k in 0..n {
+                        let hk = col_i1[k];
+                        col_i1[k] = s * col_i[k] + c * hk;
+                        col_i[k] = c * col_i[k] - s * hk;
+                    }
+                }
+                p = -s * s2 * c3 * el1 * e[l] / dl1;
+                e[l] = s * p;
+                d[l] = c * p;
+                if e[l].is_nan() || e[l].abs() <= eps * tst1 {
+                    break;
+                }
+            }
+        }
+        d[l] += f;
+        e[l] = 0.0;
+    }
+    d.iter().take(n).all(|x| x.is_finite())
+}
+
 /// Replaces `a` by `(a + aᵀ) / 2`.
 pub(super) fn symmetrise(a: &mut DMatrix<f64>) {
     let n = a.nrows();
@@ -290,6 +531,50 @@ mod tests {
                     "n {n} kind {kind}: {got} vs {want}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn symmetric_eigendecomposition_reconstructs_the_matrix() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % 20_001) as f64 / 10_000.0 - 1.0
+        };
+        for n in 1..30 {
+            for kind in 0..4 {
+                let b = DMatrix::from_fn(n, n, |_, _| next());
+                let a = match kind {
+                    0 => &b + b.transpose(),
+                    1 => DMatrix::from_element(n, n, 1.0),
+                    2 => DMatrix::identity(n, n) * 3.0,
+                    _ => &b * b.transpose() * 1e-8 + DMatrix::identity(n, n) * 1e-12,
+                };
+                let mut v = a.clone();
+                let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
+                assert!(symmetric_eigen(&mut v, &mut d, &mut e));
+                let back =
+                    &v * DMatrix::from_diagonal(&DVector::from_column_slice(&d)) * v.transpose();
+                let scale = a.norm().max(1e-300);
+                assert!((back - &a).norm() <= 1e-13 * scale, "n {n} kind {kind}");
+                assert!(
+                    (v.transpose() * &v - DMatrix::identity(n, n)).norm() < 1e-13,
+                    "n {n} kind {kind}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn matmul_matches_nalgebra() {
+        for (n, k, m) in [(1, 1, 1), (3, 5, 2), (18, 18, 18), (7, 4, 9)] {
+            let a = DMatrix::from_fn(n, k, |i, j| (i as f64 - 0.3 * j as f64).sin());
+            let b = DMatrix::from_fn(k, m, |i, j| (0.7 * i as f64 + j as f64).cos());
+            let mut c = DMatrix::from_element(n, m, 9.0);
+            matmul(&mut c, &a, &b);
+            assert!((c - &a * &b).norm() < 1e-12);
         }
     }
 

@@ -14,6 +14,8 @@ pub(super) struct Operator<'a> {
     gf: DVector<f64>,
     mx: DMatrix<f64>,
     mxn: DMatrix<f64>,
+    /// `Nᵀ` (plain products are faster than nalgebra's transposed ones).
+    basis_t: Option<DMatrix<f64>>,
     work: Vec<BlockWork>,
 }
 
@@ -32,6 +34,7 @@ impl<'a> Operator<'a> {
                 .iter()
                 .map(|b| BlockWork::new(b.size))
                 .collect(),
+            basis_t: red.basis.as_ref().map(|n| n.transpose()),
             red,
         }
     }
@@ -40,6 +43,7 @@ impl<'a> Operator<'a> {
     pub fn restrict(&mut self, keep: &DMatrix<f64>) {
         self.red.restrict(keep);
         self.mxn = DMatrix::zeros(self.compiled.n_vars, self.red.dim());
+        self.basis_t = self.red.basis.as_ref().map(|n| n.transpose());
     }
 
     pub fn dim(&self) -> usize {
@@ -106,13 +110,13 @@ impl<'a> Operator<'a> {
                 }
             }
         }
-        match &self.red.basis {
-            Some(n) => {
-                self.mxn.gemm(1.0, &self.mx, n, 0.0);
-                out.gemm_tr(1.0, n, &self.mxn, 0.0);
+        match (&self.red.basis, &self.basis_t) {
+            (Some(n), Some(nt)) => {
+                super::linalg::matmul(&mut self.mxn, &self.mx, n);
+                super::linalg::matmul(out, nt, &self.mxn);
                 super::linalg::symmetrise(out);
             }
-            None => out.copy_from(&self.mx),
+            _ => out.copy_from(&self.mx),
         }
     }
 }
