@@ -370,10 +370,10 @@ impl ScenarioFile {
             if r.name.is_empty() {
                 return bad(format!("regions[{i}].name"), "empty".into());
             }
-            if let Some(p) = r.position {
-                if p.iter().any(|x| !x.is_finite()) {
-                    return bad(field("position"), format!("not finite: {p:?}"));
-                }
+            if let Some(p) = r.position
+                && p.iter().any(|x| !x.is_finite())
+            {
+                return bad(field("position"), format!("not finite: {p:?}"));
             }
             if is_beams {
                 if r.position.is_none() {
@@ -493,13 +493,13 @@ impl ScenarioFile {
                 }
             }
         }
-        if let Some(c) = s.noise_covariance {
-            if cholesky(&c).is_none() {
-                return bad(
-                    "sensor.noise_covariance".into(),
-                    format!("not symmetric positive definite: {c:?}"),
-                );
-            }
+        if let Some(c) = s.noise_covariance
+            && cholesky(&c).is_none()
+        {
+            return bad(
+                "sensor.noise_covariance".into(),
+                format!("not symmetric positive definite: {c:?}"),
+            );
         }
         if s.points_per_visit == 0 {
             return bad(
@@ -548,13 +548,13 @@ impl ScenarioFile {
                             "must be at least 1".into(),
                         );
                     }
-                    if let Some(r) = o.region {
-                        if r >= n {
-                            return bad(
-                                format!("anomaly.objects[{i}].region"),
-                                format!("region {r} does not exist ({n} regions)"),
-                            );
-                        }
+                    if let Some(r) = o.region
+                        && r >= n
+                    {
+                        return bad(
+                            format!("anomaly.objects[{i}].region"),
+                            format!("region {r} does not exist ({n} regions)"),
+                        );
                     }
                 }
             }
