@@ -4,7 +4,7 @@ pub use crate::detector::{
     Detector, DetectorParams, ReferenceIndex, ReferenceModel, Scan, ScanCovariance, UpdateReport,
     region_anomaly_probability, region_entropy, target_distribution,
 };
-pub use crate::sequencer::plan::{exact_plan, rollout_plan};
+pub use crate::sequencer::plan::{exact_plan, rollout_plan, tv_distance};
 pub use crate::sequencer::{
     ChainMethod, DesignOptions, Region as GraphRegion, RegionGraph, design_chain,
 };

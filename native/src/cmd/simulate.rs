@@ -48,7 +48,8 @@ pub struct Args {
     model: Option<PathBuf>,
 
     /// Policies: paper (random, greedy, ergodic), all (those and ergodic-exact), or a comma-separated
-    /// list of random, greedy, ergodic, ergodic-exact.
+    /// list of random, greedy, ergodic, ergodic-exact, ergodic-memory, ergodic-exact-memory (the
+    /// ergodic policies scoring plans with the trial's visits so far; an extension).
     #[arg(long, value_name = "LIST", default_value = "paper")]
     policy: String,
 
@@ -147,6 +148,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         } else {
             ErgodicOptions::default().fallback
         },
+        memory: false,
     };
     let policies = PolicySpec::parse_list(&args.policy, &options).map_err(err)?;
     if args.record.is_none() && args.out.is_none() {
@@ -257,13 +259,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 format!("   (paper {:.3} / {:.3})", f.anomalous, f.all)
             });
             println!(
-                "  {:<14} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
+                "  {:<22} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
                 p.label, p.anomalous.mean, p.anomalous.se, p.all.mean, p.all.se, paper
             );
             let t = p.diagnostics.totals;
             if t.chain_fallbacks > 0 {
                 println!(
-                    "  {:<14} {} of {} chain designs failed and fell back to Metropolis-Hastings",
+                    "  {:<22} {} of {} chain designs failed and fell back to Metropolis-Hastings",
                     "", t.chain_fallbacks, t.chain_designs
                 );
             }
@@ -481,7 +483,7 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(SeriesLabelPosition::LowerLeft)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK.mix(0.4))
                 .label_font(("sans-serif", 14))

@@ -16,6 +16,11 @@
 //! designed (bit for bit); the chain design is deterministic, so this gives the same numbers as
 //! designing it every time, and most steps of the paper's study leave `w` unchanged.
 //!
+//! With `memory` (an extension, off by default; not in the paper or SPEC) a plan is scored by the TV
+//! distance of the whole trial's visits (those made so far plus the plan's) to `w`, instead of the
+//! plan's own: the receding horizon then no longer forgets where the robot has been (see
+//! [`history_target`]). The chain is still designed for `w`.
+//!
 //! A chain design can fail (an SDP solver that stops without an accurate answer). The policy then
 //! designs the `fallback` method's chain for the same `w` (**[choice]**: Metropolis-Hastings, closed
 //! form, same stationary distribution, slower mixing) and counts it in [`PolicyStats::chain_fallbacks`],
@@ -23,6 +28,7 @@
 
 use super::super::backend::{
     ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, target_distribution,
+    tv_distance,
 };
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
 use crate::sim::error::ScenarioError;
@@ -101,6 +107,10 @@ pub struct ErgodicOptions {
     /// (**[choice]**: Metropolis-Hastings, closed form) and count it; `None`: the trial fails.
     #[serde(default = "default_fallback")]
     pub fallback: Option<MethodName>,
+    /// Score plans by the visit frequencies of the whole trial so far plus the plan, instead of the
+    /// plan alone (an extension, not the paper's: see the module docs). Default off.
+    #[serde(default)]
+    pub memory: bool,
 }
 
 fn default_fallback() -> Option<MethodName> {
@@ -133,6 +143,7 @@ impl Default for ErgodicOptions {
             w_min: default_w_min(),
             reuse_chain: true,
             fallback: default_fallback(),
+            memory: false,
         }
     }
 }
@@ -217,6 +228,11 @@ impl ErgodicPolicy {
         }
         let horizon = self.options.horizon;
         self.stats.plans += 1;
+        let scored = if self.options.memory {
+            history_target(&w, view.visits, view.current, horizon)
+        } else {
+            w.clone()
+        };
         match self.planner {
             Planner::Rollouts => {
                 let reuse = self.options.reuse_chain
@@ -254,26 +270,38 @@ impl ErgodicPolicy {
                 let Some((_, p, slem)) = self.chain.as_ref() else {
                     return Err(PolicyError("no chain".into()));
                 };
-                let plan = rollout_plan(p, &w, view.current, horizon, self.options.rollouts, rng);
+                let plan = rollout_plan(
+                    p,
+                    &scored,
+                    view.current,
+                    horizon,
+                    self.options.rollouts,
+                    rng,
+                );
                 Ok(PlanRecord {
+                    tv: tv_distance(&plan.sequence, &w),
                     target_w: w,
                     chain: Some(p.clone()),
                     slem: slem.is_finite().then_some(*slem),
                     sequence: plan.sequence,
-                    tv: plan.tv,
                     all_known,
                     replanned: true,
                 })
             }
             Planner::Exact => {
-                let plan = exact_plan(view.graph, &w, view.current, horizon)
+                // The exact search takes non-negative weights: a region already visited more than
+                // its share gets weight 0.
+                let mut clamped: Vec<f64> = scored.iter().map(|x| x.max(0.0)).collect();
+                let total: f64 = clamped.iter().sum();
+                clamped.iter_mut().for_each(|x| *x /= total);
+                let plan = exact_plan(view.graph, &clamped, view.current, horizon)
                     .map_err(|e| PolicyError(format!("exact plan: {e}")))?;
                 Ok(PlanRecord {
+                    tv: tv_distance(&plan.sequence, &w),
                     target_w: w,
                     chain: None,
                     slem: None,
                     sequence: plan.sequence,
-                    tv: plan.tv,
                     all_known,
                     replanned: true,
                 })
@@ -282,11 +310,32 @@ impl ErgodicPolicy {
     }
 }
 
+/// The target a plan is scored against when it remembers the trial so far: with `c` the visits so
+/// far (the current region's included), `H = Σ c` and a plan of `K` regions starting at the current
+/// one (`K − 1` new visits), the whole trial's frequencies are closest to `w` exactly when the plan's
+/// own frequencies are closest to `w'_i = ((H + K − 1) w_i − c_i + [i = current]) / K`, which sums to 1
+/// (its entries can be negative: regions visited more than their share).
+pub fn history_target(w: &[f64], visits: &[usize], current: usize, horizon: usize) -> Vec<f64> {
+    let h: usize = visits.iter().sum();
+    let k = horizon as f64;
+    let span = (h + horizon).saturating_sub(1) as f64;
+    w.iter()
+        .zip(visits)
+        .enumerate()
+        .map(|(i, (&wi, &c))| (span * wi - c as f64 + f64::from(u8::from(i == current))) / k)
+        .collect()
+}
+
 impl Policy for ErgodicPolicy {
     fn label(&self) -> String {
-        match self.planner {
+        let base = match self.planner {
             Planner::Rollouts => format!("ergodic-{}", self.options.method.name()),
             Planner::Exact => "ergodic-exact".into(),
+        };
+        if self.options.memory {
+            format!("{base}-memory")
+        } else {
+            base
         }
     }
 

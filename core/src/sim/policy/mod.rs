@@ -15,7 +15,7 @@ mod random;
 #[cfg(test)]
 mod tests;
 
-pub use ergodic::{ErgodicOptions, ErgodicPolicy, MethodName, Planner};
+pub use ergodic::{ErgodicOptions, ErgodicPolicy, MethodName, Planner, history_target};
 pub use greedy::GreedyPolicy;
 pub use random::RandomPolicy;
 
@@ -118,8 +118,20 @@ pub enum PolicySpec {
     ErgodicExact(ErgodicOptions),
 }
 
-/// The names `--policy` accepts (besides `all` and `paper`).
-pub const POLICY_NAMES: [&str; 4] = ["random", "greedy", "ergodic", "ergodic-exact"];
+/// The names `--policy` accepts (besides `all` and `paper`); the `-memory` variants are the ergodic
+/// policies with [`ErgodicOptions::memory`] on.
+pub const POLICY_NAMES: [&str; 6] = [
+    "random",
+    "greedy",
+    "ergodic",
+    "ergodic-exact",
+    "ergodic-memory",
+    "ergodic-exact-memory",
+];
+
+fn memory_suffix(o: &ErgodicOptions) -> &'static str {
+    if o.memory { "-memory" } else { "" }
+}
 
 impl PolicySpec {
     /// The label: `random`, `greedy`, `ergodic-<method>` or `ergodic-exact`.
@@ -127,8 +139,8 @@ impl PolicySpec {
         match self {
             PolicySpec::Random => "random".into(),
             PolicySpec::Greedy => "greedy".into(),
-            PolicySpec::Ergodic(o) => format!("ergodic-{}", o.method.name()),
-            PolicySpec::ErgodicExact(_) => "ergodic-exact".into(),
+            PolicySpec::Ergodic(o) => format!("ergodic-{}{}", o.method.name(), memory_suffix(o)),
+            PolicySpec::ErgodicExact(o) => format!("ergodic-exact{}", memory_suffix(o)),
         }
     }
 
@@ -159,6 +171,7 @@ impl PolicySpec {
             PolicySpec::Ergodic(o) => {
                 let d = ErgodicOptions::default();
                 let papers = o.method == MethodName::Mub
+                    && !o.memory
                     && (o.horizon, o.rollouts, o.replan_every)
                         == (d.horizon, d.rollouts, d.replan_every)
                     && o.w_min == d.w_min;
@@ -178,7 +191,7 @@ impl PolicySpec {
         for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             match name {
                 "all" => {
-                    for n in POLICY_NAMES {
+                    for n in &POLICY_NAMES[..4] {
                         out.push(Self::named(n, options).unwrap_or(PolicySpec::Random));
                     }
                 }
@@ -222,6 +235,14 @@ impl PolicySpec {
             "greedy" | "max-entropy" => PolicySpec::Greedy,
             "ergodic" => PolicySpec::Ergodic(options.clone()),
             "ergodic-exact" => PolicySpec::ErgodicExact(options.clone()),
+            "ergodic-memory" => PolicySpec::Ergodic(ErgodicOptions {
+                memory: true,
+                ..options.clone()
+            }),
+            "ergodic-exact-memory" => PolicySpec::ErgodicExact(ErgodicOptions {
+                memory: true,
+                ..options.clone()
+            }),
             _ => return None,
         })
     }

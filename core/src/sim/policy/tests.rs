@@ -266,3 +266,32 @@ fn policy_lists_parse() {
     );
     assert_eq!(PolicySpec::Ergodic(o).paper_figures(), None);
 }
+
+#[test]
+fn history_target_scores_the_whole_trial() {
+    // For any plan from the current region, K · TV(plan, w') = (H + K − 1) · TV(history + plan[1..], w).
+    use rand::RngExt;
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for _ in 0..200 {
+        let n = 5;
+        let mut w: Vec<f64> = (0..n).map(|_| rng.random::<f64>() + 0.01).collect();
+        let s: f64 = w.iter().sum();
+        w.iter_mut().for_each(|x| *x /= s);
+        let history: Vec<usize> = (0..rng.random_range(1..15))
+            .map(|_| rng.random_range(0..n))
+            .collect();
+        let current = *history.last().unwrap();
+        let mut visits = vec![0; n];
+        history.iter().for_each(|&r| visits[r] += 1);
+        let k = rng.random_range(2..8);
+        let plan: Vec<usize> = std::iter::once(current)
+            .chain((1..k).map(|_| rng.random_range(0..n)))
+            .collect();
+        let target = history_target(&w, &visits, current, k);
+        assert!((target.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        let whole: Vec<usize> = history.iter().chain(&plan[1..]).copied().collect();
+        let lhs = k as f64 * crate::sequencer::tv_distance(&plan, &target);
+        let rhs = whole.len() as f64 * crate::sequencer::tv_distance(&whole, &w);
+        assert!((lhs - rhs).abs() < 1e-9, "{lhs} vs {rhs}");
+    }
+}
