@@ -91,6 +91,10 @@ pub fn exact_plan_with(
     }
     let mut search = Search::new(graph, w, horizon, opts.max_nodes);
     search.run(from)?;
+    if search.best_seq.len() != horizon {
+        // Only a one-region graph without self-loops has no walk at all.
+        return Err(PlanError::NoWalk { from, horizon });
+    }
     let sequence = search.best_seq;
     let tv = super::tv_distance(&sequence, w);
     Ok(Plan { sequence, tv })
@@ -348,6 +352,15 @@ mod tests {
             exact_plan(&g, &[0.2, f64::NAN, 0.3], 0, 2),
             Err(PlanError::TargetWeight { index: 1, .. })
         ));
+        let stuck = RegionGraph::new(1, &[], false).unwrap();
+        assert_eq!(
+            exact_plan(&stuck, &[1.0], 0, 2),
+            Err(PlanError::NoWalk {
+                from: 0,
+                horizon: 2
+            })
+        );
+        assert_eq!(exact_plan(&stuck, &[1.0], 0, 1).unwrap().sequence, vec![0]);
         assert!(matches!(
             exact_plan_with(
                 &RegionGraph::tank_grid(true),

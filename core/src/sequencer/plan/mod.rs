@@ -35,6 +35,10 @@ pub enum PlanError {
     #[error("target weight {index} is {value}: weights must be finite and not negative")]
     TargetWeight { index: usize, value: f64 },
     #[error(
+        "no walk of {horizon} regions starts at region {from}: it has no edges and no self-loop"
+    )]
+    NoWalk { from: usize, horizon: usize },
+    #[error(
         "the exact search for horizon {horizon} needs more than {limit} search nodes; use rollouts or a shorter horizon"
     )]
     TooLarge { horizon: usize, limit: usize },
