@@ -557,18 +557,18 @@ fn finish(
     leak: Option<DVector<f64>>,
     iterations: usize,
 ) -> ConicSolution {
-    if let Some(ray) = leak {
-        if matches!(
+    if let Some(ray) = leak
+        && matches!(
             status,
             SolveStatus::Solved | SolveStatus::Inaccurate | SolveStatus::DualInfeasible
-        ) {
-            return ConicSolution {
-                x: ray.as_slice().to_vec(),
-                objective: f64::NEG_INFINITY,
-                iterations,
-                status: SolveStatus::DualInfeasible,
-            };
-        }
+        )
+    {
+        return ConicSolution {
+            x: ray.as_slice().to_vec(),
+            objective: f64::NEG_INFINITY,
+            iterations,
+            status: SolveStatus::DualInfeasible,
+        };
     }
     match status {
         SolveStatus::Solved | SolveStatus::Inaccurate => {
