@@ -1,1 +1,46 @@
-//! The wgpu renderer (issue 5).
+//! The wgpu renderer (feature `render`): belief-coloured point clouds and the region graph,
+//! offscreen to RGBA8/PNG now, into a window or a web canvas with the same pipelines later.
+//!
+//! - [`scene`]: the plain-data description of a picture ([`Scene`]: point layers with beliefs or a
+//!   solid colour, the graph layer, the camera, the style). An episode step maps onto it directly.
+//! - [`camera`]: look-at perspective camera, default 3/4 framing from the bounds.
+//! - [`colormap`]: viridis for beliefs, white-to-orange for region entropy.
+//! - [`renderer`]: pipelines and buffers on any `wgpu::Device` (WebGL2 limits, no storage buffers).
+//! - [`offscreen`]: its own device (respecting `WGPU_BACKEND`), render to a texture, read back.
+//! - [`graph`], [`legend`], [`overlay`], [`font`]: the 2-D annotation layer, tessellated on the CPU.
+//! - [`fixtures`]: the paper's 3×3 tank of I-beams as a ready scene.
+//! - [`png`]: fast PNG encoding.
+//!
+//! ```no_run
+//! # async fn demo() -> Result<(), ergoscan_core::render::RenderError> {
+//! use ergoscan_core::render::{OffscreenOptions, OffscreenRenderer, encode_png, fixtures};
+//! let scene = fixtures::paper_tank_step0(0.5, 1);
+//! let mut renderer = OffscreenRenderer::new(OffscreenOptions::default()).await?;
+//! let image = renderer.render(&scene, 960, 640).await?;
+//! let png: Vec<u8> = encode_png(&image)?;
+//! # Ok(()) }
+//! ```
+
+pub mod camera;
+pub mod colormap;
+pub mod error;
+pub mod fixtures;
+pub mod font;
+pub mod graph;
+pub mod legend;
+pub mod offscreen;
+pub mod overlay;
+pub mod png;
+pub mod renderer;
+pub mod scene;
+
+pub use camera::{Camera, View};
+pub use colormap::{Rgba8, viridis};
+pub use error::RenderError;
+pub use offscreen::{OffscreenOptions, OffscreenRenderer};
+pub use png::encode_png;
+pub use renderer::{FrameInfo, OVERLAY_WGSL, POINTS_WGSL, Renderer};
+pub use scene::{CameraSpec, GraphEdge, GraphLayer, GraphNode, PointColour, PointLayer, PointSize, SCAN_GREY, Scene, Style};
+
+/// Every WGSL module of the renderer with its file name (for the shader validation test).
+pub const SHADERS: &[(&str, &str)] = &[("points.wgsl", POINTS_WGSL), ("overlay.wgsl", OVERLAY_WGSL)];

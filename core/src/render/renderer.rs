@@ -1,0 +1,485 @@
+//! The GPU side: pipelines and buffers on any wgpu device, drawing into any colour target.
+//!
+//! [`Renderer`] owns nothing but GPU objects made from a `Device` it is given, so the same code draws
+//! offscreen (see [`super::offscreen`]), into a window or into a web canvas. Everything fits
+//! WebGL2: the device limits are `Limits::downlevel_webgl2_defaults()`, points come from instanced
+//! vertex buffers (no storage buffers), the colour map is a uniform array (4 KiB of the 16 KiB a
+//! WebGL2 uniform block may hold), no optional features are used.
+//!
+//! A frame is: [`Renderer::upload`] the point layers (once per scene; big), then
+//! [`Renderer::prepare`] the view, uniforms and overlay (cheap; per camera or size change), then
+//! [`Renderer::draw`] into a render pass whose attachments match the renderer's format, sample
+//! count and [`DEPTH_FORMAT`].
+
+use wgpu::util::DeviceExt;
+
+use super::camera::View;
+use super::colormap::viridis_uniform;
+use super::error::RenderError;
+use super::graph::{GraphLegend, draw_graph};
+use super::legend::{Layout, draw_legend, draw_title, layout};
+use super::overlay::{Overlay, OverlayVertex};
+use super::scene::{PointColour, PointLayer, PointSize, Scene};
+
+/// The depth buffer's format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// The WGSL sources, as compiled into the crate (also what the shader validation test checks).
+pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
+pub const OVERLAY_WGSL: &str = include_str!("../../../shaders/overlay.wgsl");
+
+/// One point as the vertex shader reads it (20 bytes, instanced).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PointInstance {
+    /// Position relative to the scene's origin (the centre of its bounds), so `f32` keeps precision
+    /// for data far from zero.
+    pub position: [f32; 3],
+    /// Belief in `[0, 1]` (ignored by solid layers).
+    pub value: f32,
+    /// Unit normal as `snorm8x4` (`w` unused); all zero means no normal.
+    pub normal: [i8; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameUniform {
+    view_proj: [[f32; 4]; 4],
+    eye: [f32; 4],
+    viewport: [f32; 4],
+    colormap: [[f32; 4]; 256],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct LayerUniform {
+    solid: [f32; 4],
+    params: [f32; 4],
+}
+
+struct GpuLayer {
+    chunks: Vec<(wgpu::Buffer, u32)>,
+    uniform: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    size: PointSize,
+    colour: PointColour,
+}
+
+/// What [`Renderer::prepare`] decided: where the scene and legend went, and the camera.
+#[derive(Clone, Debug)]
+pub struct FrameInfo {
+    pub view: View,
+    pub layout: Layout,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Pipelines and GPU buffers for drawing scenes.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    points_pipeline: wgpu::RenderPipeline,
+    overlay_pipeline: wgpu::RenderPipeline,
+    layer_layout: wgpu::BindGroupLayout,
+    frame_buffer: wgpu::Buffer,
+    frame_group: wgpu::BindGroup,
+    screen_buffer: wgpu::Buffer,
+    screen_group: wgpu::BindGroup,
+    layers: Vec<GpuLayer>,
+    origin: [f64; 3],
+    points_bounds: Option<([f64; 3], [f64; 3])>,
+    overlay_buffer: Option<wgpu::Buffer>,
+    overlay_len: u32,
+}
+
+fn uniform_layout(device: &wgpu::Device, label: &str, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    })
+}
+
+fn uniform_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, buffer: &wgpu::Buffer) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout,
+        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+    })
+}
+
+impl Renderer {
+    /// Creates the pipelines for colour targets of `format` with `sample_count` samples (1 or 4).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat, sample_count: u32) -> Self {
+        let vs = wgpu::ShaderStages::VERTEX;
+        let frame_layout = uniform_layout(device, "ergoscan frame", vs | wgpu::ShaderStages::FRAGMENT);
+        let layer_layout = uniform_layout(device, "ergoscan layer", vs);
+        let screen_layout = uniform_layout(device, "ergoscan screen", vs);
+        let multisample = wgpu::MultisampleState { count: sample_count, mask: !0, alpha_to_coverage_enabled: false };
+
+        let points_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("points.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(POINTS_WGSL.into()),
+        });
+        let points_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ergoscan points"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&layer_layout)],
+            immediate_size: 0,
+        });
+        let point_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Snorm8x4];
+        let points_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("ergoscan points"),
+            layout: Some(&points_layout),
+            vertex: wgpu::VertexState {
+                module: &points_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<PointInstance>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &point_attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleStrip, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &points_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let overlay_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("overlay.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(OVERLAY_WGSL.into()),
+        });
+        let overlay_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ergoscan overlay"),
+            bind_group_layouts: &[Some(&screen_layout)],
+            immediate_size: 0,
+        });
+        let overlay_attributes = wgpu::vertex_attr_array![0 => Float32x2, 1 => Unorm8x4];
+        let overlay_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("ergoscan overlay"),
+            layout: Some(&overlay_layout),
+            vertex: wgpu::VertexState {
+                module: &overlay_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<OverlayVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &overlay_attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &overlay_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ergoscan frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_group = uniform_group(device, &frame_layout, &frame_buffer);
+        let screen_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ergoscan screen uniform"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let screen_group = uniform_group(device, &screen_layout, &screen_buffer);
+
+        Self {
+            device: device.clone(),
+            queue: queue.clone(),
+            format,
+            sample_count,
+            points_pipeline,
+            overlay_pipeline,
+            layer_layout,
+            frame_buffer,
+            frame_group,
+            screen_buffer,
+            screen_group,
+            layers: Vec::new(),
+            origin: [0.0; 3],
+            points_bounds: None,
+            overlay_buffer: None,
+            overlay_len: 0,
+        }
+    }
+
+    /// The colour format this renderer draws.
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    /// Samples per pixel of the colour and depth targets.
+    pub fn sample_count(&self) -> u32 {
+        self.sample_count
+    }
+
+    /// Validates `scene` and uploads its point layers (replacing the previous ones).
+    pub fn upload(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        scene.validate()?;
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in scene.points.iter().flat_map(|l| l.positions.iter()) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        self.points_bounds = lo[0].is_finite().then_some((lo, hi));
+        self.origin = match self.points_bounds {
+            Some((lo, hi)) => [0, 1, 2].map(|k| (lo[k] + hi[k]) * 0.5),
+            None => [0.0; 3],
+        };
+        let max_per_buffer = (self.device.limits().max_buffer_size / std::mem::size_of::<PointInstance>() as u64).max(1) as usize;
+        self.layers = scene.points.iter().map(|layer| self.upload_layer(layer, max_per_buffer)).collect();
+        Ok(())
+    }
+
+    fn upload_layer(&self, layer: &PointLayer, max_per_buffer: usize) -> GpuLayer {
+        let o = self.origin;
+        let beliefs = match &layer.colour {
+            PointColour::Belief(b) => Some(b.as_slice()),
+            PointColour::Solid(_) => None,
+        };
+        let instances: Vec<PointInstance> = layer
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| PointInstance {
+                position: [(p[0] - o[0]) as f32, (p[1] - o[1]) as f32, (p[2] - o[2]) as f32],
+                value: beliefs.map(|b| b[i] as f32).unwrap_or(0.0),
+                normal: layer.normals.as_ref().map(|n| encode_normal(n[i])).unwrap_or([0; 4]),
+            })
+            .collect();
+        let chunks = instances
+            .chunks(max_per_buffer)
+            .map(|chunk| {
+                let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("ergoscan points"),
+                    contents: bytemuck::cast_slice(chunk),
+                    usage: wgpu::BufferUsages::VERTEX,
+                });
+                (buffer, chunk.len() as u32)
+            })
+            .collect();
+        let uniform = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ergoscan layer uniform"),
+            size: std::mem::size_of::<LayerUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = uniform_group(&self.device, &self.layer_layout, &uniform);
+        GpuLayer { chunks, uniform, group, size: layer.size, colour: layer.colour_kind() }
+    }
+
+    /// Lays out the picture, resolves the camera and writes uniforms and the overlay for a
+    /// `width` × `height` target. `scene` must be the one last uploaded (its points are not read).
+    pub fn prepare(&mut self, scene: &Scene, width: u32, height: u32) -> Result<FrameInfo, RenderError> {
+        scene.camera_and_graph_valid()?;
+        // The graph legend depends only on the graph, so lay out with a first pass of it.
+        let graph_legend = scene.graph.as_ref().map(legend_of).unwrap_or_default();
+        let layout = layout(scene, graph_legend, width, height);
+        let mut bounds = self.points_bounds;
+        if let Some(g) = &scene.graph {
+            for n in &g.nodes {
+                let (lo, hi) = bounds.get_or_insert((n.position, n.position));
+                for k in 0..3 {
+                    lo[k] = lo[k].min(n.position[k]);
+                    hi[k] = hi[k].max(n.position[k]);
+                }
+            }
+        }
+        let view = View::new(&scene.camera, bounds, layout.scene)?;
+
+        let eye = view.eye();
+        let o = self.origin;
+        let frame = FrameUniform {
+            view_proj: view.view_proj_from(o),
+            eye: [(eye[0] - o[0]) as f32, (eye[1] - o[1]) as f32, (eye[2] - o[2]) as f32, 1.0],
+            viewport: [layout.scene[2] as f32, layout.scene[3] as f32, view.focal_y() as f32, 0.0],
+            colormap: viridis_uniform(),
+        };
+        self.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        for layer in &self.layers {
+            let (radius, world) = match layer.size {
+                PointSize::Pixels(r) => (r, 0.0),
+                PointSize::World(r) => (r, 1.0),
+            };
+            let (solid, mode) = match layer.colour {
+                PointColour::Solid(c) => ([c[0], c[1], c[2], 255].map(|v| v as f32 / 255.0), 1.0),
+                PointColour::Belief(_) => ([0.0; 4], 0.0),
+            };
+            let u = LayerUniform { solid, params: [radius, world, mode, scene.style.shading] };
+            self.queue.write_buffer(&layer.uniform, 0, bytemuck::bytes_of(&u));
+        }
+        self.queue.write_buffer(&self.screen_buffer, 0, bytemuck::bytes_of(&[width as f32, height as f32, 0.0, 0.0]));
+
+        let mut overlay = Overlay::default();
+        if let Some(g) = &scene.graph {
+            let project = |p: [f64; 3]| {
+                let c = view.to_camera(p);
+                (c[2] >= view.near()).then(|| (view.camera_to_pixel(c), c[2]))
+            };
+            draw_graph(&mut overlay, g, project, layout.ui_scale, scene.style.edge_labels);
+        }
+        if let Some(title) = &scene.title {
+            draw_title(&mut overlay, title, &layout);
+        }
+        if let Some(panel) = layout.panel {
+            overlay.rect(panel[0], panel[1], panel[2], panel[3], [255, 255, 255, 255]);
+            overlay.rect(panel[0], panel[1], 1.0, panel[3], [215, 215, 215, 255]);
+            let h_max = scene.graph.as_ref().map(|g| g.entropy_max).unwrap_or(std::f64::consts::LN_2);
+            draw_legend(&mut overlay, scene, graph_legend, &layout, h_max);
+        }
+        self.upload_overlay(&overlay.vertices);
+        Ok(FrameInfo { view, layout, width, height })
+    }
+
+    fn upload_overlay(&mut self, vertices: &[OverlayVertex]) {
+        self.overlay_len = vertices.len() as u32;
+        if vertices.is_empty() {
+            return;
+        }
+        let bytes: &[u8] = bytemuck::cast_slice(vertices);
+        let fits = self.overlay_buffer.as_ref().is_some_and(|b| b.size() >= bytes.len() as u64);
+        if !fits {
+            self.overlay_buffer = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("ergoscan overlay"),
+                size: (bytes.len() as u64).next_power_of_two().max(4096),
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        if let Some(b) = &self.overlay_buffer {
+            self.queue.write_buffer(b, 0, bytes);
+        }
+    }
+
+    /// Records the frame into `pass` (attachments: this renderer's format and sample count, and a
+    /// [`DEPTH_FORMAT`] depth buffer cleared to 1).
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, info: &FrameInfo) {
+        let [x, y, w, h] = info.layout.scene;
+        if w >= 1.0 && h >= 1.0 {
+            pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+            pass.set_pipeline(&self.points_pipeline);
+            pass.set_bind_group(0, &self.frame_group, &[]);
+            for layer in &self.layers {
+                pass.set_bind_group(1, &layer.group, &[]);
+                for (buffer, count) in &layer.chunks {
+                    pass.set_vertex_buffer(0, buffer.slice(..));
+                    pass.draw(0..4, 0..*count);
+                }
+            }
+        }
+        if let (Some(buffer), true) = (&self.overlay_buffer, self.overlay_len > 0) {
+            pass.set_viewport(0.0, 0.0, info.width as f32, info.height as f32, 0.0, 1.0);
+            pass.set_pipeline(&self.overlay_pipeline);
+            pass.set_bind_group(0, &self.screen_group, &[]);
+            pass.set_vertex_buffer(0, buffer.slice(..));
+            pass.draw(0..self.overlay_len, 0..1);
+        }
+    }
+}
+
+/// What the legend must explain about a graph, without drawing it.
+fn legend_of(g: &super::scene::GraphLayer) -> GraphLegend {
+    let mut moves = g.planned.windows(2);
+    GraphLegend {
+        probabilities: g.edges.iter().any(|e| e.probability.is_some()),
+        unused_edges: g.edges.iter().any(|e| e.probability.is_some_and(|p| p <= 0.0)),
+        current: g.current.is_some(),
+        route: moves.next().is_some(),
+        entropy: g.nodes.iter().any(|n| n.entropy.is_some()),
+    }
+}
+
+/// A unit normal as `snorm8x4` (zero stays zero: no shading).
+fn encode_normal(n: [f64; 3]) -> [i8; 4] {
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if !(len > 1e-12) {
+        return [0; 4];
+    }
+    let q = |v: f64| ((v / len).clamp(-1.0, 1.0) * 127.0).round() as i8;
+    [q(n[0]), q(n[1]), q(n[2]), 0]
+}
+
+impl PointLayer {
+    fn colour_kind(&self) -> PointColour {
+        match self.colour {
+            PointColour::Belief(_) => PointColour::Belief(Vec::new()),
+            PointColour::Solid(c) => PointColour::Solid(c),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn instance_layout_is_twenty_bytes() {
+        assert_eq!(std::mem::size_of::<PointInstance>(), 20);
+        assert_eq!(std::mem::size_of::<OverlayVertex>(), 12);
+        // The frame uniform fits a WebGL2 uniform block (16 KiB).
+        assert!(std::mem::size_of::<FrameUniform>() <= 16 << 10);
+        assert_eq!(std::mem::size_of::<FrameUniform>() % 16, 0);
+    }
+
+    #[test]
+    fn normals_encode_to_snorm8() {
+        assert_eq!(encode_normal([0.0, 0.0, 2.0]), [0, 0, 127, 0]);
+        assert_eq!(encode_normal([0.0, -1.0, 0.0]), [0, -127, 0, 0]);
+        assert_eq!(encode_normal([0.0; 3]), [0; 4]);
+        assert_eq!(encode_normal([f64::NAN, 0.0, 0.0]), [0; 4]);
+    }
+}

@@ -1,0 +1,87 @@
+// Point clouds as screen-space splats (the re_renderer way, laid out for WebGL2).
+//
+// Each point is one instance of a 4-vertex triangle strip. Its data comes from an instanced vertex
+// buffer (no storage buffers: WebGL2 has none in vertex shaders): position (f32x3), value (f32,
+// the belief), normal (snorm8x4, zero = no normal). The vertex shader expands the quad around the
+// projected centre by the splat radius (pixels, or scene units projected at the point's depth) and
+// picks the colour: viridis through a 256-entry uniform table, or the layer's solid colour, dimmed
+// by a headlight term when the point has a normal. The fragment shader discards outside the unit
+// circle: round, depth-tested splats at the depth of their centre.
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    // xyz: eye position.
+    eye: vec4<f32>,
+    // x, y: scene viewport size in pixels; z: projection's vertical scale 1/tan(fov/2).
+    viewport: vec4<f32>,
+    // Viridis, entry i = colour of belief i/255 (sRGB values, alpha 1).
+    colormap: array<vec4<f32>, 256>,
+};
+
+struct Layer {
+    // Solid colour (sRGB), used when params.z == 1.
+    solid: vec4<f32>,
+    // x: radius; y: 0 = radius in pixels, 1 = in scene units; z: 0 = colour map, 1 = solid;
+    // w: shading strength in [0, 1].
+    params: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(1) @binding(0) var<uniform> layer: Layer;
+
+struct PointIn {
+    @builtin(vertex_index) corner_index: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) value: f32,
+    @location(2) normal: vec4<f32>,
+};
+
+struct SplatOut {
+    @builtin(position) clip: vec4<f32>,
+    // The corner of the quad in [-1, 1]^2: the fragment's place on the splat.
+    @location(0) corner: vec2<f32>,
+    @location(1) colour: vec4<f32>,
+};
+
+const MIN_RADIUS_PX: f32 = 0.5;
+
+@vertex
+fn vs_main(in: PointIn) -> SplatOut {
+    let corner = vec2<f32>(f32(in.corner_index & 1u), f32((in.corner_index >> 1u) & 1u)) * 2.0 - 1.0;
+    var clip = frame.view_proj * vec4<f32>(in.position, 1.0);
+    var radius_px = layer.params.x;
+    if (layer.params.y > 0.5) {
+        // Scene units to pixels at this depth (clip.w is the distance in front of the eye).
+        radius_px = layer.params.x * frame.viewport.z * 0.5 * frame.viewport.y / max(clip.w, 1e-6);
+    }
+    radius_px = max(radius_px, MIN_RADIUS_PX);
+    let offset = corner * radius_px * 2.0 / frame.viewport.xy;
+    clip = vec4<f32>(clip.xy + offset * clip.w, clip.zw);
+
+    var colour = layer.solid;
+    if (layer.params.z < 0.5) {
+        let index = u32(clamp(round(in.value * 255.0), 0.0, 255.0));
+        colour = frame.colormap[index];
+    }
+    let n = in.normal.xyz;
+    if (dot(n, n) > 0.25) {
+        let to_eye = normalize(frame.eye.xyz - in.position);
+        let lambert = abs(dot(normalize(n), to_eye));
+        let shade = mix(1.0, 0.55 + 0.45 * lambert, layer.params.w);
+        colour = vec4<f32>(colour.rgb * shade, colour.a);
+    }
+
+    var out: SplatOut;
+    out.clip = clip;
+    out.corner = corner;
+    out.colour = vec4<f32>(colour.rgb, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_main(in: SplatOut) -> @location(0) vec4<f32> {
+    if (dot(in.corner, in.corner) > 1.0) {
+        discard;
+    }
+    return in.colour;
+}
