@@ -5,13 +5,15 @@
 // the belief), normal (snorm8x4, zero = no normal). The vertex shader expands the quad around the
 // projected centre by the splat radius (pixels, or scene units projected at the point's depth) and
 // picks the colour: viridis through a 256-entry uniform table, or the layer's solid colour, dimmed
-// by a headlight term when the point has a normal. The fragment shader discards outside the unit
+// by a diffuse light term when the point has a normal (so surfaces facing different ways differ). The fragment shader discards outside the unit
 // circle: round, depth-tested splats at the depth of their centre.
 
 struct Frame {
     view_proj: mat4x4<f32>,
     // xyz: eye position.
     eye: vec4<f32>,
+    // xyz: unit direction towards the light (above, left of and behind the camera).
+    light: vec4<f32>,
     // x, y: scene viewport size in pixels; z: projection's vertical scale 1/tan(fov/2).
     viewport: vec4<f32>,
     // Viridis, entry i = colour of belief i/255 (sRGB values, alpha 1).
@@ -43,7 +45,7 @@ struct SplatOut {
     @location(1) colour: vec4<f32>,
 };
 
-const MIN_RADIUS_PX: f32 = 0.5;
+const MIN_RADIUS_PX: f32 = 1.0;
 
 @vertex
 fn vs_main(in: PointIn) -> SplatOut {
@@ -65,9 +67,9 @@ fn vs_main(in: PointIn) -> SplatOut {
     }
     let n = in.normal.xyz;
     if (dot(n, n) > 0.25) {
-        let to_eye = normalize(frame.eye.xyz - in.position);
-        let lambert = abs(dot(normalize(n), to_eye));
-        let shade = mix(1.0, 0.55 + 0.45 * lambert, layer.params.w);
+        // Two-sided diffuse light (thin structures are seen from both sides) plus ambient.
+        let lambert = abs(dot(normalize(n), frame.light.xyz));
+        let shade = mix(1.0, 0.45 + 0.55 * lambert, layer.params.w);
         colour = vec4<f32>(colour.rgb * shade, colour.a);
     }
 

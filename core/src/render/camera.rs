@@ -251,6 +251,12 @@ impl View {
         self.focal_y
     }
 
+    /// The direction towards the light used for shading: from above, the left and behind the
+    /// camera (fixed to the camera, so every view is lit the same way).
+    pub fn light_direction(&self) -> [f64; 3] {
+        a((self.up * 0.75 - self.right * 0.35 - self.forward * 0.55).normalize())
+    }
+
     /// The eye position.
     pub fn eye(&self) -> [f64; 3] {
         a(self.eye)

@@ -52,6 +52,15 @@ pub enum RenderError {
     /// A style setting out of its range.
     #[error("style: {0}")]
     Style(String),
+    /// A belief PLY or region file could not be read (the message names the file and place).
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+    /// A region graph file was rejected.
+    #[error("{file}: {source}")]
+    Graph { file: String, source: crate::sequencer::GraphError },
+    /// An input file or option does not fit the others (chain size, plan, region names).
+    #[error("{file}: {reason}")]
+    Input { file: String, reason: String },
     /// Encoding the PNG failed.
     #[error("PNG encoding failed: {0}")]
     Png(String),

@@ -6,7 +6,8 @@
 //! 500 reference points sampled uniformly by area over its whole surface (ends included) with the
 //! face normals. Bays are 1500 apart, numbered row by row: region `i` is at
 //! `x = 1500 (i mod 3)`, `y = −1500 ⌊i / 3⌋` (row 0 at the back in the default view).
-//! The graph's nodes float above the beams (`z = 650`) so arrows do not cover the points.
+//! The graph's nodes float above the beams (`z = 540`, a stem down to each beam's top) so arrows
+//! do not cover the points.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -111,8 +112,6 @@ impl IBeam {
 
 /// Bay spacing of SPEC 3.1.
 pub const BAY_SPACING: f64 = 1500.0;
-/// Height of the graph's nodes above the floor.
-pub const NODE_HEIGHT: f64 = 650.0;
 /// Reference points per beam (SPEC 3.3).
 pub const POINTS_PER_BEAM: usize = 500;
 
@@ -152,18 +151,24 @@ pub fn tank_points(seed: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
     (points, normals)
 }
 
-/// The graph layer of the tank: nodes above the bays labelled `0..9`, the grid's edges.
+/// The graph layer of the tank: nodes labelled `0..9` floating above the bays (anchored on the
+/// beams' tops), the grid's edges.
 pub fn tank_graph(directed: bool, self_loops: bool) -> GraphLayer {
+    let beam = IBeam::default();
     let positions: Vec<[f64; 3]> = (0..9).map(|i| {
         let c = bay_centre(i);
-        [c[0], c[1], NODE_HEIGHT]
+        [c[0], c[1], beam.height]
     }).collect();
-    GraphLayer::new(&positions, &tank_edges(directed, self_loops))
+    let mut g = GraphLayer::new(&positions, &tank_edges(directed, self_loops));
+    let (hl, hb) = (beam.length / 2.0, beam.flange_width / 2.0);
+    g.float_above(([-hl, -2.0 * BAY_SPACING - hb, 0.0], [2.0 * BAY_SPACING + hl, hb, beam.height]));
+    g
 }
 
-/// Splat radius for the tank's points: about half the spacing of 500 points on a beam's surface.
+/// Splat radius for the tank's points: 0.3 of the mean spacing of 500 points on a beam's surface
+/// (about 16 units): the dots stay apart and the beam's shape shows.
 pub fn tank_point_size() -> PointSize {
-    PointSize::World(((IBeam::default().area() / POINTS_PER_BEAM as f64).sqrt() * 0.5) as f32)
+    PointSize::World(((IBeam::default().area() / POINTS_PER_BEAM as f64).sqrt() * 0.3) as f32)
 }
 
 /// The paper's tank at step 0: every point at the uniform prior `prior`, region entropies
@@ -249,6 +254,8 @@ mod tests {
         assert_eq!(s.points[0].positions.len(), 4500);
         let g = s.graph.as_ref().unwrap();
         assert!((g.nodes[3].entropy.unwrap() - std::f64::consts::LN_2).abs() < 1e-12);
+        assert_eq!(g.nodes[4].position, [1500.0, -1500.0, 540.0]);
+        assert_eq!(g.nodes[4].anchor, Some([1500.0, -1500.0, 300.0]));
         assert_eq!(binary_entropy(0.0), 0.0);
         assert_eq!(binary_entropy(1.0), 0.0);
     }

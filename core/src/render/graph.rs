@@ -8,8 +8,8 @@
 //!   (e.g. Metropolis-Hastings gives one-way edges 0). Without a chain every arrow is 2 px.
 //! - A two-way pair is drawn as two arrows side by side (each offset to the left of its direction),
 //!   a one-way edge as one arrow on the centre line: one-way edges stand out as single arrows.
-//! - Self-loop: a small loop on the outer side of the node (away from the graph's centre) with an
-//!   arrowhead, its width following `P[i][i]`.
+//! - Self-loop: a small loop in the widest free angle between the node's edges, with an arrowhead,
+//!   its width following `P[i][i]`.
 //! - The robot's region: a magenta ring. The planned sequence: a magenta band under each planned
 //!   move and a magenta badge with the step numbers (`1`, `2,5` when a move repeats).
 
@@ -24,6 +24,7 @@ pub const EDGE_UNUSED: Rgba8 = [125, 125, 125, 255];
 pub const ROUTE: Rgba8 = [214, 39, 140, 255];
 pub const NODE_OUTLINE: Rgba8 = [45, 45, 45, 255];
 pub const NODE_NO_ENTROPY: Rgba8 = [228, 228, 228, 255];
+pub const STEM: Rgba8 = [110, 110, 110, 200];
 const WHITE: Rgba8 = [255, 255, 255, 255];
 const BLACK: Rgba8 = [20, 20, 20, 255];
 
@@ -93,6 +94,16 @@ pub fn draw_graph(
         ..Default::default()
     };
 
+    // Stems from floating nodes down to their structure.
+    for (i, node) in graph.nodes.iter().enumerate() {
+        if let (Some(anchor), Some((c, _))) = (node.anchor, screen[i]) {
+            if let Some((a, _)) = project(anchor) {
+                out.segment(c, a, s, STEM);
+                out.disc(a, 2.0 * s, STEM);
+            }
+        }
+    }
+
     let mut badges: Vec<(P2, String)> = Vec::new();
     let mut arrows = Overlay::default();
     let mut bands = Overlay::default();
@@ -110,8 +121,7 @@ pub fn draw_graph(
         let planned = steps.get(&(e.from, e.to));
         let label = edge_labels.then(|| e.probability.map(format_probability)).flatten();
         if e.from == e.to {
-            let outward = sub(pa, centroid);
-            let u = if length(outward) > 1e-6 { normalise(outward) } else { [0.0, -1.0] };
+            let u = loop_direction(graph, &screen, e.from, centroid);
             let (mid, label_at) = self_loop(&mut arrows, &mut bands, pa, u, &sz, w, colour, unused, planned.is_some());
             if let Some(st) = planned {
                 badges.push((mid, join(st)));
@@ -190,6 +200,35 @@ pub fn draw_graph(
     legend
 }
 
+/// Where node `i`'s self-loop goes: the middle of the widest angle between its edges on screen
+/// (so the loop sits in free space), or away from the graph's centre when it has no edges.
+fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, centroid: P2) -> P2 {
+    let Some((c, _)) = screen[i] else { return [0.0, -1.0] };
+    let mut angles: Vec<f64> = graph
+        .edges
+        .iter()
+        .filter(|e| e.from != e.to && (e.from == i || e.to == i))
+        .filter_map(|e| screen[if e.from == i { e.to } else { e.from }])
+        .map(|(p, _)| sub(p, c))
+        .filter(|d| length(*d) > 1e-6)
+        .map(|d| d[1].atan2(d[0]))
+        .collect();
+    if angles.is_empty() {
+        let outward = sub(c, centroid);
+        return if length(outward) > 1e-6 { normalise(outward) } else { [0.0, -1.0] };
+    }
+    angles.sort_by(f64::total_cmp);
+    let tau = std::f64::consts::TAU;
+    let mut best = (angles[0] + tau - angles[angles.len() - 1], angles[angles.len() - 1]);
+    for w in angles.windows(2) {
+        if w[1] - w[0] > best.0 + 1e-9 {
+            best = (w[1] - w[0], w[0]);
+        }
+    }
+    let mid = best.1 + best.0 * 0.5;
+    [mid.cos(), mid.sin()]
+}
+
 fn join(steps: &[usize]) -> String {
     steps.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(",")
 }
@@ -262,8 +301,36 @@ mod tests {
         GraphLayer::new(&pos, &[(0, 1), (1, 0), (0, 2), (0, 0)])
     }
 
+    /// Whether any triangle covers `p`.
+    fn covered(o: &Overlay, p: P2) -> bool {
+        o.vertices.chunks(3).any(|t| {
+            let [a, b, c] = [t[0].position, t[1].position, t[2].position].map(|v| [v[0] as f64, v[1] as f64]);
+            let side = |u: P2, v: P2| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
+            let (d1, d2, d3) = (side(a, b), side(b, c), side(c, a));
+            !((d1 < 0.0 || d2 < 0.0 || d3 < 0.0) && (d1 > 0.0 || d2 > 0.0 || d3 > 0.0))
+        })
+    }
+
     fn project(p: [f64; 3]) -> Option<(P2, f64)> {
         Some(([p[0] + 50.0, p[1] + 50.0], 1.0))
+    }
+
+    #[test]
+    fn self_loops_go_where_there_are_no_edges() {
+        // Node 0 at the centre with edges to the right, left and below: the loop goes up.
+        let pos = [[50.0, 50.0, 0.0], [100.0, 50.0, 0.0], [0.0, 50.0, 0.0], [50.0, 100.0, 0.0]];
+        let g = GraphLayer::new(&pos, &[(0, 1), (2, 0), (0, 3), (0, 0)]);
+        let screen: Vec<_> = g.nodes.iter().map(|n| project(n.position)).collect();
+        let u = loop_direction(&g, &screen, 0, [0.0, 0.0]);
+        assert!((u[0]).abs() < 1e-9 && (u[1] + 1.0).abs() < 1e-9, "{u:?}");
+        // A corner with edges right and down: the loop points up-left, between them the long way.
+        let u = loop_direction(&g, &screen, 2, [0.0, 0.0]);
+        assert!(u[0] < -0.99, "{u:?}"); // only one edge (to the right): straight opposite
+        // No edges at all: away from the centre.
+        let lone = GraphLayer::new(&[[0.0; 3], [10.0, 0.0, 0.0]], &[]);
+        let screen: Vec<_> = lone.nodes.iter().map(|n| project(n.position)).collect();
+        let u = loop_direction(&lone, &screen, 1, [55.0, 50.0]);
+        assert!(u[0] > 0.99, "{u:?}");
     }
 
     #[test]
@@ -318,13 +385,11 @@ mod tests {
         let g = GraphLayer::new(&[[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 100.0, 0.0]], &[(0, 1), (1, 0), (0, 2)]);
         let mut o = Overlay::default();
         draw_graph(&mut o, &g, project, 1, false);
-        // Geometry between the nodes horizontally (x in 70..80) lies off the centre line on both sides.
-        let ys: Vec<f32> = o.vertices.iter().filter(|v| (70.0..80.0).contains(&v.position[0]) && v.position[1] < 60.0).map(|v| v.position[1]).collect();
-        assert!(ys.iter().any(|&y| y < 49.0) && ys.iter().any(|&y| y > 51.0));
-        assert!(!ys.iter().any(|&y| (49.9..50.1).contains(&y)), "two-way shafts leave the centre line free: {ys:?}");
-        // The one-way edge is symmetric about x = 50.
-        let xs: Vec<f32> = o.vertices.iter().filter(|v| (100.0..110.0).contains(&v.position[1]) && v.position[0] < 60.0).map(|v| v.position[0]).collect();
-        let (lo, hi) = (xs.iter().copied().fold(f32::MAX, f32::min), xs.iter().copied().fold(f32::MIN, f32::max));
-        assert!(((lo + hi) * 0.5 - 50.0).abs() < 1e-3, "{lo} {hi}");
+        // Midway between 0 and 1 (x = 100): the centre line is free, both sides are covered.
+        assert!(!covered(&o, [100.0, 50.0]), "two-way shafts leave the centre line free");
+        assert!(covered(&o, [100.0, 47.5]) && covered(&o, [100.0, 52.5]));
+        // The one-way edge 0 -> 2 runs down the centre line x = 50 (2 px wide).
+        assert!(covered(&o, [50.0, 100.0]));
+        assert!(!covered(&o, [52.0, 100.0]) && !covered(&o, [48.0, 100.0]));
     }
 }

@@ -9,6 +9,7 @@ use super::scene::{PointColour, Scene};
 
 const INK: Rgba8 = [30, 30, 30, 255];
 const CAPTION: &str = "P(anomaly)";
+const ENTROPY_CAPTION: &str = "entropy";
 
 /// Where things go in the image.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,12 +87,12 @@ pub fn layout(scene: &Scene, graph: GraphLegend, width: u32, height: u32) -> Lay
     let text_w = |t: &str| Overlay::text_size(t, s).0;
     let sf = s as f64;
     let mut inner = text_w(CAPTION);
-    inner = inner.max(12.0 * sf + 6.0 * sf + text_w("0.5"));
+    inner = inner.max(12.0 * sf + 7.0 * sf + text_w("0.5"));
     for e in &entries {
         inner = inner.max(16.0 * sf + text_w(e.text()));
     }
     if graph.entropy {
-        inner = inner.max(text_w("region H"));
+        inner = inner.max(text_w(ENTROPY_CAPTION));
     }
     let panel_w = (inner + 16.0 * sf).ceil().min(w * 0.4);
     Layout { scene: [0.0, 0.0, w - panel_w, h], panel: Some([w - panel_w, 0.0, panel_w, h]), ui_scale: s }
@@ -123,17 +124,17 @@ pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout:
         frame(out, x0, y, bar_w, bar_h, sf, INK);
         for (t, label) in [(1.0, "1"), (0.5, "0.5"), (0.0, "0")] {
             let ty = (y + (1.0 - t) * (bar_h - sf)).round();
-            out.rect(x0 + bar_w, ty, 4.0 * sf, sf, INK);
+            out.rect(x0 + bar_w, ty, 3.0 * sf, sf, INK);
             let (_, th) = Overlay::text_size(label, s);
-            out.text(x0 + bar_w + 6.0 * sf, ty + sf * 0.5 - th * 0.5, label, s, INK);
+            out.text(x0 + bar_w + 7.0 * sf, ty + sf * 0.5 - th * 0.5, label, s, INK);
         }
         y += bar_h + line;
     }
 
     if graph.entropy {
-        out.text(x0, y, "region H", s, INK);
+        out.text(x0, y, ENTROPY_CAPTION, s, INK);
         y += line;
-        let bar_w = (Overlay::text_size("region H", s).0).round();
+        let bar_w = (Overlay::text_size(CAPTION, s).0).round();
         let bar_h = 8.0 * sf;
         let cols = bar_w as usize;
         for c in 0..cols {
@@ -143,7 +144,11 @@ pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout:
         frame(out, x0, y, bar_w, bar_h, sf, INK);
         y += bar_h + 3.0 * sf;
         out.text(x0, y, "0", s, INK);
-        let max_label = format!("{:.2}", entropy_max);
+        let max_label = if (entropy_max - std::f64::consts::LN_2).abs() < 1e-9 {
+            "ln 2".to_string()
+        } else {
+            format!("{entropy_max:.2}")
+        };
         let (tw, _) = Overlay::text_size(&max_label, s);
         out.text(x0 + bar_w - tw, y, &max_label, s, INK);
         y += line + 4.0 * sf;

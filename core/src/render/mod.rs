@@ -21,12 +21,14 @@
 //! # Ok(()) }
 //! ```
 
+pub mod adapters;
 pub mod camera;
 pub mod colormap;
 pub mod error;
 pub mod fixtures;
 pub mod font;
 pub mod graph;
+pub mod inputs;
 pub mod legend;
 pub mod offscreen;
 pub mod overlay;

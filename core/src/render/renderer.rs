@@ -46,6 +46,7 @@ pub struct PointInstance {
 struct FrameUniform {
     view_proj: [[f32; 4]; 4],
     eye: [f32; 4],
+    light: [f32; 4],
     viewport: [f32; 4],
     colormap: [[f32; 4]; 256],
 }
@@ -346,6 +347,7 @@ impl Renderer {
         let frame = FrameUniform {
             view_proj: view.view_proj_from(o),
             eye: [(eye[0] - o[0]) as f32, (eye[1] - o[1]) as f32, (eye[2] - o[2]) as f32, 1.0],
+            light: { let l = view.light_direction(); [l[0] as f32, l[1] as f32, l[2] as f32, 0.0] },
             viewport: [layout.scene[2] as f32, layout.scene[3] as f32, view.focal_y() as f32, 0.0],
             colormap: viridis_uniform(),
         };

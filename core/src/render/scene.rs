@@ -52,7 +52,7 @@ pub enum PointSize {
     /// Radius in pixels of the output image, the same near and far.
     Pixels(f32),
     /// Radius in scene units: splats shrink with distance like the surface they sample (never below
-    /// half a pixel, so far points stay visible).
+    /// one pixel, so far points stay visible).
     World(f32),
 }
 
@@ -81,6 +81,8 @@ pub struct GraphNode {
     pub label: String,
     /// Region entropy in nats (`max` of its points' entropies, SPEC 1.5): tints the node.
     pub entropy: Option<f64>,
+    /// Where the region's structure is, when the node floats elsewhere: a thin stem joins them.
+    pub anchor: Option<[f64; 3]>,
 }
 
 /// A directed edge `from -> to`.
@@ -128,7 +130,7 @@ impl Default for Style {
             legend: true,
             ui_scale: None,
             edge_labels: false,
-            shading: 0.6,
+            shading: 0.7,
         }
     }
 }
@@ -192,7 +194,7 @@ impl GraphLayer {
             nodes: positions
                 .iter()
                 .enumerate()
-                .map(|(i, &position)| GraphNode { position, label: i.to_string(), entropy: None })
+                .map(|(i, &position)| GraphNode { position, label: i.to_string(), entropy: None, anchor: None })
                 .collect(),
             edges: edges.iter().map(|&(from, to)| GraphEdge { from, to, probability: None }).collect(),
             current: None,
@@ -216,6 +218,22 @@ impl GraphLayer {
         }
     }
 
+    /// Lifts every node above the structure in `bounds` (along `+z`) to the top of the bounds plus
+    /// 0.3 of its height or of a fifth of its horizontal size (the larger), keeping the old position
+    /// as the node's anchor. Region positions usually sit on the structure, where the disc would hide
+    /// it.
+    pub fn float_above(&mut self, bounds: ([f64; 3], [f64; 3])) {
+        let (lo, hi) = bounds;
+        let horizontal = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let z = hi[2] + 0.3 * (hi[2] - lo[2]).max(0.2 * horizontal);
+        for n in &mut self.nodes {
+            if n.position[2] < z {
+                n.anchor = Some(n.position);
+                n.position[2] = z;
+            }
+        }
+    }
+
     /// The edge `from -> to`, if the graph has it.
     pub fn edge(&self, from: usize, to: usize) -> Option<&GraphEdge> {
         self.edges.iter().find(|e| e.from == from && e.to == to)
@@ -227,6 +245,9 @@ impl GraphLayer {
             let bad = |what: String| RenderError::BadNode { node: i, label: node.label.clone(), what };
             if !node.position.iter().all(|v| v.is_finite()) {
                 return Err(bad(format!("position {:?} is not finite", node.position)));
+            }
+            if let Some(a) = node.anchor.filter(|a| !a.iter().all(|v| v.is_finite())) {
+                return Err(bad(format!("anchor {a:?} is not finite")));
             }
             if let Some(h) = node.entropy {
                 if !(h.is_finite() && h >= 0.0) {
@@ -407,6 +428,20 @@ mod tests {
         let mut g = GraphLayer::new(&[[0.0; 3]], &[]);
         g.set_entropies(&[-0.1]);
         assert!(Scene { graph: Some(g), ..Default::default() }.validate().is_err());
+    }
+
+    #[test]
+    fn floating_nodes_keep_their_anchor() {
+        let mut g = GraphLayer::new(&[[0.0, 0.0, 0.0], [3000.0, 0.0, 900.0]], &[(0, 1)]);
+        g.float_above(([-500.0, -100.0, 0.0], [3500.0, 100.0, 300.0]));
+        assert_eq!(g.nodes[0].position, [0.0, 0.0, 540.0]);
+        assert_eq!(g.nodes[0].anchor, Some([0.0, 0.0, 0.0]));
+        assert_eq!(g.nodes[1].position, [3000.0, 0.0, 900.0], "already above: unchanged");
+        assert_eq!(g.nodes[1].anchor, None);
+        // A flat structure: lifted by 6 % of its size.
+        let mut g = GraphLayer::new(&[[0.0; 3]], &[]);
+        g.float_above(([0.0; 3], [1000.0, 200.0, 0.0]));
+        assert!((g.nodes[0].position[2] - 60.0).abs() < 1e-9);
     }
 
     #[test]

@@ -1,10 +1,331 @@
-//! `ergoscan render` (not built yet; see the issue that owns it).
+//! `ergoscan render`: beliefs, a scenario or an episode step, offscreen to PNG.
+//!
+//! Builds a [`Scene`] from the files, renders it with the offscreen renderer (any wgpu adapter;
+//! `WGPU_BACKEND` picks the backend) and writes the PNG through a temporary file and a rename.
+
+use std::path::{Path, PathBuf};
+
+use ergoscan_core::render::inputs::{BeliefInputs, Named, belief_scene};
+use ergoscan_core::render::{CameraSpec, OffscreenOptions, OffscreenRenderer, PointSize, Scene, encode_png, fixtures};
 
 use super::error::CliError;
 
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(group(clap::ArgGroup::new("source").required(true).args(["scenario", "episode", "beliefs"])))]
+pub struct Args {
+    /// A built-in scenario (`paper-tank`: the paper's 3×3 tank of I-beams at its uniform prior) or a
+    /// scenario file.
+    #[arg(long, value_name = "NAME|FILE")]
+    scenario: Option<String>,
+    /// A recorded episode (with --step): draws that step's beliefs, scan, chain and plan.
+    #[arg(long, value_name = "FILE", conflicts_with = "beliefs")]
+    episode: Option<PathBuf>,
+    /// The episode step to draw (0 = the first observation).
+    #[arg(long, value_name = "N", requires = "episode")]
+    step: Option<usize>,
+    /// A belief PLY (`x y z nx ny nz belief [entropy]`, as `ergoscan detect` writes it).
+    #[arg(long, value_name = "FILE.ply", conflicts_with = "scenario")]
+    beliefs: Option<PathBuf>,
+    /// A region graph (JSON) to draw over the beliefs.
+    #[arg(long, value_name = "G.json", requires = "beliefs")]
+    graph: Option<PathBuf>,
+    /// A region file (JSON, `ergoscan-regions`): region entropies tint the graph's nodes; regions
+    /// without a position in the graph are drawn at the centroid of their points.
+    #[arg(long, value_name = "R.json", requires = "graph")]
+    regions: Option<PathBuf>,
+    /// A chain (JSON with `"P"`: rows, `P[i][j]` = from j to i): arrow widths follow it.
+    #[arg(long, value_name = "CHAIN.json", requires = "graph")]
+    chain: Option<PathBuf>,
+    /// The robot's region (index or name).
+    #[arg(long, value_name = "REGION", requires = "graph")]
+    current: Option<String>,
+    /// A planned sequence of regions, comma separated (the first is the robot's region).
+    #[arg(long, value_name = "R0,R1,...", value_delimiter = ',', requires = "graph")]
+    plan: Vec<String>,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 1280)]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 800)]
+    height: u32,
+    /// The camera in one flag: `eye=x,y,z;target=x,y,z;fov=deg;up=x,y,z` (any subset).
+    #[arg(long, value_name = "SPEC")]
+    camera: Option<String>,
+    /// Camera position (default: framed from the bounds, from the front left above).
+    #[arg(long, value_name = "X,Y,Z")]
+    eye: Option<String>,
+    /// The point the camera looks at (default: the centre of the bounds).
+    #[arg(long, value_name = "X,Y,Z")]
+    target: Option<String>,
+    /// Vertical field of view in degrees (default 40).
+    #[arg(long, value_name = "DEG")]
+    fov: Option<f64>,
+    /// The world's up direction (default 0,0,1).
+    #[arg(long, value_name = "X,Y,Z")]
+    up: Option<String>,
+    /// Splat radius: `3px` (pixels) or `12` (scene units). Default: from the data.
+    #[arg(long, value_name = "SIZE")]
+    point_size: Option<String>,
+    /// Samples per pixel (1 or 4).
+    #[arg(long, default_value_t = 4, value_parser = parse_samples)]
+    samples: u32,
+    /// Text at the top left (default: the input's name); `--title ''` for none.
+    #[arg(long)]
+    title: Option<String>,
+    /// Leave out the legend panel (colour bar, graph symbols).
+    #[arg(long)]
+    no_legend: bool,
+    /// Write each edge's probability next to its arrow.
+    #[arg(long)]
+    edge_labels: bool,
+    /// The PNG to write.
+    #[arg(long, short, value_name = "FILE.png")]
+    out: PathBuf,
+}
 
-pub fn run(_args: Args) -> Result<(), CliError> {
-    Err(CliError::new("render is not built yet"))
+fn parse_samples(s: &str) -> Result<u32, String> {
+    match s.trim() {
+        "1" => Ok(1),
+        "4" => Ok(4),
+        _ => Err(format!("samples per pixel must be 1 or 4, got '{s}'")),
+    }
+}
+
+/// Parses `x,y,z`.
+fn parse_vec3(what: &str, s: &str) -> Result<[f64; 3], CliError> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = || CliError::new(format!("{what}: expected three numbers x,y,z, got '{s}'"));
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut out = [0.0; 3];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p.parse::<f64>().map_err(|_| bad())?;
+        if !o.is_finite() {
+            return Err(bad());
+        }
+    }
+    Ok(out)
+}
+
+/// Parses `--camera eye=..;target=..;fov=..;up=..` and the separate flags (which win).
+fn camera_spec(args: &Args) -> Result<CameraSpec, CliError> {
+    let mut spec = CameraSpec::default();
+    if let Some(c) = &args.camera {
+        for part in c.split(';').map(str::trim).filter(|p| !p.is_empty()) {
+            let (key, value) = part
+                .split_once('=')
+                .ok_or_else(|| CliError::new(format!("--camera: expected key=value, got '{part}'")))?;
+            match key.trim() {
+                "eye" => spec.eye = Some(parse_vec3("--camera eye", value)?),
+                "target" => spec.target = Some(parse_vec3("--camera target", value)?),
+                "up" => spec.up = Some(parse_vec3("--camera up", value)?),
+                "fov" => {
+                    spec.fov_y_deg = Some(value.trim().parse().map_err(|_| {
+                        CliError::new(format!("--camera fov: expected degrees, got '{value}'"))
+                    })?)
+                }
+                other => {
+                    return Err(CliError::new(format!(
+                        "--camera: unknown key '{other}' (expected eye, target, fov or up)"
+                    )));
+                }
+            }
+        }
+    }
+    if let Some(e) = &args.eye {
+        spec.eye = Some(parse_vec3("--eye", e)?);
+    }
+    if let Some(t) = &args.target {
+        spec.target = Some(parse_vec3("--target", t)?);
+    }
+    if let Some(u) = &args.up {
+        spec.up = Some(parse_vec3("--up", u)?);
+    }
+    if let Some(f) = args.fov {
+        spec.fov_y_deg = Some(f);
+    }
+    Ok(spec)
+}
+
+/// `3px` -> pixels, `12` -> scene units.
+fn parse_point_size(s: &str) -> Result<PointSize, CliError> {
+    let bad = || CliError::new(format!("--point-size: expected e.g. '3px' (pixels) or '12' (scene units), got '{s}'"));
+    let s = s.trim();
+    let (number, pixels) = match s.strip_suffix("px") {
+        Some(n) => (n.trim(), true),
+        None => (s, false),
+    };
+    let r: f32 = number.parse().map_err(|_| bad())?;
+    if !(r.is_finite() && r > 0.0) {
+        return Err(bad());
+    }
+    Ok(if pixels { PointSize::Pixels(r) } else { PointSize::World(r) })
+}
+
+fn read_file(path: &Path) -> Result<Vec<u8>, CliError> {
+    std::fs::read(path).map_err(|e| CliError::new(format!("cannot read {}: {e}", path.display())))
+}
+
+fn read_text(path: &Path) -> Result<String, CliError> {
+    String::from_utf8(read_file(path)?).map_err(|_| CliError::new(format!("{}: not UTF-8 text", path.display())))
+}
+
+fn named(f: &Option<(String, String)>) -> Option<Named<'_, str>> {
+    f.as_ref().map(|(name, data)| Named { name: name.as_str(), data: data.as_str() })
+}
+
+/// The scene for `--beliefs FILE.ply [--graph G.json ...]`: the files are read here, parsed in core.
+fn beliefs_scene(args: &Args, path: &Path) -> Result<Scene, CliError> {
+    let text = |p: &Option<PathBuf>| -> Result<Option<(String, String)>, CliError> {
+        p.as_ref().map(|p| Ok((p.display().to_string(), read_text(p)?))).transpose()
+    };
+    let beliefs = read_file(path)?;
+    let beliefs_name = path.display().to_string();
+    let (graph, regions, chain) = (text(&args.graph)?, text(&args.regions)?, text(&args.chain)?);
+    let point_size = args.point_size.as_deref().map(parse_point_size).transpose()?;
+    let inputs = BeliefInputs {
+        beliefs: Named { name: &beliefs_name, data: &beliefs },
+        graph: named(&graph),
+        regions: named(&regions),
+        chain: named(&chain),
+        current: args.current.as_deref(),
+        plan: &args.plan,
+        point_size,
+        image_height: args.height,
+    };
+    belief_scene(&inputs).map_err(|e| CliError::new(e.to_string()))
+}
+
+fn scenario_scene(args: &Args, name: &str) -> Result<Scene, CliError> {
+    match name {
+        "paper-tank" | "paper-tank-directed" => {
+            let mut scene = fixtures::paper_tank_step0(0.5, 1);
+            if let Some(s) = &args.point_size {
+                scene.points[0].size = parse_point_size(s)?;
+            }
+            Ok(scene)
+        }
+        other => Err(CliError::new(format!(
+            "--scenario {other}: only the built-in 'paper-tank' can be drawn in this build; scenario files and \
+             recorded episodes need the simulation module (issue 4)"
+        ))),
+    }
+}
+
+pub fn run(args: Args) -> Result<(), CliError> {
+    let mut scene = if let Some(path) = &args.episode {
+        return Err(CliError::new(format!(
+            "--episode {}: reading recorded episodes needs the simulation module (issue 4), which this build does not have yet",
+            path.display()
+        )));
+    } else if let Some(path) = &args.beliefs {
+        beliefs_scene(&args, path)?
+    } else if let Some(name) = &args.scenario {
+        scenario_scene(&args, name)?
+    } else {
+        return Err(CliError::new("give --scenario, --episode or --beliefs"));
+    };
+    scene.camera = camera_spec(&args)?;
+    scene.style.legend = !args.no_legend;
+    scene.style.edge_labels = args.edge_labels;
+    if let Some(t) = &args.title {
+        scene.title = (!t.is_empty()).then(|| t.clone());
+    }
+    check_output(&args.out)?;
+
+    let options = OffscreenOptions { sample_count: args.samples };
+    let mut renderer = pollster::block_on(OffscreenRenderer::new(options)).map_err(|e| CliError::new(e.to_string()))?;
+    let image = pollster::block_on(renderer.render(&scene, args.width, args.height))
+        .map_err(|e| CliError::new(e.to_string()))?;
+    let png = encode_png(&image).map_err(|e| CliError::new(e.to_string()))?;
+    write_atomically(&args.out, &png)?;
+    let info = renderer.adapter_info();
+    let points: usize = scene.points.iter().map(|l| l.positions.len()).sum();
+    eprintln!(
+        "wrote {} ({}x{}, {} points, {} on {:?})",
+        args.out.display(),
+        args.width,
+        args.height,
+        points,
+        info.name,
+        info.backend
+    );
+    Ok(())
+}
+
+fn check_output(out: &Path) -> Result<(), CliError> {
+    if out.extension().and_then(|e| e.to_str()).map(|e| e.eq_ignore_ascii_case("png")) != Some(true) {
+        return Err(CliError::new(format!("--out {}: the output must be a .png file", out.display())));
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to a temporary file next to `out`, then renames it over `out`.
+fn write_atomically(out: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    use std::io::Write;
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let fail = |e: std::io::Error| CliError::new(format!("cannot write {}: {e}", out.display()));
+    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(fail)?;
+    tmp.write_all(bytes).map_err(fail)?;
+    tmp.persist(out).map_err(|e| fail(e.error))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    fn parse(extra: &[&str]) -> Result<Args, clap::Error> {
+        let mut v = vec!["render"];
+        v.extend_from_slice(extra);
+        Cli::try_parse_from(v).map(|c| c.args)
+    }
+
+    #[test]
+    fn camera_flags_combine_and_separate_flags_win() {
+        let a = parse(&["--scenario", "paper-tank", "--camera", "eye=1,2,3; target=0,0,0;fov=30", "--fov", "50", "-o", "x.png"])
+            .unwrap();
+        let c = camera_spec(&a).unwrap();
+        assert_eq!(c.eye, Some([1.0, 2.0, 3.0]));
+        assert_eq!(c.target, Some([0.0; 3]));
+        assert_eq!(c.fov_y_deg, Some(50.0));
+        let a = parse(&["--scenario", "paper-tank", "--camera", "eye=1,2", "-o", "x.png"]).unwrap();
+        assert!(camera_spec(&a).unwrap_err().to_string().contains("three numbers"));
+        let a = parse(&["--scenario", "paper-tank", "--camera", "zoom=2", "-o", "x.png"]).unwrap();
+        assert!(camera_spec(&a).unwrap_err().to_string().contains("unknown key 'zoom'"));
+    }
+
+    #[test]
+    fn sources_are_exclusive_and_required() {
+        assert!(parse(&["-o", "x.png"]).is_err());
+        assert!(parse(&["--scenario", "paper-tank", "--beliefs", "b.ply", "-o", "x.png"]).is_err());
+        assert!(parse(&["--beliefs", "b.ply", "--graph", "g.json", "-o", "x.png"]).is_ok());
+        assert!(parse(&["--scenario", "paper-tank", "--graph", "g.json", "-o", "x.png"]).is_err());
+        assert!(parse(&["--scenario", "paper-tank", "--samples", "2", "-o", "x.png"]).is_err());
+    }
+
+    #[test]
+    fn point_sizes_parse() {
+        assert_eq!(parse_point_size("3px").unwrap(), PointSize::Pixels(3.0));
+        assert_eq!(parse_point_size("12.5").unwrap(), PointSize::World(12.5));
+        assert!(parse_point_size("-1").is_err());
+        assert!(parse_point_size("big").is_err());
+    }
+
+    #[test]
+    fn output_must_be_png() {
+        assert!(check_output(Path::new("a.png")).is_ok());
+        assert!(check_output(Path::new("a.jpg")).is_err());
+    }
 }
