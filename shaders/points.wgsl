@@ -2,7 +2,7 @@
 //
 // Each point is one instance of a 4-vertex triangle strip. Its data comes from an instanced vertex
 // buffer (no storage buffers: WebGL2 has none in vertex shaders): position (f32x3), value (f32,
-// the belief), normal (snorm8x4, zero = no normal). The vertex shader expands the quad around the
+// the belief's colour map entry 0..255, rounded on the CPU), normal (snorm8x4, zero = no normal). The vertex shader expands the quad around the
 // projected centre by the splat radius (pixels, or scene units projected at the point's depth) and
 // picks the colour: viridis through a 256-entry uniform table, or the layer's solid colour, dimmed
 // by a diffuse light term when the point has a normal (so surfaces facing different ways differ). The fragment shader discards outside the unit
@@ -49,7 +49,13 @@ const MIN_RADIUS_PX: f32 = 1.0;
 
 @vertex
 fn vs_main(in: PointIn) -> SplatOut {
-    let corner = vec2<f32>(f32(in.corner_index & 1u), f32((in.corner_index >> 1u) & 1u)) * 2.0 - 1.0;
+    // One triangle around the unit circle (inradius 1): corners (0, 2), (-sqrt 3, -1), (sqrt 3, -1).
+    var corner = vec2<f32>(0.0, 2.0);
+    if (in.corner_index == 1u) {
+        corner = vec2<f32>(-1.7320508, -1.0);
+    } else if (in.corner_index == 2u) {
+        corner = vec2<f32>(1.7320508, -1.0);
+    }
     var clip = frame.view_proj * vec4<f32>(in.position, 1.0);
     var radius_px = layer.params.x;
     if (layer.params.y > 0.5) {
@@ -62,7 +68,7 @@ fn vs_main(in: PointIn) -> SplatOut {
 
     var colour = layer.solid;
     if (layer.params.z < 0.5) {
-        let index = u32(clamp(round(in.value * 255.0), 0.0, 255.0));
+        let index = u32(clamp(in.value, 0.0, 255.0) + 0.5);
         colour = frame.colormap[index];
     }
     let n = in.normal.xyz;

@@ -20,7 +20,12 @@ fn golden_tank_after_episode() {
 #[test]
 fn golden_belief_ply() {
     let dir = tempfile::tempdir().unwrap();
-    check_golden("belief_ply", &scenes::belief_ply_scene(dir.path()), WIDTH, HEIGHT);
+    check_golden(
+        "belief_ply",
+        &scenes::belief_ply_scene(dir.path()),
+        WIDTH,
+        HEIGHT,
+    );
 }
 
 #[test]

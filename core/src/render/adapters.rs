@@ -10,7 +10,11 @@ use crate::sequencer::RegionGraph;
 /// The belief cloud as a layer coloured by belief, shaded by its normals.
 pub fn belief_layer(label: impl Into<String>, cloud: &BeliefCloud, size: PointSize) -> PointLayer {
     let layer = PointLayer::beliefs(label, cloud.points.clone(), cloud.beliefs.clone(), size);
-    if cloud.normals.len() == cloud.points.len() { layer.with_normals(cloud.normals.clone()) } else { layer }
+    if cloud.normals.len() == cloud.points.len() {
+        layer.with_normals(cloud.normals.clone())
+    } else {
+        layer
+    }
 }
 
 /// The region graph's nodes at `positions` (one per region), labelled by name or index, its edges,
@@ -40,7 +44,10 @@ pub fn set_chain(layer: &mut GraphLayer, p: &DMatrix<f64>) {
 /// Region entropies (SPEC 1.5: the max over the region's points of `H(b)`) from beliefs and the
 /// regions' member lists.
 pub fn region_entropies(beliefs: &[f64], members: &[Vec<usize>]) -> Vec<f64> {
-    members.iter().map(|m| crate::detector::region_entropy(beliefs, m)).collect()
+    members
+        .iter()
+        .map(|m| crate::detector::region_entropy(beliefs, m))
+        .collect()
 }
 
 /// The centroid of each region's points (a drawing position for regions that have none).
@@ -60,7 +67,12 @@ pub fn region_centroids(points: &[[f64; 3]], members: &[Vec<usize>]) -> Vec<Opti
 impl GraphNode {
     /// A node at `position` labelled `label`.
     pub fn new(position: [f64; 3], label: impl Into<String>) -> Self {
-        Self { position, label: label.into(), entropy: None, anchor: None }
+        Self {
+            position,
+            label: label.into(),
+            entropy: None,
+            anchor: None,
+        }
     }
 }
 
@@ -102,7 +114,12 @@ mod tests {
         assert!((h[0] - std::f64::consts::LN_2).abs() < 1e-12);
         assert_eq!(h[1], 0.0);
         assert!(h[2] > 0.0 && h[2] < h[0]);
-        let points = [[0.0, 0.0, 0.0], [2.0, 4.0, 6.0], [4.0, 0.0, 0.0], [1.0, 1.0, 1.0]];
+        let points = [
+            [0.0, 0.0, 0.0],
+            [2.0, 4.0, 6.0],
+            [4.0, 0.0, 0.0],
+            [1.0, 1.0, 1.0],
+        ];
         let c = region_centroids(&points, &members);
         assert_eq!(c[0], Some([1.0, 2.0, 3.0]));
         assert_eq!(c[3], None);

@@ -63,7 +63,11 @@ fn basis(forward: Vector3<f64>, up: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>
     let mut right = f.cross(&up);
     if right.norm() < 1e-9 * up.norm().max(1.0) {
         // Looking straight along `up`: any horizontal right will do.
-        let other = if f.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let other = if f.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         right = f.cross(&other);
     }
     let right = right.normalize();
@@ -87,14 +91,22 @@ fn default_direction(up: Vector3<f64>) -> Vector3<f64> {
 
 impl View {
     /// Resolves `spec` against the scene's bounds for a viewport `[x, y, w, h]` (pixels).
-    pub fn new(spec: &CameraSpec, bounds: Option<([f64; 3], [f64; 3])>, viewport: [f64; 4]) -> Result<Self, RenderError> {
+    pub fn new(
+        spec: &CameraSpec,
+        bounds: Option<([f64; 3], [f64; 3])>,
+        viewport: [f64; 4],
+    ) -> Result<Self, RenderError> {
         let fov_y_deg = spec.fov_y_deg.unwrap_or(DEFAULT_FOV_Y_DEG);
         if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
-            return Err(RenderError::Camera(format!("field of view {fov_y_deg}° is not in (0, 180)")));
+            return Err(RenderError::Camera(format!(
+                "field of view {fov_y_deg}° is not in (0, 180)"
+            )));
         }
         let up = v(spec.up.unwrap_or([0.0, 0.0, 1.0]));
         if up.norm() == 0.0 || !up.iter().all(|c| c.is_finite()) {
-            return Err(RenderError::Camera("up vector is zero or not finite".into()));
+            return Err(RenderError::Camera(
+                "up vector is zero or not finite".into(),
+            ));
         }
         let up = up.normalize();
         let (lo, hi) = bounds.unwrap_or(([-1.0; 3], [1.0; 3]));
@@ -116,7 +128,11 @@ impl View {
         let (eye, target) = match (spec.eye.map(v), spec.target.map(v)) {
             (Some(eye), Some(target)) => (eye, target),
             (Some(eye), None) => {
-                let target = if (eye - centre).norm() > 0.0 { centre } else { centre + default_direction(up) * -1.0 };
+                let target = if (eye - centre).norm() > 0.0 {
+                    centre
+                } else {
+                    centre + default_direction(up) * -1.0
+                };
                 (eye, target)
             }
             (None, target) => {
@@ -132,7 +148,8 @@ impl View {
                         .map(|c| {
                             let d = c - target;
                             let (x, y, z) = (d.dot(&right), d.dot(&cam_up), d.dot(&forward));
-                            (x.abs() / (tan_x * FRAME_FILL) - z).max(y.abs() / (tan_y * FRAME_FILL) - z)
+                            (x.abs() / (tan_x * FRAME_FILL) - z)
+                                .max(y.abs() / (tan_y * FRAME_FILL) - z)
                         })
                         .fold(0.0_f64, f64::max);
                     let extent = (hi - lo).norm().max(1e-9);
@@ -153,13 +170,17 @@ impl View {
                         y1 = y1.max(y);
                     }
                     let depth = (centre - eye).dot(&forward).max(1e-9);
-                    target += right * ((x0 + x1) * 0.5 * tan_x * depth) + cam_up * ((y0 + y1) * 0.5 * tan_y * depth);
+                    target += right * ((x0 + x1) * 0.5 * tan_x * depth)
+                        + cam_up * ((y0 + y1) * 0.5 * tan_y * depth);
                 }
                 (target + dir * dist, target)
             }
         };
         if (eye - target).norm() == 0.0 {
-            return Err(RenderError::Camera(format!("eye and target are the same point {:?}", a(eye))));
+            return Err(RenderError::Camera(format!(
+                "eye and target are the same point {:?}",
+                a(eye)
+            )));
         }
         let (right, cam_up, forward) = basis(target - eye, up);
         // Near and far planes from the depths of the bounds' corners.
@@ -170,7 +191,12 @@ impl View {
         let far = (max_depth * 1.05).max(extent * 1e-2);
         let near = (min_depth * 0.9).max(far * 1e-4);
         Ok(Self {
-            camera: Camera { eye: a(eye), target: a(target), up: a(up), fov_y_deg },
+            camera: Camera {
+                eye: a(eye),
+                target: a(target),
+                up: a(up),
+                fov_y_deg,
+            },
             viewport,
             right,
             up: cam_up,
@@ -224,17 +250,41 @@ impl View {
     pub fn view_proj_from(&self, origin: [f64; 3]) -> [[f32; 4]; 4] {
         let (r, u, f, e) = (self.right, self.up, self.forward, self.eye - v(origin));
         let view = Matrix4::new(
-            r.x, r.y, r.z, -r.dot(&e), //
-            u.x, u.y, u.z, -u.dot(&e), //
-            f.x, f.y, f.z, -f.dot(&e), //
-            0.0, 0.0, 0.0, 1.0,
+            r.x,
+            r.y,
+            r.z,
+            -r.dot(&e), //
+            u.x,
+            u.y,
+            u.z,
+            -u.dot(&e), //
+            f.x,
+            f.y,
+            f.z,
+            -f.dot(&e), //
+            0.0,
+            0.0,
+            0.0,
+            1.0,
         );
         let (n, fa) = (self.near, self.far);
         let proj = Matrix4::new(
-            self.focal_y / self.aspect, 0.0, 0.0, 0.0, //
-            0.0, self.focal_y, 0.0, 0.0, //
-            0.0, 0.0, fa / (fa - n), -n * fa / (fa - n), //
-            0.0, 0.0, 1.0, 0.0,
+            self.focal_y / self.aspect,
+            0.0,
+            0.0,
+            0.0, //
+            0.0,
+            self.focal_y,
+            0.0,
+            0.0, //
+            0.0,
+            0.0,
+            fa / (fa - n),
+            -n * fa / (fa - n), //
+            0.0,
+            0.0,
+            1.0,
+            0.0,
         );
         let m = proj * view;
         let mut out = [[0.0f32; 4]; 4];
@@ -274,14 +324,21 @@ mod tests {
         let m = view.view_proj();
         let mut out = [0.0; 4];
         for (r, o) in out.iter_mut().enumerate() {
-            *o = (0..4).map(|c| m[c][r] as f64 * [p[0], p[1], p[2], 1.0][c]).sum();
+            *o = (0..4)
+                .map(|c| m[c][r] as f64 * [p[0], p[1], p[2], 1.0][c])
+                .sum();
         }
         out
     }
 
     #[test]
     fn explicit_camera_projects_target_to_the_centre() {
-        let spec = CameraSpec { eye: Some([0.0, -10.0, 0.0]), target: Some([0.0; 3]), fov_y_deg: Some(90.0), up: None };
+        let spec = CameraSpec {
+            eye: Some([0.0, -10.0, 0.0]),
+            target: Some([0.0; 3]),
+            fov_y_deg: Some(90.0),
+            up: None,
+        };
         let view = View::new(&spec, Some(([-1.0; 3], [1.0; 3])), VP).unwrap();
         assert_eq!(view.project([0.0; 3]), Some([200.0, 150.0]));
         // fov 90°: at distance 10, a point 10 up is at the top edge; +x is to the right.
@@ -295,9 +352,18 @@ mod tests {
 
     #[test]
     fn gpu_matrix_agrees_with_cpu_projection_and_depth_range() {
-        let spec = CameraSpec { eye: Some([3.0, -8.0, 5.0]), target: Some([0.5, 0.2, 0.1]), ..Default::default() };
+        let spec = CameraSpec {
+            eye: Some([3.0, -8.0, 5.0]),
+            target: Some([0.5, 0.2, 0.1]),
+            ..Default::default()
+        };
         let view = View::new(&spec, Some(([-1.0; 3], [1.0; 3])), VP).unwrap();
-        for p in [[0.0, 0.0, 0.0], [1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [0.3, 0.9, -0.2]] {
+        for p in [
+            [0.0, 0.0, 0.0],
+            [1.0, -1.0, 1.0],
+            [-1.0, 1.0, -1.0],
+            [0.3, 0.9, -0.2],
+        ] {
             let c = clip(&view, p);
             let (nx, ny, nz) = (c[0] / c[3], c[1] / c[3], c[2] / c[3]);
             let px = [(nx + 1.0) * 0.5 * VP[2], (1.0 - ny) * 0.5 * VP[3]];
@@ -327,7 +393,10 @@ mod tests {
                 y1 = y1.max(y);
             }
             let [vx, vy, vw, vh] = vp;
-            assert!(x0 >= vx && x1 <= vx + vw && y0 >= vy && y1 <= vy + vh, "{vp:?}: {x0} {x1} {y0} {y1}");
+            assert!(
+                x0 >= vx && x1 <= vx + vw && y0 >= vy && y1 <= vy + vh,
+                "{vp:?}: {x0} {x1} {y0} {y1}"
+            );
             // One direction is filled to FRAME_FILL (within a pixel or so), and the box is centred.
             let fill = ((x1 - x0) / vw).max((y1 - y0) / vh);
             assert!(fill > FRAME_FILL - 0.02, "{vp:?}: fill {fill}");
@@ -342,16 +411,36 @@ mod tests {
     #[test]
     fn given_target_is_kept_and_given_eye_looks_at_the_centre() {
         let bounds = Some(([0.0; 3], [2.0; 3]));
-        let view = View::new(&CameraSpec { target: Some([5.0, 5.0, 5.0]), ..Default::default() }, bounds, VP).unwrap();
+        let view = View::new(
+            &CameraSpec {
+                target: Some([5.0, 5.0, 5.0]),
+                ..Default::default()
+            },
+            bounds,
+            VP,
+        )
+        .unwrap();
         assert_eq!(view.camera.target, [5.0, 5.0, 5.0]);
-        let view = View::new(&CameraSpec { eye: Some([0.0, -9.0, 1.0]), ..Default::default() }, bounds, VP).unwrap();
+        let view = View::new(
+            &CameraSpec {
+                eye: Some([0.0, -9.0, 1.0]),
+                ..Default::default()
+            },
+            bounds,
+            VP,
+        )
+        .unwrap();
         assert_eq!(view.camera.target, [1.0, 1.0, 1.0]);
         assert_eq!(view.camera.fov_y_deg, DEFAULT_FOV_Y_DEG);
     }
 
     #[test]
     fn looking_straight_down_the_up_axis_works() {
-        let spec = CameraSpec { eye: Some([0.0, 0.0, 10.0]), target: Some([0.0; 3]), ..Default::default() };
+        let spec = CameraSpec {
+            eye: Some([0.0, 0.0, 10.0]),
+            target: Some([0.0; 3]),
+            ..Default::default()
+        };
         let view = View::new(&spec, None, VP).unwrap();
         let [x, y] = view.project([0.0; 3]).unwrap();
         assert_relative_eq!(x, 200.0, epsilon = 1e-9);

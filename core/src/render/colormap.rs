@@ -45,7 +45,11 @@ pub(crate) fn viridis_uniform() -> [[f32; 4]; 256] {
 pub fn entropy_tint(h: f64, h_max: f64) -> Rgba8 {
     const LOW: [f64; 3] = [255.0, 255.0, 255.0];
     const HIGH: [f64; 3] = [230.0, 110.0, 20.0];
-    let t = if h_max > 0.0 && h.is_finite() { (h / h_max).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if h_max > 0.0 && h.is_finite() {
+        (h / h_max).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let mix = |i: usize| (LOW[i] + (HIGH[i] - LOW[i]) * t).round() as u8;
     [mix(0), mix(1), mix(2), 255]
 }
@@ -108,8 +112,14 @@ mod tests {
 
     #[test]
     fn entropy_tint_ends() {
-        assert_eq!(entropy_tint(0.0, std::f64::consts::LN_2), [255, 255, 255, 255]);
-        assert_eq!(entropy_tint(1.0, std::f64::consts::LN_2), [230, 110, 20, 255]);
+        assert_eq!(
+            entropy_tint(0.0, std::f64::consts::LN_2),
+            [255, 255, 255, 255]
+        );
+        assert_eq!(
+            entropy_tint(1.0, std::f64::consts::LN_2),
+            [230, 110, 20, 255]
+        );
         assert_eq!(entropy_tint(f64::NAN, 1.0), [255, 255, 255, 255]);
         assert!(luminance(entropy_tint(0.3, 0.6)) < 1.0);
     }

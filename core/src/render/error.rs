@@ -23,26 +23,51 @@ pub enum RenderError {
     #[error("reading the image back from the GPU failed: {0}")]
     Readback(String),
     /// The requested image is empty or larger than the adapter allows.
-    #[error("image size {width}x{height} is not possible: both sides must be 1..={max} on this adapter")]
+    #[error(
+        "image size {width}x{height} is not possible: both sides must be 1..={max} on this adapter"
+    )]
     ImageSize { width: u32, height: u32, max: u32 },
     /// A point of a layer is NaN or infinite.
     #[error("point layer '{layer}': point {index} has a non-finite coordinate {value:?}")]
-    NonFinitePoint { layer: String, index: usize, value: [f64; 3] },
+    NonFinitePoint {
+        layer: String,
+        index: usize,
+        value: [f64; 3],
+    },
     /// Per-point data (beliefs, normals) does not match the number of points.
     #[error("point layer '{layer}': {what} has {got} entries for {expected} points")]
-    LengthMismatch { layer: String, what: &'static str, expected: usize, got: usize },
+    LengthMismatch {
+        layer: String,
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
     /// A belief outside `[0, 1]` or NaN.
-    #[error("point layer '{layer}': belief of point {index} is {value}, not a probability in [0, 1]")]
-    BeliefOutOfRange { layer: String, index: usize, value: f64 },
+    #[error(
+        "point layer '{layer}': belief of point {index} is {value}, not a probability in [0, 1]"
+    )]
+    BeliefOutOfRange {
+        layer: String,
+        index: usize,
+        value: f64,
+    },
     /// A point size that is not a positive finite number.
     #[error("point layer '{layer}': point size {value} is not a positive number")]
     PointSize { layer: String, value: f32 },
     /// A graph node with a non-finite position or entropy.
     #[error("graph node {node} ('{label}'): {what}")]
-    BadNode { node: usize, label: String, what: String },
+    BadNode {
+        node: usize,
+        label: String,
+        what: String,
+    },
     /// An edge, the current region or a planned step names a node that does not exist.
     #[error("graph {what} names region {node}, but the graph has {len} regions (0..{len})")]
-    NodeOutOfRange { what: String, node: usize, len: usize },
+    NodeOutOfRange {
+        what: String,
+        node: usize,
+        len: usize,
+    },
     /// A transition probability outside `[0, 1]` or NaN.
     #[error("graph edge {from} -> {to}: probability {value} is not in [0, 1]")]
     ProbabilityOutOfRange { from: usize, to: usize, value: f64 },
@@ -57,7 +82,10 @@ pub enum RenderError {
     Io(#[from] crate::io::IoError),
     /// A region graph file was rejected.
     #[error("{file}: {source}")]
-    Graph { file: String, source: crate::sequencer::GraphError },
+    Graph {
+        file: String,
+        source: crate::sequencer::GraphError,
+    },
     /// An input file or option does not fit the others (chain size, plan, region names).
     #[error("{file}: {reason}")]
     Input { file: String, reason: String },

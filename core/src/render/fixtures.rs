@@ -26,7 +26,13 @@ pub struct IBeam {
 
 impl Default for IBeam {
     fn default() -> Self {
-        Self { length: 1000.0, height: 300.0, flange_width: 200.0, flange_thickness: 20.0, web_thickness: 20.0 }
+        Self {
+            length: 1000.0,
+            height: 300.0,
+            flange_width: 200.0,
+            flange_thickness: 20.0,
+            web_thickness: 20.0,
+        }
     }
 }
 
@@ -49,11 +55,23 @@ impl IBeam {
     /// The boundary of the beam (centred on the origin in `x`, `y`; from `z = 0` to `height`) as
     /// rectangles with outward normals.
     fn faces(&self) -> Vec<Face> {
-        let (hl, h, hb, tf, hw) =
-            (self.length / 2.0, self.height, self.flange_width / 2.0, self.flange_thickness, self.web_thickness / 2.0);
+        let (hl, h, hb, tf, hw) = (
+            self.length / 2.0,
+            self.height,
+            self.flange_width / 2.0,
+            self.flange_thickness,
+            self.web_thickness / 2.0,
+        );
         let lx = [self.length, 0.0, 0.0];
         let mut f = Vec::new();
-        let mut long = |origin: [f64; 3], v: [f64; 3], normal: [f64; 3]| f.push(Face { origin, u: lx, v, normal });
+        let mut long = |origin: [f64; 3], v: [f64; 3], normal: [f64; 3]| {
+            f.push(Face {
+                origin,
+                u: lx,
+                v,
+                normal,
+            })
+        };
         // Horizontal faces.
         long([-hl, -hb, 0.0], [0.0, 2.0 * hb, 0.0], [0.0, 0.0, -1.0]); // underside
         long([-hl, -hb, h], [0.0, 2.0 * hb, 0.0], [0.0, 0.0, 1.0]); // top
@@ -72,9 +90,24 @@ impl IBeam {
         // The two I-shaped ends, three rectangles each.
         for (x, nx) in [(-hl, -1.0), (hl, 1.0)] {
             let n = [nx, 0.0, 0.0];
-            f.push(Face { origin: [x, -hb, 0.0], u: [0.0, 2.0 * hb, 0.0], v: [0.0, 0.0, tf], normal: n });
-            f.push(Face { origin: [x, -hb, h - tf], u: [0.0, 2.0 * hb, 0.0], v: [0.0, 0.0, tf], normal: n });
-            f.push(Face { origin: [x, -hw, tf], u: [0.0, 2.0 * hw, 0.0], v: [0.0, 0.0, h - 2.0 * tf], normal: n });
+            f.push(Face {
+                origin: [x, -hb, 0.0],
+                u: [0.0, 2.0 * hb, 0.0],
+                v: [0.0, 0.0, tf],
+                normal: n,
+            });
+            f.push(Face {
+                origin: [x, -hb, h - tf],
+                u: [0.0, 2.0 * hb, 0.0],
+                v: [0.0, 0.0, tf],
+                normal: n,
+            });
+            f.push(Face {
+                origin: [x, -hw, tf],
+                u: [0.0, 2.0 * hw, 0.0],
+                v: [0.0, 0.0, h - 2.0 * tf],
+                normal: n,
+            });
         }
         f
     }
@@ -117,13 +150,30 @@ pub const POINTS_PER_BEAM: usize = 500;
 
 /// Centre of bay `i` of the 3×3 tank (on the floor).
 pub fn bay_centre(i: usize) -> [f64; 3] {
-    [BAY_SPACING * (i % 3) as f64, -BAY_SPACING * (i / 3) as f64, 0.0]
+    [
+        BAY_SPACING * (i % 3) as f64,
+        -BAY_SPACING * (i / 3) as f64,
+        0.0,
+    ]
 }
 
 /// The edges of the 3×3 tank grid (SPEC 3.1) as directed pairs; `directed` makes `1 -> 4` and
 /// `6 -> 7` one-way. With `self_loops`, every region also has its loop.
 pub fn tank_edges(directed: bool, self_loops: bool) -> Vec<(usize, usize)> {
-    let undirected = [(0, 1), (1, 2), (3, 4), (4, 5), (6, 7), (7, 8), (0, 3), (3, 6), (1, 4), (4, 7), (2, 5), (5, 8)];
+    let undirected = [
+        (0, 1),
+        (1, 2),
+        (3, 4),
+        (4, 5),
+        (6, 7),
+        (7, 8),
+        (0, 3),
+        (3, 6),
+        (1, 4),
+        (4, 7),
+        (2, 5),
+        (5, 8),
+    ];
     let mut edges = Vec::new();
     for (a, b) in undirected {
         edges.push((a, b));
@@ -155,13 +205,18 @@ pub fn tank_points(seed: u64) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
 /// beams' tops), the grid's edges.
 pub fn tank_graph(directed: bool, self_loops: bool) -> GraphLayer {
     let beam = IBeam::default();
-    let positions: Vec<[f64; 3]> = (0..9).map(|i| {
-        let c = bay_centre(i);
-        [c[0], c[1], beam.height]
-    }).collect();
+    let positions: Vec<[f64; 3]> = (0..9)
+        .map(|i| {
+            let c = bay_centre(i);
+            [c[0], c[1], beam.height]
+        })
+        .collect();
     let mut g = GraphLayer::new(&positions, &tank_edges(directed, self_loops));
     let (hl, hb) = (beam.length / 2.0, beam.flange_width / 2.0);
-    g.float_above(([-hl, -2.0 * BAY_SPACING - hb, 0.0], [2.0 * BAY_SPACING + hl, hb, beam.height]));
+    g.float_above((
+        [-hl, -2.0 * BAY_SPACING - hb, 0.0],
+        [2.0 * BAY_SPACING + hl, hb, beam.height],
+    ));
     g
 }
 
@@ -181,7 +236,10 @@ pub fn paper_tank_step0(prior: f64, seed: u64) -> Scene {
     graph.set_entropies(&[h; 9]);
     graph.current = Some(0);
     Scene {
-        points: vec![PointLayer::beliefs("reference", points, vec![prior; n], tank_point_size()).with_normals(normals)],
+        points: vec![
+            PointLayer::beliefs("reference", points, vec![prior; n], tank_point_size())
+                .with_normals(normals),
+        ],
         graph: Some(graph),
         title: Some("paper tank, step 0".into()),
         ..Default::default()
@@ -211,7 +269,9 @@ mod tests {
         assert_eq!(p.len(), 2000);
         for (p, n) in p.iter().zip(&n) {
             let (x, y, z) = (p[0] - 1500.0, p[1] + 3000.0, p[2]);
-            assert!(x.abs() <= 500.0 + 1e-9 && y.abs() <= 100.0 + 1e-9 && (0.0..=300.0).contains(&z));
+            assert!(
+                x.abs() <= 500.0 + 1e-9 && y.abs() <= 100.0 + 1e-9 && (0.0..=300.0).contains(&z)
+            );
             // Inside the I profile (flanges or web).
             let in_flange = z <= 20.0 + 1e-9 || z >= 280.0 - 1e-9;
             assert!(in_flange || y.abs() <= 10.0 + 1e-9, "{p:?}");

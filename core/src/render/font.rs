@@ -128,7 +128,11 @@ pub fn glyph(c: char) -> &'static [u8; 9] {
 /// Width of `text` in font pixels (no trailing spacing).
 pub fn text_width(text: &str) -> u32 {
     let n = text.chars().count() as u32;
-    if n == 0 { 0 } else { n * ADVANCE - (ADVANCE - GLYPH_WIDTH) }
+    if n == 0 {
+        0
+    } else {
+        n * ADVANCE - (ADVANCE - GLYPH_WIDTH)
+    }
 }
 
 /// Calls `f(x, y)` for every lit pixel of `text`, in font pixels from the top-left of the first cell.

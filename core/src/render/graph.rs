@@ -59,7 +59,11 @@ impl Sizes {
 
 /// Width in pixels of the arrow of an edge with probability `p` at UI scale `s`.
 pub fn arrow_width(p: Option<f64>, s: u32) -> f64 {
-    Sizes { s: s as f64, node_r: 0.0 }.width(p)
+    Sizes {
+        s: s as f64,
+        node_r: 0.0,
+    }
+    .width(p)
 }
 
 /// Tessellates the graph. `project` maps a node position to pixels (`None` when behind the camera)
@@ -71,14 +75,20 @@ pub fn draw_graph(
     ui_scale: u32,
     edge_labels: bool,
 ) -> GraphLegend {
-    let sz = Sizes { s: ui_scale as f64, node_r: 9.0 * ui_scale as f64 };
+    let sz = Sizes {
+        s: ui_scale as f64,
+        node_r: 9.0 * ui_scale as f64,
+    };
     let s = sz.s;
     let screen: Vec<Option<(P2, f64)>> = graph.nodes.iter().map(|n| project(n.position)).collect();
     let visible: Vec<P2> = screen.iter().flatten().map(|(p, _)| *p).collect();
     let centroid = if visible.is_empty() {
         [0.0, 0.0]
     } else {
-        scale(visible.iter().fold([0.0, 0.0], |acc, p| add(acc, *p)), 1.0 / visible.len() as f64)
+        scale(
+            visible.iter().fold([0.0, 0.0], |acc, p| add(acc, *p)),
+            1.0 / visible.len() as f64,
+        )
     };
 
     // Planned moves: (from, to) -> step numbers (1-based).
@@ -112,17 +122,31 @@ pub fn draw_graph(
         if !seen.insert((e.from, e.to)) {
             continue;
         }
-        let (Some((pa, _)), Some((pb, _))) = (screen[e.from], screen[e.to]) else { continue };
+        let (Some((pa, _)), Some((pb, _))) = (screen[e.from], screen[e.to]) else {
+            continue;
+        };
         legend.probabilities |= e.probability.is_some();
         let unused = e.probability.is_some_and(|p| p <= 0.0);
         legend.unused_edges |= unused;
         let w = sz.width(e.probability);
         let colour = if unused { EDGE_UNUSED } else { EDGE };
         let planned = steps.get(&(e.from, e.to));
-        let label = edge_labels.then(|| e.probability.map(format_probability)).flatten();
+        let label = edge_labels
+            .then(|| e.probability.map(format_probability))
+            .flatten();
         if e.from == e.to {
             let u = loop_direction(graph, &screen, e.from, centroid);
-            let (mid, label_at) = self_loop(&mut arrows, &mut bands, pa, u, &sz, w, colour, unused, planned.is_some());
+            let (mid, label_at) = self_loop(
+                &mut arrows,
+                &mut bands,
+                pa,
+                u,
+                &sz,
+                w,
+                colour,
+                unused,
+                planned.is_some(),
+            );
             if let Some(st) = planned {
                 badges.push((mid, join(st)));
             }
@@ -162,7 +186,8 @@ pub fn draw_graph(
         if let Some(l) = label {
             let side = if two_way { 1.0 } else { -1.0 };
             let (tw, _) = Overlay::text_size(&l, ui_scale);
-            let away = offset + w * 0.5 + 4.0 * s + (tw * 0.5 * n[0].abs()).max(3.5 * s * n[1].abs());
+            let away =
+                offset + w * 0.5 + 4.0 * s + (tw * 0.5 * n[0].abs()).max(3.5 * s * n[1].abs());
             text_on_box(&mut arrows, add(mid, scale(n, side * away)), &l, ui_scale);
         }
     }
@@ -171,16 +196,24 @@ pub fn draw_graph(
     out.vertices.extend(arrows.vertices);
 
     // Nodes, far to near.
-    let mut order: Vec<usize> = (0..graph.nodes.len()).filter(|&i| screen[i].is_some()).collect();
+    let mut order: Vec<usize> = (0..graph.nodes.len())
+        .filter(|&i| screen[i].is_some())
+        .collect();
     order.sort_by(|&a, &b| {
-        let (da, db) = (screen[a].map(|x| x.1).unwrap_or(0.0), screen[b].map(|x| x.1).unwrap_or(0.0));
+        let (da, db) = (
+            screen[a].map(|x| x.1).unwrap_or(0.0),
+            screen[b].map(|x| x.1).unwrap_or(0.0),
+        );
         db.total_cmp(&da).then(a.cmp(&b))
     });
     let r = sz.node_r;
     for i in order {
         let Some((c, _)) = screen[i] else { continue };
         let node = &graph.nodes[i];
-        let fill = node.entropy.map(|h| entropy_tint(h, graph.entropy_max)).unwrap_or(NODE_NO_ENTROPY);
+        let fill = node
+            .entropy
+            .map(|h| entropy_tint(h, graph.entropy_max))
+            .unwrap_or(NODE_NO_ENTROPY);
         if graph.current == Some(i) {
             out.disc(c, r + 4.5 * s, ROUTE);
         }
@@ -191,7 +224,14 @@ pub fn draw_graph(
         if tw <= 2.0 * r - 4.0 * s {
             out.text_centred(c, &node.label, ui_scale, ink);
         } else {
-            out.label(add(c, [0.0, r + 9.0 * s]), &node.label, ui_scale, BLACK, [255, 255, 255, 220], 2.0 * s);
+            out.label(
+                add(c, [0.0, r + 9.0 * s]),
+                &node.label,
+                ui_scale,
+                BLACK,
+                [255, 255, 255, 220],
+                2.0 * s,
+            );
         }
     }
     for (p, text) in badges {
@@ -203,7 +243,9 @@ pub fn draw_graph(
 /// Where node `i`'s self-loop goes: the middle of the widest angle between its edges on screen
 /// (so the loop sits in free space), or away from the graph's centre when it has no edges.
 fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, centroid: P2) -> P2 {
-    let Some((c, _)) = screen[i] else { return [0.0, -1.0] };
+    let Some((c, _)) = screen[i] else {
+        return [0.0, -1.0];
+    };
     let mut angles: Vec<f64> = graph
         .edges
         .iter()
@@ -215,11 +257,18 @@ fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, ce
         .collect();
     if angles.is_empty() {
         let outward = sub(c, centroid);
-        return if length(outward) > 1e-6 { normalise(outward) } else { [0.0, -1.0] };
+        return if length(outward) > 1e-6 {
+            normalise(outward)
+        } else {
+            [0.0, -1.0]
+        };
     }
     angles.sort_by(f64::total_cmp);
     let tau = std::f64::consts::TAU;
-    let mut best = (angles[0] + tau - angles[angles.len() - 1], angles[angles.len() - 1]);
+    let mut best = (
+        angles[0] + tau - angles[angles.len() - 1],
+        angles[angles.len() - 1],
+    );
     for w in angles.windows(2) {
         if w[1] - w[0] > best.0 + 1e-9 {
             best = (w[1] - w[0], w[0]);
@@ -230,7 +279,11 @@ fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, ce
 }
 
 fn join(steps: &[usize]) -> String {
-    steps.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(",")
+    steps
+        .iter()
+        .map(|k| k.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// `0.25` -> ".25", `1` -> "1", `0` -> "0": short enough to sit next to an arrow.
@@ -245,7 +298,14 @@ pub fn format_probability(p: f64) -> String {
 }
 
 fn text_on_box(out: &mut Overlay, c: P2, text: &str, ui_scale: u32) {
-    out.label(c, text, ui_scale, BLACK, [255, 255, 255, 210], ui_scale as f64);
+    out.label(
+        c,
+        text,
+        ui_scale,
+        BLACK,
+        [255, 255, 255, 210],
+        ui_scale as f64,
+    );
 }
 
 /// Draws a self-loop on node `c` towards `u`; returns where its badge and its label go.
@@ -267,7 +327,9 @@ fn self_loop(
     let lc = add(c, scale(u, d));
     // The loop circle meets the node's circle at angles phi ± beta (seen from the loop's centre).
     let phi = (-u[1]).atan2(-u[0]);
-    let beta = ((rl * rl + d * d - r * r) / (2.0 * rl * d)).clamp(-1.0, 1.0).acos();
+    let beta = ((rl * rl + d * d - r * r) / (2.0 * rl * d))
+        .clamp(-1.0, 1.0)
+        .acos();
     let (a0, a1) = (phi + beta, phi + std::f64::consts::TAU - beta);
     let (hl, hw) = sz.head(w.min(3.0 * sz.s));
     let end = a1 - (hl * 0.8 / rl);
@@ -304,7 +366,8 @@ mod tests {
     /// Whether any triangle covers `p`.
     fn covered(o: &Overlay, p: P2) -> bool {
         o.vertices.chunks(3).any(|t| {
-            let [a, b, c] = [t[0].position, t[1].position, t[2].position].map(|v| [v[0] as f64, v[1] as f64]);
+            let [a, b, c] =
+                [t[0].position, t[1].position, t[2].position].map(|v| [v[0] as f64, v[1] as f64]);
             let side = |u: P2, v: P2| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
             let (d1, d2, d3) = (side(a, b), side(b, c), side(c, a));
             !((d1 < 0.0 || d2 < 0.0 || d3 < 0.0) && (d1 > 0.0 || d2 > 0.0 || d3 > 0.0))
@@ -318,7 +381,12 @@ mod tests {
     #[test]
     fn self_loops_go_where_there_are_no_edges() {
         // Node 0 at the centre with edges to the right, left and below: the loop goes up.
-        let pos = [[50.0, 50.0, 0.0], [100.0, 50.0, 0.0], [0.0, 50.0, 0.0], [50.0, 100.0, 0.0]];
+        let pos = [
+            [50.0, 50.0, 0.0],
+            [100.0, 50.0, 0.0],
+            [0.0, 50.0, 0.0],
+            [50.0, 100.0, 0.0],
+        ];
         let g = GraphLayer::new(&pos, &[(0, 1), (2, 0), (0, 3), (0, 0)]);
         let screen: Vec<_> = g.nodes.iter().map(|n| project(n.position)).collect();
         let u = loop_direction(&g, &screen, 0, [0.0, 0.0]);
@@ -364,17 +432,36 @@ mod tests {
         g.set_entropies(&[0.1, 0.2, 0.3]);
         let mut o2 = Overlay::default();
         let l = draw_graph(&mut o2, &g, project, 1, true);
-        assert_eq!(l, GraphLegend { probabilities: true, unused_edges: true, current: true, route: true, entropy: true });
+        assert_eq!(
+            l,
+            GraphLegend {
+                probabilities: true,
+                unused_edges: true,
+                current: true,
+                route: true,
+                entropy: true
+            }
+        );
         assert!(o2.vertices.len() > o.vertices.len());
         // Everything stays near the three nodes (no stray geometry).
-        assert!(o2.vertices.iter().all(|v| v.position.iter().all(|c| (-10.0..220.0).contains(c))));
+        assert!(
+            o2.vertices
+                .iter()
+                .all(|v| v.position.iter().all(|c| (-10.0..220.0).contains(c)))
+        );
     }
 
     #[test]
     fn nodes_behind_the_camera_and_their_edges_are_skipped() {
         let g = grid();
         let mut o = Overlay::default();
-        draw_graph(&mut o, &g, |p| (p[0] < 50.0).then(|| ([p[0], p[1]], 1.0)), 1, false);
+        draw_graph(
+            &mut o,
+            &g,
+            |p| (p[0] < 50.0).then(|| ([p[0], p[1]], 1.0)),
+            1,
+            false,
+        );
         // Only nodes 0 and 2 are visible: no vertex near node 1 at x = 100.
         assert!(o.vertices.iter().all(|v| v.position[0] < 60.0));
     }
@@ -382,11 +469,17 @@ mod tests {
     #[test]
     fn two_way_arrows_sit_side_by_side_and_one_way_on_the_centre_line() {
         // A horizontal two-way pair 0 <-> 1 at y = 50 and a vertical one-way 0 -> 2 at x = 50.
-        let g = GraphLayer::new(&[[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 100.0, 0.0]], &[(0, 1), (1, 0), (0, 2)]);
+        let g = GraphLayer::new(
+            &[[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 100.0, 0.0]],
+            &[(0, 1), (1, 0), (0, 2)],
+        );
         let mut o = Overlay::default();
         draw_graph(&mut o, &g, project, 1, false);
         // Midway between 0 and 1 (x = 100): the centre line is free, both sides are covered.
-        assert!(!covered(&o, [100.0, 50.0]), "two-way shafts leave the centre line free");
+        assert!(
+            !covered(&o, [100.0, 50.0]),
+            "two-way shafts leave the centre line free"
+        );
         assert!(covered(&o, [100.0, 47.5]) && covered(&o, [100.0, 52.5]));
         // The one-way edge 0 -> 2 runs down the centre line x = 50 (2 px wide).
         assert!(covered(&o, [50.0, 100.0]));

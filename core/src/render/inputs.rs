@@ -64,21 +64,40 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
     let name = inputs.beliefs.name;
     let cloud = read_belief_ply(inputs.beliefs.data, name)?;
     if cloud.points.is_empty() {
-        return Err(RenderError::Input { file: name.into(), reason: "the belief PLY has no points".into() });
+        return Err(RenderError::Input {
+            file: name.into(),
+            reason: "the belief PLY has no points".into(),
+        });
     }
-    let size = inputs.point_size.unwrap_or_else(|| PointSize::Pixels(default_pixel_radius(cloud.points.len(), inputs.image_height)));
-    let mut scene = Scene { points: vec![adapters::belief_layer("beliefs", &cloud, size)], ..Default::default() };
+    let size = inputs.point_size.unwrap_or_else(|| {
+        PointSize::Pixels(default_pixel_radius(
+            cloud.points.len(),
+            inputs.image_height,
+        ))
+    });
+    let mut scene = Scene {
+        points: vec![adapters::belief_layer("beliefs", &cloud, size)],
+        ..Default::default()
+    };
     scene.title = Some(name.rsplit(['/', '\\']).next().unwrap_or(name).to_string());
     let Some(g) = inputs.graph else {
-        if inputs.regions.is_some() || inputs.chain.is_some() || inputs.current.is_some() || !inputs.plan.is_empty() {
+        if inputs.regions.is_some()
+            || inputs.chain.is_some()
+            || inputs.current.is_some()
+            || !inputs.plan.is_empty()
+        {
             return Err(RenderError::Input {
                 file: name.into(),
-                reason: "regions, a chain, the current region and a plan need a graph (--graph)".into(),
+                reason: "regions, a chain, the current region and a plan need a graph (--graph)"
+                    .into(),
             });
         }
         return Ok(scene);
     };
-    let graph = RegionGraph::from_json(g.data).map_err(|source| RenderError::Graph { file: g.name.into(), source })?;
+    let graph = RegionGraph::from_json(g.data).map_err(|source| RenderError::Graph {
+        file: g.name.into(),
+        source,
+    })?;
     let n = graph.len();
     let members = match inputs.regions {
         Some(r) => {
@@ -88,10 +107,14 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
         }
         None => None,
     };
-    let centroids = members.as_ref().map(|m| adapters::region_centroids(&cloud.points, m));
+    let centroids = members
+        .as_ref()
+        .map(|m| adapters::region_centroids(&cloud.points, m));
     let mut positions = Vec::with_capacity(n);
     for i in 0..n {
-        let p = graph.position(i).or_else(|| centroids.as_ref().and_then(|c| c[i]));
+        let p = graph
+            .position(i)
+            .or_else(|| centroids.as_ref().and_then(|c| c[i]));
         positions.push(p.ok_or_else(|| RenderError::Input {
             file: g.name.into(),
             reason: format!(
@@ -117,7 +140,11 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
             reason: format!("{what}: no region '{key}' (the graph has regions 0..{n})"),
         })
     };
-    layer.planned = inputs.plan.iter().map(|k| find(k, "plan")).collect::<Result<_, _>>()?;
+    layer.planned = inputs
+        .plan
+        .iter()
+        .map(|k| find(k, "plan"))
+        .collect::<Result<_, _>>()?;
     layer.current = match inputs.current {
         Some(k) => Some(find(k, "current region")?),
         None => layer.planned.first().copied(),
@@ -126,7 +153,9 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
         if c != first {
             return Err(RenderError::Input {
                 file: g.name.into(),
-                reason: format!("the plan starts at region {first} but the current region is {c}: a plan starts where the robot is"),
+                reason: format!(
+                    "the plan starts at region {first} but the current region is {c}: a plan starts where the robot is"
+                ),
             });
         }
     }
@@ -147,10 +176,13 @@ fn match_regions(
         (0..n)
             .map(|i| {
                 let want = graph.name(i).unwrap_or_default();
-                defs.iter().position(|d| d.name == want).map(|k| members[k].clone()).ok_or_else(|| RenderError::Input {
-                    file: file.into(),
-                    reason: format!("no region named \"{want}\" (region {i} of the graph)"),
-                })
+                defs.iter()
+                    .position(|d| d.name == want)
+                    .map(|k| members[k].clone())
+                    .ok_or_else(|| RenderError::Input {
+                        file: file.into(),
+                        reason: format!("no region named \"{want}\" (region {i} of the graph)"),
+                    })
             })
             .collect()
     } else if members.len() == n {
@@ -169,17 +201,22 @@ fn match_regions(
 /// The `P` of a chain file: `{"P": [[...], ...]}` (or `"p"`, or a bare list of rows), checked to be
 /// `n × n`, in `[0, 1]` and column-stochastic (within 1e-6).
 pub fn parse_chain(text: &str, name: &str, n: usize) -> Result<DMatrix<f64>, RenderError> {
-    let err = |reason: String| RenderError::Input { file: name.into(), reason };
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| err(format!("not JSON: {e}")))?;
+    let err = |reason: String| RenderError::Input {
+        file: name.into(),
+        reason,
+    };
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| err(format!("not JSON: {e}")))?;
     let rows = match &value {
         serde_json::Value::Array(_) => &value,
-        serde_json::Value::Object(m) => {
-            m.get("P").or_else(|| m.get("p")).ok_or_else(|| err("no field \"P\" (the chain's rows)".into()))?
-        }
+        serde_json::Value::Object(m) => m
+            .get("P")
+            .or_else(|| m.get("p"))
+            .ok_or_else(|| err("no field \"P\" (the chain's rows)".into()))?,
         _ => return Err(err("expected an object with \"P\" or a list of rows".into())),
     };
-    let rows: Vec<Vec<f64>> =
-        serde_json::from_value(rows.clone()).map_err(|e| err(format!("P: expected a list of rows of numbers: {e}")))?;
+    let rows: Vec<Vec<f64>> = serde_json::from_value(rows.clone())
+        .map_err(|e| err(format!("P: expected a list of rows of numbers: {e}")))?;
     if rows.len() != n || rows.iter().any(|r| r.len() != n) {
         return Err(err(format!("P must be {n}×{n} for a graph of {n} regions")));
     }
@@ -208,7 +245,12 @@ mod tests {
 
     fn ply() -> Vec<u8> {
         let cloud = BeliefCloud {
-            points: vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [10.0, 10.0, 2.0]],
+            points: vec![
+                [0.0, 0.0, 0.0],
+                [10.0, 0.0, 0.0],
+                [0.0, 10.0, 0.0],
+                [10.0, 10.0, 2.0],
+            ],
             normals: vec![[0.0, 0.0, 1.0]; 4],
             beliefs: vec![0.1, 0.5, 0.9, 0.0],
             entropies: vec![0.0; 4],
@@ -224,10 +266,22 @@ mod tests {
 
     fn inputs<'a>(bytes: &'a [u8], plan: &'a [String]) -> BeliefInputs<'a> {
         BeliefInputs {
-            beliefs: Named { name: "dir/b.ply", data: bytes },
-            graph: Some(Named { name: "g.json", data: GRAPH }),
-            regions: Some(Named { name: "r.json", data: REGIONS }),
-            chain: Some(Named { name: "c.json", data: r#"{"P": [[0.25, 0.5], [0.75, 0.5]]}"# }),
+            beliefs: Named {
+                name: "dir/b.ply",
+                data: bytes,
+            },
+            graph: Some(Named {
+                name: "g.json",
+                data: GRAPH,
+            }),
+            regions: Some(Named {
+                name: "r.json",
+                data: REGIONS,
+            }),
+            chain: Some(Named {
+                name: "c.json",
+                data: r#"{"P": [[0.25, 0.5], [0.75, 0.5]]}"#,
+            }),
             current: None,
             plan,
             point_size: None,
@@ -264,29 +318,54 @@ mod tests {
         let mut i = inputs(&bytes, &plan);
         i.current = Some("a");
         let e = belief_scene(&i).unwrap_err().to_string();
-        assert!(e.contains("g.json") && e.contains("plan starts at region 1"), "{e}");
+        assert!(
+            e.contains("g.json") && e.contains("plan starts at region 1"),
+            "{e}"
+        );
 
         let plan = vec!["zz".to_string()];
-        let e = belief_scene(&inputs(&bytes, &plan)).unwrap_err().to_string();
+        let e = belief_scene(&inputs(&bytes, &plan))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no region 'zz'"), "{e}");
 
         let mut i = inputs(&bytes, &[]);
-        i.regions = Some(Named { name: "r.json", data: r#"{"format": "ergoscan-regions", "version": 1, "regions": [{"name": "c", "indices": [0]}]}"# });
+        i.regions = Some(Named {
+            name: "r.json",
+            data: r#"{"format": "ergoscan-regions", "version": 1, "regions": [{"name": "c", "indices": [0]}]}"#,
+        });
         let e = belief_scene(&i).unwrap_err().to_string();
-        assert!(e.contains("r.json") && e.contains("no region named \"a\""), "{e}");
+        assert!(
+            e.contains("r.json") && e.contains("no region named \"a\""),
+            "{e}"
+        );
 
         let mut i = inputs(&bytes, &[]);
-        i.graph = Some(Named { name: "g.json", data: r#"{"regions": 2, "edges": [[0, 1]], "self_loops": true}"# });
+        i.graph = Some(Named {
+            name: "g.json",
+            data: r#"{"regions": 2, "edges": [[0, 1]], "self_loops": true}"#,
+        });
         let e = belief_scene(&i).unwrap_err().to_string();
         assert!(e.contains("g.json"), "{e}");
 
         let mut i = inputs(&bytes, &[]);
         i.graph = None;
-        assert!(belief_scene(&i).unwrap_err().to_string().contains("need a graph"));
+        assert!(
+            belief_scene(&i)
+                .unwrap_err()
+                .to_string()
+                .contains("need a graph")
+        );
 
-        let e = belief_scene(&BeliefInputs { beliefs: Named { name: "bad.ply", data: b"ply\nnonsense" }, ..inputs(&bytes, &[]) })
-            .unwrap_err()
-            .to_string();
+        let e = belief_scene(&BeliefInputs {
+            beliefs: Named {
+                name: "bad.ply",
+                data: b"ply\nnonsense",
+            },
+            ..inputs(&bytes, &[])
+        })
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("bad.ply"), "{e}");
     }
 
@@ -295,10 +374,22 @@ mod tests {
         let m = parse_chain(r#"{"P": [[0.5, 1.0], [0.5, 0.0]]}"#, "c", 2).unwrap();
         assert_eq!(m[(0, 1)], 1.0);
         assert_eq!(parse_chain("[[1.0]]", "c", 1).unwrap()[(0, 0)], 1.0);
-        let e = parse_chain(r#"{"P": [[0.5, 1.0], [0.4, 0.0]]}"#, "c", 2).unwrap_err().to_string();
+        let e = parse_chain(r#"{"P": [[0.5, 1.0], [0.4, 0.0]]}"#, "c", 2)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("column 0"), "{e}");
-        assert!(parse_chain("[[1.0]]", "c", 2).unwrap_err().to_string().contains("2×2"));
-        assert!(parse_chain(r#"{"P": [[1.5, 0], [-0.5, 1]]}"#, "c", 2).unwrap_err().to_string().contains("P[0][0]"));
+        assert!(
+            parse_chain("[[1.0]]", "c", 2)
+                .unwrap_err()
+                .to_string()
+                .contains("2×2")
+        );
+        assert!(
+            parse_chain(r#"{"P": [[1.5, 0], [-0.5, 1]]}"#, "c", 2)
+                .unwrap_err()
+                .to_string()
+                .contains("P[0][0]")
+        );
         assert!(parse_chain(r#"{"Q": 1}"#, "c", 2).is_err());
     }
 

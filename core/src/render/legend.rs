@@ -72,17 +72,29 @@ impl Entry {
 }
 
 fn has_belief_layer(scene: &Scene) -> bool {
-    scene.points.iter().any(|l| matches!(l.colour, PointColour::Belief(_)))
+    scene
+        .points
+        .iter()
+        .any(|l| matches!(l.colour, PointColour::Belief(_)))
 }
 
 /// Splits the image into the scene and the legend panel.
 pub fn layout(scene: &Scene, graph: GraphLegend, width: u32, height: u32) -> Layout {
-    let s = scene.style.ui_scale.unwrap_or_else(|| auto_ui_scale(width, height)).max(1);
+    let s = scene
+        .style
+        .ui_scale
+        .unwrap_or_else(|| auto_ui_scale(width, height))
+        .max(1);
     let (w, h) = (width as f64, height as f64);
     let entries = entries(scene, graph);
-    let show = scene.style.legend && (has_belief_layer(scene) || !entries.is_empty() || graph.entropy);
+    let show =
+        scene.style.legend && (has_belief_layer(scene) || !entries.is_empty() || graph.entropy);
     if !show {
-        return Layout { scene: [0.0, 0.0, w, h], panel: None, ui_scale: s };
+        return Layout {
+            scene: [0.0, 0.0, w, h],
+            panel: None,
+            ui_scale: s,
+        };
     }
     let text_w = |t: &str| Overlay::text_size(t, s).0;
     let sf = s as f64;
@@ -95,12 +107,24 @@ pub fn layout(scene: &Scene, graph: GraphLegend, width: u32, height: u32) -> Lay
         inner = inner.max(text_w(ENTROPY_CAPTION));
     }
     let panel_w = (inner + 16.0 * sf).ceil().min(w * 0.4);
-    Layout { scene: [0.0, 0.0, w - panel_w, h], panel: Some([w - panel_w, 0.0, panel_w, h]), ui_scale: s }
+    Layout {
+        scene: [0.0, 0.0, w - panel_w, h],
+        panel: Some([w - panel_w, 0.0, panel_w, h]),
+        ui_scale: s,
+    }
 }
 
 /// Draws the legend into `out` (nothing when the layout has no panel).
-pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout: &Layout, entropy_max: f64) {
-    let Some([px, _py, _pw, ph]) = layout.panel else { return };
+pub fn draw_legend(
+    out: &mut Overlay,
+    scene: &Scene,
+    graph: GraphLegend,
+    layout: &Layout,
+    entropy_max: f64,
+) {
+    let Some([px, _py, _pw, ph]) = layout.panel else {
+        return;
+    };
     let s = layout.ui_scale;
     let sf = s as f64;
     let line = 11.0 * sf;
@@ -108,13 +132,16 @@ pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout:
     let mut y = (10.0 * sf).round();
     let entries = entries(scene, graph);
     // Room below the bar for the other entries.
-    let below = entries.len() as f64 * line + if graph.entropy { 3.0 * line } else { 0.0 } + 2.0 * line;
+    let below =
+        entries.len() as f64 * line + if graph.entropy { 3.0 * line } else { 0.0 } + 2.0 * line;
 
     if has_belief_layer(scene) {
         out.text(x0, y, CAPTION, s, INK);
         y += line + 2.0 * sf;
         let bar_w = 12.0 * sf;
-        let bar_h = ((ph - y - below - 8.0 * sf).min(160.0 * sf)).max(24.0 * sf).round();
+        let bar_h = ((ph - y - below - 8.0 * sf).min(160.0 * sf))
+            .max(24.0 * sf)
+            .round();
         // One rectangle per pixel row, top = 1, bottom = 0.
         let rows = bar_h as usize;
         for r in 0..rows {
@@ -126,7 +153,13 @@ pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout:
             let ty = (y + (1.0 - t) * (bar_h - sf)).round();
             out.rect(x0 + bar_w, ty, 3.0 * sf, sf, INK);
             let (_, th) = Overlay::text_size(label, s);
-            out.text(x0 + bar_w + 7.0 * sf, ty + sf * 0.5 - th * 0.5, label, s, INK);
+            out.text(
+                x0 + bar_w + 7.0 * sf,
+                ty + sf * 0.5 - th * 0.5,
+                label,
+                s,
+                INK,
+            );
         }
         y += bar_h + line;
     }
@@ -139,7 +172,13 @@ pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout:
         let cols = bar_w as usize;
         for c in 0..cols {
             let t = (c as f64 + 0.5) / bar_w;
-            out.rect(x0 + c as f64, y, 1.0, bar_h, entropy_tint(t * entropy_max, entropy_max));
+            out.rect(
+                x0 + c as f64,
+                y,
+                1.0,
+                bar_h,
+                entropy_tint(t * entropy_max, entropy_max),
+            );
         }
         frame(out, x0, y, bar_w, bar_h, sf, INK);
         y += bar_h + 3.0 * sf;
@@ -174,14 +213,49 @@ pub fn draw_legend(out: &mut Overlay, scene: &Scene, graph: GraphLegend, layout:
                 // A thin and a thick arrow.
                 let w0 = arrow_width(Some(0.1), s);
                 let w1 = arrow_width(Some(0.8), s);
-                out.segment([icon_x, cy - 2.5 * sf], [icon_x + 8.0 * sf, cy - 2.5 * sf], w0, EDGE);
-                out.arrowhead([icon_x + 12.0 * sf, cy - 2.5 * sf], [1.0, 0.0], 4.0 * sf, 2.5 * sf, EDGE);
-                out.segment([icon_x, cy + 3.0 * sf], [icon_x + 7.0 * sf, cy + 3.0 * sf], w1.min(5.0 * sf), EDGE);
-                out.arrowhead([icon_x + 12.0 * sf, cy + 3.0 * sf], [1.0, 0.0], 5.0 * sf, 4.0 * sf, EDGE);
+                out.segment(
+                    [icon_x, cy - 2.5 * sf],
+                    [icon_x + 8.0 * sf, cy - 2.5 * sf],
+                    w0,
+                    EDGE,
+                );
+                out.arrowhead(
+                    [icon_x + 12.0 * sf, cy - 2.5 * sf],
+                    [1.0, 0.0],
+                    4.0 * sf,
+                    2.5 * sf,
+                    EDGE,
+                );
+                out.segment(
+                    [icon_x, cy + 3.0 * sf],
+                    [icon_x + 7.0 * sf, cy + 3.0 * sf],
+                    w1.min(5.0 * sf),
+                    EDGE,
+                );
+                out.arrowhead(
+                    [icon_x + 12.0 * sf, cy + 3.0 * sf],
+                    [1.0, 0.0],
+                    5.0 * sf,
+                    4.0 * sf,
+                    EDGE,
+                );
             }
             Entry::Unused => {
-                out.dashed_segment([icon_x, cy], [icon_x + 9.0 * sf, cy], sf, 3.0 * sf, 2.0 * sf, EDGE_UNUSED);
-                out.arrowhead([icon_x + 13.0 * sf, cy], [1.0, 0.0], 5.0 * sf, 3.0 * sf, EDGE_UNUSED);
+                out.dashed_segment(
+                    [icon_x, cy],
+                    [icon_x + 9.0 * sf, cy],
+                    sf,
+                    3.0 * sf,
+                    2.0 * sf,
+                    EDGE_UNUSED,
+                );
+                out.arrowhead(
+                    [icon_x + 13.0 * sf, cy],
+                    [1.0, 0.0],
+                    5.0 * sf,
+                    3.0 * sf,
+                    EDGE_UNUSED,
+                );
             }
         }
         out.text(x0 + 16.0 * sf, y, e.text(), s, INK);
@@ -203,7 +277,13 @@ pub fn draw_title(out: &mut Overlay, title: &str, layout: &Layout) {
     let (tw, th) = Overlay::text_size(title, s);
     let [x, y, _, _] = layout.scene;
     let (x, y) = ((x + 8.0 * sf).round(), (y + 8.0 * sf).round());
-    out.rect(x - 3.0 * sf, y - 3.0 * sf, tw + 6.0 * sf, th + 6.0 * sf, [255, 255, 255, 200]);
+    out.rect(
+        x - 3.0 * sf,
+        y - 3.0 * sf,
+        tw + 6.0 * sf,
+        th + 6.0 * sf,
+        [255, 255, 255, 200],
+    );
     out.text(x, y, title, s, INK);
 }
 
@@ -214,7 +294,12 @@ mod tests {
 
     fn scene() -> Scene {
         Scene {
-            points: vec![PointLayer::beliefs("reference", vec![[0.0; 3]], vec![0.5], PointSize::Pixels(2.0))],
+            points: vec![PointLayer::beliefs(
+                "reference",
+                vec![[0.0; 3]],
+                vec![0.5],
+                PointSize::Pixels(2.0),
+            )],
             ..Default::default()
         }
     }
@@ -236,8 +321,16 @@ mod tests {
         assert!(p[2] >= Overlay::text_size(CAPTION, 1).0 + 16.0);
         let mut o = Overlay::default();
         draw_legend(&mut o, &scene(), GraphLegend::default(), &l, 0.69);
-        assert!(o.vertices.iter().all(|v| v.position[0] >= p[0] as f32 && v.position[0] <= 480.0));
-        assert!(o.vertices.iter().all(|v| (0.0..=320.0).contains(&v.position[1])));
+        assert!(
+            o.vertices
+                .iter()
+                .all(|v| v.position[0] >= p[0] as f32 && v.position[0] <= 480.0)
+        );
+        assert!(
+            o.vertices
+                .iter()
+                .all(|v| (0.0..=320.0).contains(&v.position[1]))
+        );
     }
 
     #[test]
@@ -248,7 +341,12 @@ mod tests {
         s.style.legend = false;
         assert!(layout(&s, GraphLegend::default(), 100, 100).panel.is_none());
         let mut s = Scene::default();
-        s.points.push(PointLayer::solid("latest scan", vec![[0.0; 3]], SCAN_GREY, PointSize::Pixels(1.0)));
+        s.points.push(PointLayer::solid(
+            "latest scan",
+            vec![[0.0; 3]],
+            SCAN_GREY,
+            PointSize::Pixels(1.0),
+        ));
         assert!(layout(&s, GraphLegend::default(), 480, 320).panel.is_some());
     }
 }

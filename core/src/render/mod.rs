@@ -41,8 +41,15 @@ pub use colormap::{Rgba8, viridis};
 pub use error::RenderError;
 pub use offscreen::{OffscreenOptions, OffscreenRenderer};
 pub use png::encode_png;
-pub use renderer::{FrameInfo, OVERLAY_WGSL, POINTS_WGSL, Renderer};
-pub use scene::{CameraSpec, GraphEdge, GraphLayer, GraphNode, PointColour, PointLayer, PointSize, SCAN_GREY, Scene, Style};
+pub use renderer::{BLIT_WGSL, FrameInfo, OVERLAY_WGSL, POINTS_WGSL, Renderer};
+pub use scene::{
+    CameraSpec, GraphEdge, GraphLayer, GraphNode, PointColour, PointLayer, PointSize, SCAN_GREY,
+    Scene, Style,
+};
 
 /// Every WGSL module of the renderer with its file name (for the shader validation test).
-pub const SHADERS: &[(&str, &str)] = &[("points.wgsl", POINTS_WGSL), ("overlay.wgsl", OVERLAY_WGSL)];
+pub const SHADERS: &[(&str, &str)] = &[
+    ("points.wgsl", POINTS_WGSL),
+    ("overlay.wgsl", OVERLAY_WGSL),
+    ("blit.wgsl", BLIT_WGSL),
+];

@@ -16,7 +16,7 @@ use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll, Waker};
 
 use super::error::RenderError;
-use super::renderer::{DEPTH_FORMAT, FrameInfo, Renderer};
+use super::renderer::{FrameInfo, Renderer};
 use super::scene::Scene;
 
 /// The colour format of offscreen images: 8-bit RGBA holding sRGB values as they are (the colour
@@ -26,7 +26,8 @@ pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unor
 /// How the offscreen renderer draws.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct OffscreenOptions {
-    /// Samples per pixel: 1 (aliased) or 4 (antialiased edges of arrows, discs and text).
+    /// Samples per pixel of the overlay: 1 (aliased) or 4 (antialiased arrows, discs and lines).
+    /// The points are drawn with one sample either way (see [`super::renderer`]).
     pub sample_count: u32,
 }
 
@@ -39,9 +40,7 @@ impl Default for OffscreenOptions {
 struct Targets {
     width: u32,
     height: u32,
-    resolve: wgpu::Texture,
-    msaa: Option<wgpu::Texture>,
-    depth: wgpu::Texture,
+    colour: wgpu::Texture,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -69,20 +68,39 @@ fn backend_names(backends: wgpu::Backends) -> String {
             names.push(name);
         }
     }
-    if names.is_empty() { "none".into() } else { names.join(", ") }
+    if names.is_empty() {
+        "none".into()
+    } else {
+        names.join(", ")
+    }
 }
 
 /// Picks the adapter: `WGPU_ADAPTER_NAME` if set, else the default for `WGPU_POWER_PREF`.
-async fn choose_adapter(instance: &wgpu::Instance, backends: wgpu::Backends) -> Result<wgpu::Adapter, RenderError> {
-    if let Some(wanted) = std::env::var("WGPU_ADAPTER_NAME").ok().filter(|s| !s.is_empty()) {
+async fn choose_adapter(
+    instance: &wgpu::Instance,
+    backends: wgpu::Backends,
+) -> Result<wgpu::Adapter, RenderError> {
+    if let Some(wanted) = std::env::var("WGPU_ADAPTER_NAME")
+        .ok()
+        .filter(|s| !s.is_empty())
+    {
         let adapters = instance.enumerate_adapters(backends).await;
         let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
         return adapters
             .into_iter()
-            .find(|a| a.get_info().name.to_lowercase().contains(&wanted.to_lowercase()))
+            .find(|a| {
+                a.get_info()
+                    .name
+                    .to_lowercase()
+                    .contains(&wanted.to_lowercase())
+            })
             .ok_or_else(|| RenderError::AdapterNotFound {
                 wanted,
-                available: if names.is_empty() { "none".into() } else { names.join(", ") },
+                available: if names.is_empty() {
+                    "none".into()
+                } else {
+                    names.join(", ")
+                },
             });
     }
     instance
@@ -91,14 +109,19 @@ async fn choose_adapter(instance: &wgpu::Instance, backends: wgpu::Backends) -> 
             ..Default::default()
         })
         .await
-        .map_err(|_| RenderError::NoAdapter { backends: backend_names(backends) })
+        .map_err(|_| RenderError::NoAdapter {
+            backends: backend_names(backends),
+        })
 }
 
 /// Turns an error caught by an error scope into a [`RenderError`].
 async fn check(scope: wgpu::ErrorScopeGuard, step: &'static str) -> Result<(), RenderError> {
     match scope.pop().await {
         None => Ok(()),
-        Some(e) => Err(RenderError::Gpu { step, reason: e.to_string() }),
+        Some(e) => Err(RenderError::Gpu {
+            step,
+            reason: e.to_string(),
+        }),
     }
 }
 
@@ -120,13 +143,23 @@ impl OffscreenRenderer {
                 ..Default::default()
             })
             .await
-            .map_err(|e| RenderError::RequestDevice { adapter: info.name.clone(), reason: e.to_string() })?;
+            .map_err(|e| RenderError::RequestDevice {
+                adapter: info.name.clone(),
+                reason: e.to_string(),
+            })?;
         let sample_count = if options.sample_count >= 4 { 4 } else { 1 };
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let renderer = Renderer::new(&device, &queue, OFFSCREEN_FORMAT, sample_count);
         check(scope, "creating the pipelines").await?;
         let max_dimension = device.limits().max_texture_dimension_2d;
-        Ok(Self { device, queue, info, renderer, targets: None, max_dimension })
+        Ok(Self {
+            device,
+            queue,
+            info,
+            renderer,
+            targets: None,
+            max_dimension,
+        })
     }
 
     /// The adapter in use (name, backend, driver).
@@ -145,9 +178,16 @@ impl OffscreenRenderer {
     }
 
     /// Renders `scene` at `width` × `height` and reads the pixels back (rows top to bottom).
-    pub async fn render(&mut self, scene: &Scene, width: u32, height: u32) -> Result<image::RgbaImage, RenderError> {
+    pub async fn render(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+    ) -> Result<image::RgbaImage, RenderError> {
         self.upload(scene).await?;
-        self.render_uploaded(scene, width, height).await.map(|(image, _)| image)
+        self.render_uploaded(scene, width, height)
+            .await
+            .map(|(image, _)| image)
     }
 
     /// Uploads the point layers of `scene` (validating it first).
@@ -169,7 +209,11 @@ impl OffscreenRenderer {
         height: u32,
     ) -> Result<(image::RgbaImage, FrameInfo), RenderError> {
         if width == 0 || height == 0 || width > self.max_dimension || height > self.max_dimension {
-            return Err(RenderError::ImageSize { width, height, max: self.max_dimension });
+            return Err(RenderError::ImageSize {
+                width,
+                height,
+                max: self.max_dimension,
+            });
         }
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -185,49 +229,21 @@ impl OffscreenRenderer {
         };
         self.ensure_targets(width, height);
         let Some(t) = &self.targets else {
-            return Err(RenderError::Gpu { step: "creating the targets", reason: "no targets".into() });
-        };
-        let resolve_view = t.resolve.create_view(&Default::default());
-        let msaa_view = t.msaa.as_ref().map(|m| m.create_view(&Default::default()));
-        let depth_view = t.depth.create_view(&Default::default());
-        let bg = scene.style.background;
-        let clear = wgpu::Color {
-            r: bg[0] as f64 / 255.0,
-            g: bg[1] as f64 / 255.0,
-            b: bg[2] as f64 / 255.0,
-            a: 1.0,
-        };
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ergoscan frame") });
-        {
-            let (view, resolve_target) = match &msaa_view {
-                Some(m) => (m, Some(&resolve_view)),
-                None => (&resolve_view, None),
-            };
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("ergoscan scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(clear),
-                        store: if resolve_target.is_some() { wgpu::StoreOp::Discard } else { wgpu::StoreOp::Store },
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
+            return Err(RenderError::Gpu {
+                step: "creating the targets",
+                reason: "no targets".into(),
             });
-            self.renderer.draw(&mut pass, &frame);
-        }
+        };
+        let target_view = t.colour.create_view(&Default::default());
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ergoscan frame"),
+            });
+        self.renderer.encode(&mut encoder, &target_view, &frame);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &t.resolve,
+                texture: &t.colour,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
@@ -240,7 +256,11 @@ impl OffscreenRenderer {
                     rows_per_image: Some(height),
                 },
             },
-            wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
         );
         self.queue.submit([encoder.finish()]);
         check(scope, "drawing the frame").await?;
@@ -274,27 +294,27 @@ impl OffscreenRenderer {
     }
 
     fn ensure_targets(&mut self, width: u32, height: u32) {
-        if self.targets.as_ref().is_some_and(|t| t.width == width && t.height == height) {
+        if self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.width == width && t.height == height)
+        {
             return;
         }
-        let size = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-        let samples = self.renderer.sample_count();
-        let texture = |label, format, sample_count, usage| {
-            self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let resolve = texture("ergoscan colour", OFFSCREEN_FORMAT, 1, att | wgpu::TextureUsages::COPY_SRC);
-        let msaa = (samples > 1).then(|| texture("ergoscan colour msaa", OFFSCREEN_FORMAT, samples, att));
-        let depth = texture("ergoscan depth", DEPTH_FORMAT, samples, att);
+        let colour = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("ergoscan image"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OFFSCREEN_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
         let padded_row = padded_bytes_per_row(width);
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ergoscan readback"),
@@ -302,7 +322,13 @@ impl OffscreenRenderer {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        self.targets = Some(Targets { width, height, resolve, msaa, depth, readback, padded_row });
+        self.targets = Some(Targets {
+            width,
+            height,
+            colour,
+            readback,
+            padded_row,
+        });
     }
 }
 
@@ -379,7 +405,10 @@ mod tests {
 
     #[test]
     fn backend_names_are_listed() {
-        assert_eq!(backend_names(wgpu::Backends::VULKAN | wgpu::Backends::GL), "vulkan, gl");
+        assert_eq!(
+            backend_names(wgpu::Backends::VULKAN | wgpu::Backends::GL),
+            "vulkan, gl"
+        );
         assert_eq!(backend_names(wgpu::Backends::empty()), "none");
     }
 }

@@ -42,13 +42,20 @@ pub fn perp(a: P2) -> P2 {
 }
 pub fn normalise(a: P2) -> P2 {
     let l = length(a);
-    if l > 0.0 { scale(a, 1.0 / l) } else { [1.0, 0.0] }
+    if l > 0.0 {
+        scale(a, 1.0 / l)
+    } else {
+        [1.0, 0.0]
+    }
 }
 
 impl Overlay {
     pub fn triangle(&mut self, a: P2, b: P2, c: P2, colour: Rgba8) {
         for p in [a, b, c] {
-            self.vertices.push(OverlayVertex { position: [p[0] as f32, p[1] as f32], colour });
+            self.vertices.push(OverlayVertex {
+                position: [p[0] as f32, p[1] as f32],
+                colour,
+            });
         }
     }
 
@@ -86,26 +93,45 @@ impl Overlay {
         let n = sides(r);
         for k in 0..n {
             let (a0, a1) = (angle(k, n), angle(k + 1, n));
-            self.triangle(c, add(c, [r * a0.cos(), r * a0.sin()]), add(c, [r * a1.cos(), r * a1.sin()]), colour);
+            self.triangle(
+                c,
+                add(c, [r * a0.cos(), r * a0.sin()]),
+                add(c, [r * a1.cos(), r * a1.sin()]),
+                colour,
+            );
         }
     }
 
     /// A ring between radii `r0 < r1`.
     pub fn ring(&mut self, c: P2, r0: f64, r1: f64, colour: Rgba8) {
-        self.arc(c, (r0 + r1) * 0.5, 0.0, std::f64::consts::TAU, r1 - r0, colour);
+        self.arc(
+            c,
+            (r0 + r1) * 0.5,
+            0.0,
+            std::f64::consts::TAU,
+            r1 - r0,
+            colour,
+        );
     }
 
     /// A stroke of `width` along the circle of radius `r` around `c`, from angle `a0` to `a1`
     /// (radians, screen orientation: increasing angles turn clockwise on screen).
     pub fn arc(&mut self, c: P2, r: f64, a0: f64, a1: f64, width: f64, colour: Rgba8) {
-        let n = ((sides(r) as f64 * (a1 - a0).abs() / std::f64::consts::TAU).ceil() as usize).max(2);
+        let n =
+            ((sides(r) as f64 * (a1 - a0).abs() / std::f64::consts::TAU).ceil() as usize).max(2);
         let (ri, ro) = (r - width * 0.5, r + width * 0.5);
         for k in 0..n {
             let t0 = a0 + (a1 - a0) * k as f64 / n as f64;
             let t1 = a0 + (a1 - a0) * (k + 1) as f64 / n as f64;
             let u0 = [t0.cos(), t0.sin()];
             let u1 = [t1.cos(), t1.sin()];
-            self.quad(add(c, scale(u0, ri)), add(c, scale(u0, ro)), add(c, scale(u1, ro)), add(c, scale(u1, ri)), colour);
+            self.quad(
+                add(c, scale(u0, ri)),
+                add(c, scale(u0, ro)),
+                add(c, scale(u1, ro)),
+                add(c, scale(u1, ri)),
+                colour,
+            );
         }
     }
 
@@ -128,7 +154,10 @@ impl Overlay {
 
     /// Width and height (cap height) of `text` at `scale`, in pixels.
     pub fn text_size(text: &str, scale: u32) -> (f64, f64) {
-        ((font::text_width(text) * scale) as f64, (font::CAP_HEIGHT * scale) as f64)
+        (
+            (font::text_width(text) * scale) as f64,
+            (font::CAP_HEIGHT * scale) as f64,
+        )
     }
 
     /// `text` centred (its capital letters) on `c`.
@@ -163,7 +192,8 @@ mod tests {
         o.vertices
             .chunks(3)
             .map(|t| {
-                let [a, b, c] = [t[0].position, t[1].position, t[2].position].map(|p| [p[0] as f64, p[1] as f64]);
+                let [a, b, c] = [t[0].position, t[1].position, t[2].position]
+                    .map(|p| [p[0] as f64, p[1] as f64]);
                 ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs() * 0.5
             })
             .sum()
@@ -182,7 +212,10 @@ mod tests {
         let mut o = Overlay::default();
         o.disc([5.0, 5.0], 20.0, [0; 4]);
         let a = area(&o);
-        assert!(a < std::f64::consts::PI * 400.0 && a > 0.99 * std::f64::consts::PI * 400.0, "{a}");
+        assert!(
+            a < std::f64::consts::PI * 400.0 && a > 0.99 * std::f64::consts::PI * 400.0,
+            "{a}"
+        );
 
         let mut o = Overlay::default();
         o.ring([0.0, 0.0], 9.0, 11.0, [0; 4]);
@@ -209,7 +242,17 @@ mod tests {
         o.text(10.4, 20.6, "1", 2, [0; 4]);
         assert_eq!(o.vertices.len(), 10 * 6);
         assert!((area(&o) - 40.0).abs() < 1e-6);
-        assert!(o.vertices.iter().all(|v| v.position[0].fract() == 0.0 && v.position[1].fract() == 0.0));
-        assert_eq!(o.vertices.iter().map(|v| v.position[1]).fold(f32::MAX, f32::min), 21.0);
+        assert!(
+            o.vertices
+                .iter()
+                .all(|v| v.position[0].fract() == 0.0 && v.position[1].fract() == 0.0)
+        );
+        assert_eq!(
+            o.vertices
+                .iter()
+                .map(|v| v.position[1])
+                .fold(f32::MAX, f32::min),
+            21.0
+        );
     }
 }

@@ -11,10 +11,19 @@ use super::error::RenderError;
 
 /// Encodes an RGBA8 image as an RGB PNG (alpha dropped: the renderer's output is opaque).
 pub fn encode_png(image: &image::RgbaImage) -> Result<Vec<u8>, RenderError> {
-    let rgb: Vec<u8> = image.as_raw().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let rgb: Vec<u8> = image
+        .as_raw()
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
     let mut out = Vec::with_capacity(rgb.len() / 4);
     PngEncoder::new_with_quality(&mut out, CompressionType::Fast, FilterType::Adaptive)
-        .write_image(&rgb, image.width(), image.height(), image::ExtendedColorType::Rgb8)
+        .write_image(
+            &rgb,
+            image.width(),
+            image.height(),
+            image::ExtendedColorType::Rgb8,
+        )
         .map_err(|e| RenderError::Png(e.to_string()))?;
     Ok(out)
 }

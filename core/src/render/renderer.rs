@@ -8,13 +8,18 @@
 //!
 //! A frame is: [`Renderer::upload`] the point layers (once per scene; big), then
 //! [`Renderer::prepare`] the view, uniforms and overlay (cheap; per camera or size change), then
-//! [`Renderer::draw`] into a render pass whose attachments match the renderer's format, sample
-//! count and [`DEPTH_FORMAT`].
+//! [`Renderer::encode`] the two passes into a command encoder, drawing into the caller's texture
+//! view (an offscreen texture, a window's or a canvas's surface texture).
+//!
+//! Two passes: the points go into an image of their own with one sample per pixel and a depth
+//! buffer (splats are cut round by `discard`, which works per pixel, so more samples would cost
+//! twice the time and smooth nothing); the second pass, multisampled when asked, copies that image
+//! and draws the overlay over it, so arrows, discs and text get antialiased edges.
 
 use wgpu::util::DeviceExt;
 
 use super::camera::View;
-use super::colormap::viridis_uniform;
+use super::colormap::{viridis_index, viridis_uniform};
 use super::error::RenderError;
 use super::graph::{GraphLegend, draw_graph};
 use super::legend::{Layout, draw_legend, draw_title, layout};
@@ -24,9 +29,13 @@ use super::scene::{PointColour, PointLayer, PointSize, Scene};
 /// The depth buffer's format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// The format of the intermediate points image.
+pub const POINTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
 /// The WGSL sources, as compiled into the crate (also what the shader validation test checks).
 pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
 pub const OVERLAY_WGSL: &str = include_str!("../../../shaders/overlay.wgsl");
+pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
 
 /// One point as the vertex shader reads it (20 bytes, instanced).
 #[repr(C)]
@@ -35,7 +44,9 @@ pub struct PointInstance {
     /// Position relative to the scene's origin (the centre of its bounds), so `f32` keeps precision
     /// for data far from zero.
     pub position: [f32; 3],
-    /// Belief in `[0, 1]` (ignored by solid layers).
+    /// The belief's entry in the 256-entry colour map, `0.0..=255.0` (an exact integer, from
+    /// [`viridis_index`], so the CPU decides the rounding and the GPU only looks it up; ignored
+    /// by solid layers).
     pub value: f32,
     /// Unit normal as `snorm8x4` (`w` unused); all zero means no normal.
     pub normal: [i8; 4],
@@ -73,6 +84,18 @@ pub struct FrameInfo {
     pub layout: Layout,
     pub width: u32,
     pub height: u32,
+    pub background: super::colormap::Rgba8,
+}
+
+/// The renderer's own textures for one target size.
+struct Targets {
+    width: u32,
+    height: u32,
+    _points: wgpu::Texture,
+    points_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    blit_group: wgpu::BindGroup,
 }
 
 /// Pipelines and GPU buffers for drawing scenes.
@@ -83,6 +106,9 @@ pub struct Renderer {
     sample_count: u32,
     points_pipeline: wgpu::RenderPipeline,
     overlay_pipeline: wgpu::RenderPipeline,
+    blit_pipeline: wgpu::RenderPipeline,
+    blit_layout: wgpu::BindGroupLayout,
+    targets: Option<Targets>,
     layer_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
@@ -95,7 +121,11 @@ pub struct Renderer {
     overlay_len: u32,
 }
 
-fn uniform_layout(device: &wgpu::Device, label: &str, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayout {
+fn uniform_layout(
+    device: &wgpu::Device,
+    label: &str,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayout {
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(label),
         entries: &[wgpu::BindGroupLayoutEntry {
@@ -111,22 +141,42 @@ fn uniform_layout(device: &wgpu::Device, label: &str, visibility: wgpu::ShaderSt
     })
 }
 
-fn uniform_group(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, buffer: &wgpu::Buffer) -> wgpu::BindGroup {
+fn uniform_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    buffer: &wgpu::Buffer,
+) -> wgpu::BindGroup {
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout,
-        entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
     })
 }
 
 impl Renderer {
-    /// Creates the pipelines for colour targets of `format` with `sample_count` samples (1 or 4).
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, format: wgpu::TextureFormat, sample_count: u32) -> Self {
+    /// Creates the pipelines for colour targets of `format` whose overlay pass has `sample_count`
+    /// samples per pixel (1 or 4; anything else counts as 1).
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        let sample_count = if sample_count == 4 { 4 } else { 1 };
         let vs = wgpu::ShaderStages::VERTEX;
-        let frame_layout = uniform_layout(device, "ergoscan frame", vs | wgpu::ShaderStages::FRAGMENT);
+        let frame_layout =
+            uniform_layout(device, "ergoscan frame", vs | wgpu::ShaderStages::FRAGMENT);
         let layer_layout = uniform_layout(device, "ergoscan layer", vs);
         let screen_layout = uniform_layout(device, "ergoscan screen", vs);
-        let multisample = wgpu::MultisampleState { count: sample_count, mask: !0, alpha_to_coverage_enabled: false };
+        let multisample = wgpu::MultisampleState {
+            count: sample_count,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        };
+        let single = wgpu::MultisampleState::default();
 
         let points_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("points.wgsl"),
@@ -137,7 +187,8 @@ impl Renderer {
             bind_group_layouts: &[Some(&frame_layout), Some(&layer_layout)],
             immediate_size: 0,
         });
-        let point_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Snorm8x4];
+        let point_attributes =
+            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Snorm8x4];
         let points_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("ergoscan points"),
             layout: Some(&points_layout),
@@ -151,7 +202,10 @@ impl Renderer {
                     attributes: &point_attributes,
                 })],
             },
-            primitive: wgpu::PrimitiveState { topology: wgpu::PrimitiveTopology::TriangleStrip, ..Default::default() },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                ..Default::default()
+            },
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
@@ -159,13 +213,13 @@ impl Renderer {
                 stencil: Default::default(),
                 bias: Default::default(),
             }),
-            multisample,
+            multisample: single,
             fragment: Some(wgpu::FragmentState {
                 module: &points_module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
-                    format,
+                    format: POINTS_FORMAT,
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
@@ -198,13 +252,7 @@ impl Renderer {
                 })],
             },
             primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Always),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: None,
             multisample,
             fragment: Some(wgpu::FragmentState {
                 module: &overlay_module,
@@ -213,6 +261,54 @@ impl Renderer {
                 targets: &[Some(wgpu::ColorTargetState {
                     format,
                     blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let blit_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("blit.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
+        });
+        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ergoscan points image"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ergoscan blit"),
+            bind_group_layouts: &[Some(&blit_layout)],
+            immediate_size: 0,
+        });
+        let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("ergoscan blit"),
+            layout: Some(&blit_pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &blit_module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: None,
+            multisample,
+            fragment: Some(wgpu::FragmentState {
+                module: &blit_module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),
@@ -242,6 +338,9 @@ impl Renderer {
             sample_count,
             points_pipeline,
             overlay_pipeline,
+            blit_pipeline,
+            blit_layout,
+            targets: None,
             layer_layout,
             frame_buffer,
             frame_group,
@@ -260,7 +359,7 @@ impl Renderer {
         self.format
     }
 
-    /// Samples per pixel of the colour and depth targets.
+    /// Samples per pixel of the overlay pass (the points are drawn with one).
     pub fn sample_count(&self) -> u32 {
         self.sample_count
     }
@@ -281,8 +380,14 @@ impl Renderer {
             Some((lo, hi)) => [0, 1, 2].map(|k| (lo[k] + hi[k]) * 0.5),
             None => [0.0; 3],
         };
-        let max_per_buffer = (self.device.limits().max_buffer_size / std::mem::size_of::<PointInstance>() as u64).max(1) as usize;
-        self.layers = scene.points.iter().map(|layer| self.upload_layer(layer, max_per_buffer)).collect();
+        let max_per_buffer = (self.device.limits().max_buffer_size
+            / std::mem::size_of::<PointInstance>() as u64)
+            .max(1) as usize;
+        self.layers = scene
+            .points
+            .iter()
+            .map(|layer| self.upload_layer(layer, max_per_buffer))
+            .collect();
         Ok(())
     }
 
@@ -297,19 +402,29 @@ impl Renderer {
             .iter()
             .enumerate()
             .map(|(i, p)| PointInstance {
-                position: [(p[0] - o[0]) as f32, (p[1] - o[1]) as f32, (p[2] - o[2]) as f32],
-                value: beliefs.map(|b| b[i] as f32).unwrap_or(0.0),
-                normal: layer.normals.as_ref().map(|n| encode_normal(n[i])).unwrap_or([0; 4]),
+                position: [
+                    (p[0] - o[0]) as f32,
+                    (p[1] - o[1]) as f32,
+                    (p[2] - o[2]) as f32,
+                ],
+                value: beliefs.map(|b| viridis_index(b[i]) as f32).unwrap_or(0.0),
+                normal: layer
+                    .normals
+                    .as_ref()
+                    .map(|n| encode_normal(n[i]))
+                    .unwrap_or([0; 4]),
             })
             .collect();
         let chunks = instances
             .chunks(max_per_buffer)
             .map(|chunk| {
-                let buffer = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("ergoscan points"),
-                    contents: bytemuck::cast_slice(chunk),
-                    usage: wgpu::BufferUsages::VERTEX,
-                });
+                let buffer = self
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("ergoscan points"),
+                        contents: bytemuck::cast_slice(chunk),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    });
                 (buffer, chunk.len() as u32)
             })
             .collect();
@@ -320,12 +435,23 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let group = uniform_group(&self.device, &self.layer_layout, &uniform);
-        GpuLayer { chunks, uniform, group, size: layer.size, colour: layer.colour_kind() }
+        GpuLayer {
+            chunks,
+            uniform,
+            group,
+            size: layer.size,
+            colour: layer.colour_kind(),
+        }
     }
 
     /// Lays out the picture, resolves the camera and writes uniforms and the overlay for a
     /// `width` × `height` target. `scene` must be the one last uploaded (its points are not read).
-    pub fn prepare(&mut self, scene: &Scene, width: u32, height: u32) -> Result<FrameInfo, RenderError> {
+    pub fn prepare(
+        &mut self,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+    ) -> Result<FrameInfo, RenderError> {
         scene.camera_and_graph_valid()?;
         // The graph legend depends only on the graph, so lay out with a first pass of it.
         let graph_legend = scene.graph.as_ref().map(legend_of).unwrap_or_default();
@@ -346,12 +472,26 @@ impl Renderer {
         let o = self.origin;
         let frame = FrameUniform {
             view_proj: view.view_proj_from(o),
-            eye: [(eye[0] - o[0]) as f32, (eye[1] - o[1]) as f32, (eye[2] - o[2]) as f32, 1.0],
-            light: { let l = view.light_direction(); [l[0] as f32, l[1] as f32, l[2] as f32, 0.0] },
-            viewport: [layout.scene[2] as f32, layout.scene[3] as f32, view.focal_y() as f32, 0.0],
+            eye: [
+                (eye[0] - o[0]) as f32,
+                (eye[1] - o[1]) as f32,
+                (eye[2] - o[2]) as f32,
+                1.0,
+            ],
+            light: {
+                let l = view.light_direction();
+                [l[0] as f32, l[1] as f32, l[2] as f32, 0.0]
+            },
+            viewport: [
+                layout.scene[2] as f32,
+                layout.scene[3] as f32,
+                view.focal_y() as f32,
+                0.0,
+            ],
             colormap: viridis_uniform(),
         };
-        self.queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        self.queue
+            .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
         for layer in &self.layers {
             let (radius, world) = match layer.size {
                 PointSize::Pixels(r) => (r, 0.0),
@@ -361,10 +501,18 @@ impl Renderer {
                 PointColour::Solid(c) => ([c[0], c[1], c[2], 255].map(|v| v as f32 / 255.0), 1.0),
                 PointColour::Belief(_) => ([0.0; 4], 0.0),
             };
-            let u = LayerUniform { solid, params: [radius, world, mode, scene.style.shading] };
-            self.queue.write_buffer(&layer.uniform, 0, bytemuck::bytes_of(&u));
+            let u = LayerUniform {
+                solid,
+                params: [radius, world, mode, scene.style.shading],
+            };
+            self.queue
+                .write_buffer(&layer.uniform, 0, bytemuck::bytes_of(&u));
         }
-        self.queue.write_buffer(&self.screen_buffer, 0, bytemuck::bytes_of(&[width as f32, height as f32, 0.0, 0.0]));
+        self.queue.write_buffer(
+            &self.screen_buffer,
+            0,
+            bytemuck::bytes_of(&[width as f32, height as f32, 0.0, 0.0]),
+        );
 
         let mut overlay = Overlay::default();
         if let Some(g) = &scene.graph {
@@ -372,7 +520,13 @@ impl Renderer {
                 let c = view.to_camera(p);
                 (c[2] >= view.near()).then(|| (view.camera_to_pixel(c), c[2]))
             };
-            draw_graph(&mut overlay, g, project, layout.ui_scale, scene.style.edge_labels);
+            draw_graph(
+                &mut overlay,
+                g,
+                project,
+                layout.ui_scale,
+                scene.style.edge_labels,
+            );
         }
         if let Some(title) = &scene.title {
             draw_title(&mut overlay, title, &layout);
@@ -380,11 +534,21 @@ impl Renderer {
         if let Some(panel) = layout.panel {
             overlay.rect(panel[0], panel[1], panel[2], panel[3], [255, 255, 255, 255]);
             overlay.rect(panel[0], panel[1], 1.0, panel[3], [215, 215, 215, 255]);
-            let h_max = scene.graph.as_ref().map(|g| g.entropy_max).unwrap_or(std::f64::consts::LN_2);
+            let h_max = scene
+                .graph
+                .as_ref()
+                .map(|g| g.entropy_max)
+                .unwrap_or(std::f64::consts::LN_2);
             draw_legend(&mut overlay, scene, graph_legend, &layout, h_max);
         }
         self.upload_overlay(&overlay.vertices);
-        Ok(FrameInfo { view, layout, width, height })
+        Ok(FrameInfo {
+            view,
+            layout,
+            width,
+            height,
+            background: scene.style.background,
+        })
     }
 
     fn upload_overlay(&mut self, vertices: &[OverlayVertex]) {
@@ -393,7 +557,10 @@ impl Renderer {
             return;
         }
         let bytes: &[u8] = bytemuck::cast_slice(vertices);
-        let fits = self.overlay_buffer.as_ref().is_some_and(|b| b.size() >= bytes.len() as u64);
+        let fits = self
+            .overlay_buffer
+            .as_ref()
+            .is_some_and(|b| b.size() >= bytes.len() as u64);
         if !fits {
             self.overlay_buffer = Some(self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("ergoscan overlay"),
@@ -407,24 +574,147 @@ impl Renderer {
         }
     }
 
-    /// Records the frame into `pass` (attachments: this renderer's format and sample count, and a
-    /// [`DEPTH_FORMAT`] depth buffer cleared to 1).
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, info: &FrameInfo) {
-        let [x, y, w, h] = info.layout.scene;
-        if w >= 1.0 && h >= 1.0 {
-            pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
-            pass.set_pipeline(&self.points_pipeline);
-            pass.set_bind_group(0, &self.frame_group, &[]);
-            for layer in &self.layers {
-                pass.set_bind_group(1, &layer.group, &[]);
-                for (buffer, count) in &layer.chunks {
-                    pass.set_vertex_buffer(0, buffer.slice(..));
-                    pass.draw(0..4, 0..*count);
+    fn ensure_targets(&mut self, width: u32, height: u32) {
+        if self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.width == width && t.height == height)
+        {
+            return;
+        }
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, sample_count, usage| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let att = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        let points = texture(
+            "ergoscan points image",
+            POINTS_FORMAT,
+            1,
+            att | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let points_view = points.create_view(&Default::default());
+        let depth_view =
+            texture("ergoscan depth", DEPTH_FORMAT, 1, att).create_view(&Default::default());
+        let msaa_view = (self.sample_count > 1).then(|| {
+            texture("ergoscan overlay msaa", self.format, self.sample_count, att)
+                .create_view(&Default::default())
+        });
+        let blit_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ergoscan points image"),
+            layout: &self.blit_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&points_view),
+            }],
+        });
+        self.targets = Some(Targets {
+            width,
+            height,
+            _points: points,
+            points_view,
+            depth_view,
+            msaa_view,
+            blit_group,
+        });
+    }
+
+    /// Records the frame prepared by [`Renderer::prepare`] into `encoder`, drawing into `target`
+    /// (a view of a texture of this renderer's format and of the frame's size, single-sampled).
+    pub fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        info: &FrameInfo,
+    ) {
+        self.ensure_targets(info.width, info.height);
+        let Some(t) = &self.targets else { return };
+        let bg = info.background;
+        let clear = wgpu::Color {
+            r: bg[0] as f64 / 255.0,
+            g: bg[1] as f64 / 255.0,
+            b: bg[2] as f64 / 255.0,
+            a: 1.0,
+        };
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ergoscan points"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &t.points_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &t.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            let [x, y, w, h] = info.layout.scene;
+            if w >= 1.0 && h >= 1.0 {
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+                pass.set_pipeline(&self.points_pipeline);
+                pass.set_bind_group(0, &self.frame_group, &[]);
+                for layer in &self.layers {
+                    pass.set_bind_group(1, &layer.group, &[]);
+                    for (buffer, count) in &layer.chunks {
+                        pass.set_vertex_buffer(0, buffer.slice(..));
+                        pass.draw(0..3, 0..*count);
+                    }
                 }
             }
         }
+        let (view, resolve_target) = match &t.msaa_view {
+            Some(m) => (m, Some(target)),
+            None => (target, None),
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ergoscan overlay"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: if resolve_target.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.blit_pipeline);
+        pass.set_bind_group(0, &t.blit_group, &[]);
+        pass.draw(0..3, 0..1);
         if let (Some(buffer), true) = (&self.overlay_buffer, self.overlay_len > 0) {
-            pass.set_viewport(0.0, 0.0, info.width as f32, info.height as f32, 0.0, 1.0);
             pass.set_pipeline(&self.overlay_pipeline);
             pass.set_bind_group(0, &self.screen_group, &[]);
             pass.set_vertex_buffer(0, buffer.slice(..));
@@ -438,7 +728,10 @@ fn legend_of(g: &super::scene::GraphLayer) -> GraphLegend {
     let mut moves = g.planned.windows(2);
     GraphLegend {
         probabilities: g.edges.iter().any(|e| e.probability.is_some()),
-        unused_edges: g.edges.iter().any(|e| e.probability.is_some_and(|p| p <= 0.0)),
+        unused_edges: g
+            .edges
+            .iter()
+            .any(|e| e.probability.is_some_and(|p| p <= 0.0)),
         current: g.current.is_some(),
         route: moves.next().is_some(),
         entropy: g.nodes.iter().any(|n| n.entropy.is_some()),
@@ -448,7 +741,7 @@ fn legend_of(g: &super::scene::GraphLayer) -> GraphLegend {
 /// A unit normal as `snorm8x4` (zero stays zero: no shading).
 fn encode_normal(n: [f64; 3]) -> [i8; 4] {
     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-    if !(len > 1e-12) {
+    if len.is_nan() || len <= 1e-12 {
         return [0; 4];
     }
     let q = |v: f64| ((v / len).clamp(-1.0, 1.0) * 127.0).round() as i8;

@@ -140,13 +140,35 @@ pub const SCAN_GREY: Rgba8 = [140, 140, 140, 255];
 
 impl PointLayer {
     /// A layer of points coloured by belief.
-    pub fn beliefs(label: impl Into<String>, positions: Vec<[f64; 3]>, beliefs: Vec<f64>, size: PointSize) -> Self {
-        Self { label: label.into(), positions, normals: None, colour: PointColour::Belief(beliefs), size }
+    pub fn beliefs(
+        label: impl Into<String>,
+        positions: Vec<[f64; 3]>,
+        beliefs: Vec<f64>,
+        size: PointSize,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            positions,
+            normals: None,
+            colour: PointColour::Belief(beliefs),
+            size,
+        }
     }
 
     /// A layer of points in one colour.
-    pub fn solid(label: impl Into<String>, positions: Vec<[f64; 3]>, colour: Rgba8, size: PointSize) -> Self {
-        Self { label: label.into(), positions, normals: None, colour: PointColour::Solid(colour), size }
+    pub fn solid(
+        label: impl Into<String>,
+        positions: Vec<[f64; 3]>,
+        colour: Rgba8,
+        size: PointSize,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            positions,
+            normals: None,
+            colour: PointColour::Solid(colour),
+            size,
+        }
     }
 
     /// The same layer with normals for shading.
@@ -158,30 +180,68 @@ impl PointLayer {
     fn validate(&self) -> Result<(), RenderError> {
         let layer = || self.label.clone();
         let n = self.positions.len();
-        if let Some((index, p)) = self.positions.iter().enumerate().find(|(_, p)| !p.iter().all(|v| v.is_finite())) {
-            return Err(RenderError::NonFinitePoint { layer: layer(), index, value: *p });
+        if let Some((index, p)) = self
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.iter().all(|v| v.is_finite()))
+        {
+            return Err(RenderError::NonFinitePoint {
+                layer: layer(),
+                index,
+                value: *p,
+            });
         }
         if let Some(normals) = &self.normals {
             if normals.len() != n {
-                return Err(RenderError::LengthMismatch { layer: layer(), what: "normals", expected: n, got: normals.len() });
+                return Err(RenderError::LengthMismatch {
+                    layer: layer(),
+                    what: "normals",
+                    expected: n,
+                    got: normals.len(),
+                });
             }
-            if let Some((index, p)) = normals.iter().enumerate().find(|(_, p)| !p.iter().all(|v| v.is_finite())) {
-                return Err(RenderError::NonFinitePoint { layer: format!("{} (normals)", self.label), index, value: *p });
+            if let Some((index, p)) = normals
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !p.iter().all(|v| v.is_finite()))
+            {
+                return Err(RenderError::NonFinitePoint {
+                    layer: format!("{} (normals)", self.label),
+                    index,
+                    value: *p,
+                });
             }
         }
         if let PointColour::Belief(b) = &self.colour {
             if b.len() != n {
-                return Err(RenderError::LengthMismatch { layer: layer(), what: "beliefs", expected: n, got: b.len() });
+                return Err(RenderError::LengthMismatch {
+                    layer: layer(),
+                    what: "beliefs",
+                    expected: n,
+                    got: b.len(),
+                });
             }
-            if let Some((index, &value)) = b.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
-                return Err(RenderError::BeliefOutOfRange { layer: layer(), index, value });
+            if let Some((index, &value)) = b
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(0.0..=1.0).contains(*v))
+            {
+                return Err(RenderError::BeliefOutOfRange {
+                    layer: layer(),
+                    index,
+                    value,
+                });
             }
         }
         let r = match self.size {
             PointSize::Pixels(r) | PointSize::World(r) => r,
         };
         if !(r.is_finite() && r > 0.0) {
-            return Err(RenderError::PointSize { layer: layer(), value: r });
+            return Err(RenderError::PointSize {
+                layer: layer(),
+                value: r,
+            });
         }
         Ok(())
     }
@@ -194,9 +254,21 @@ impl GraphLayer {
             nodes: positions
                 .iter()
                 .enumerate()
-                .map(|(i, &position)| GraphNode { position, label: i.to_string(), entropy: None, anchor: None })
+                .map(|(i, &position)| GraphNode {
+                    position,
+                    label: i.to_string(),
+                    entropy: None,
+                    anchor: None,
+                })
                 .collect(),
-            edges: edges.iter().map(|&(from, to)| GraphEdge { from, to, probability: None }).collect(),
+            edges: edges
+                .iter()
+                .map(|&(from, to)| GraphEdge {
+                    from,
+                    to,
+                    probability: None,
+                })
+                .collect(),
             current: None,
             planned: Vec::new(),
             entropy_max: std::f64::consts::LN_2,
@@ -242,7 +314,11 @@ impl GraphLayer {
     fn validate(&self) -> Result<(), RenderError> {
         let len = self.nodes.len();
         for (i, node) in self.nodes.iter().enumerate() {
-            let bad = |what: String| RenderError::BadNode { node: i, label: node.label.clone(), what };
+            let bad = |what: String| RenderError::BadNode {
+                node: i,
+                label: node.label.clone(),
+                what,
+            };
             if !node.position.iter().all(|v| v.is_finite()) {
                 return Err(bad(format!("position {:?} is not finite", node.position)));
             }
@@ -256,14 +332,22 @@ impl GraphLayer {
             }
         }
         let check = |what: String, node: usize| {
-            if node < len { Ok(()) } else { Err(RenderError::NodeOutOfRange { what, node, len }) }
+            if node < len {
+                Ok(())
+            } else {
+                Err(RenderError::NodeOutOfRange { what, node, len })
+            }
         };
         for e in &self.edges {
             check(format!("edge {} -> {}", e.from, e.to), e.from)?;
             check(format!("edge {} -> {}", e.from, e.to), e.to)?;
             if let Some(value) = e.probability {
                 if !(0.0..=1.0).contains(&value) {
-                    return Err(RenderError::ProbabilityOutOfRange { from: e.from, to: e.to, value });
+                    return Err(RenderError::ProbabilityOutOfRange {
+                        from: e.from,
+                        to: e.to,
+                        value,
+                    });
                 }
             }
         }
@@ -300,12 +384,16 @@ impl CameraSpec {
         }
         if let Some(fov) = self.fov_y_deg {
             if !(fov.is_finite() && fov > 0.0 && fov < 180.0) {
-                return Err(RenderError::Camera(format!("field of view {fov}° is not in (0, 180)")));
+                return Err(RenderError::Camera(format!(
+                    "field of view {fov}° is not in (0, 180)"
+                )));
             }
         }
         if let (Some(e), Some(t)) = (self.eye, self.target) {
             if e == t {
-                return Err(RenderError::Camera(format!("eye and target are the same point {e:?}")));
+                return Err(RenderError::Camera(format!(
+                    "eye and target are the same point {e:?}"
+                )));
             }
         }
         Ok(())
@@ -328,7 +416,10 @@ impl Scene {
         }
         self.camera.validate()?;
         if !(self.style.shading.is_finite() && (0.0..=1.0).contains(&self.style.shading)) {
-            return Err(RenderError::Style(format!("shading {} is not in [0, 1]", self.style.shading)));
+            return Err(RenderError::Style(format!(
+                "shading {} is not in [0, 1]",
+                self.style.shading
+            )));
         }
         Ok(())
     }
@@ -360,14 +451,26 @@ mod tests {
     use super::*;
 
     fn layer() -> PointLayer {
-        PointLayer::beliefs("reference", vec![[0.0; 3], [1.0, 2.0, 3.0]], vec![0.1, 0.9], PointSize::Pixels(2.0))
+        PointLayer::beliefs(
+            "reference",
+            vec![[0.0; 3], [1.0, 2.0, 3.0]],
+            vec![0.1, 0.9],
+            PointSize::Pixels(2.0),
+        )
     }
 
     #[test]
     fn a_good_scene_validates_and_has_bounds() {
-        let mut g = GraphLayer::new(&[[0.0, 0.0, 5.0], [4.0, 0.0, 5.0]], &[(0, 1), (1, 0), (0, 0)]);
+        let mut g = GraphLayer::new(
+            &[[0.0, 0.0, 5.0], [4.0, 0.0, 5.0]],
+            &[(0, 1), (1, 0), (0, 0)],
+        );
         g.set_probabilities(|i, j| if i == j { 0.25 } else { 0.75 });
-        let scene = Scene { points: vec![layer()], graph: Some(g), ..Default::default() };
+        let scene = Scene {
+            points: vec![layer()],
+            graph: Some(g),
+            ..Default::default()
+        };
         scene.validate().unwrap();
         assert_eq!(scene.bounds(), Some(([0.0, 0.0, 0.0], [4.0, 2.0, 5.0])));
         let g = scene.graph.as_ref().unwrap();
@@ -381,53 +484,126 @@ mod tests {
     fn bad_points_name_layer_and_index() {
         let mut l = layer();
         l.positions[1][2] = f64::NAN;
-        let e = Scene { points: vec![l], ..Default::default() }.validate().unwrap_err();
-        assert!(matches!(e, RenderError::NonFinitePoint { index: 1, .. }), "{e}");
+        let e = Scene {
+            points: vec![l],
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(
+            matches!(e, RenderError::NonFinitePoint { index: 1, .. }),
+            "{e}"
+        );
         assert!(e.to_string().contains("'reference'"));
 
         let mut l = layer();
         l.colour = PointColour::Belief(vec![0.5, 1.5]);
-        let e = Scene { points: vec![l], ..Default::default() }.validate().unwrap_err();
-        assert!(matches!(e, RenderError::BeliefOutOfRange { index: 1, .. }), "{e}");
+        let e = Scene {
+            points: vec![l],
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(
+            matches!(e, RenderError::BeliefOutOfRange { index: 1, .. }),
+            "{e}"
+        );
 
         let mut l = layer();
         l.colour = PointColour::Belief(vec![f64::NAN, 0.5]);
-        assert!(Scene { points: vec![l], ..Default::default() }.validate().is_err());
+        assert!(
+            Scene {
+                points: vec![l],
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
 
         let mut l = layer();
         l.colour = PointColour::Belief(vec![0.5]);
-        let e = Scene { points: vec![l], ..Default::default() }.validate().unwrap_err();
-        assert!(matches!(e, RenderError::LengthMismatch { expected: 2, got: 1, .. }), "{e}");
+        let e = Scene {
+            points: vec![l],
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                RenderError::LengthMismatch {
+                    expected: 2,
+                    got: 1,
+                    ..
+                }
+            ),
+            "{e}"
+        );
 
         let l = layer().with_normals(vec![[0.0, 0.0, 1.0]]);
-        assert!(Scene { points: vec![l], ..Default::default() }.validate().is_err());
+        assert!(
+            Scene {
+                points: vec![l],
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
 
         let mut l = layer();
         l.size = PointSize::World(0.0);
-        assert!(Scene { points: vec![l], ..Default::default() }.validate().is_err());
+        assert!(
+            Scene {
+                points: vec![l],
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
     }
 
     #[test]
     fn bad_graphs_name_the_edge_or_region() {
         let g = GraphLayer::new(&[[0.0; 3], [1.0, 0.0, 0.0]], &[(0, 2)]);
-        let e = Scene { graph: Some(g), ..Default::default() }.validate().unwrap_err();
+        let e = Scene {
+            graph: Some(g),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
         assert!(e.to_string().contains("edge 0 -> 2"), "{e}");
 
         let mut g = GraphLayer::new(&[[0.0; 3], [1.0, 0.0, 0.0]], &[(0, 1)]);
         g.planned = vec![0, 1, 5];
-        let e = Scene { graph: Some(g), ..Default::default() }.validate().unwrap_err();
+        let e = Scene {
+            graph: Some(g),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
         assert!(e.to_string().contains("planned step 2"), "{e}");
 
         let mut g = GraphLayer::new(&[[0.0; 3], [1.0, 0.0, 0.0]], &[(0, 1)]);
         g.set_probabilities(|_, _| 1.2);
         assert!(matches!(
-            Scene { graph: Some(g), ..Default::default() }.validate(),
+            Scene {
+                graph: Some(g),
+                ..Default::default()
+            }
+            .validate(),
             Err(RenderError::ProbabilityOutOfRange { from: 0, to: 1, .. })
         ));
 
         let mut g = GraphLayer::new(&[[0.0; 3]], &[]);
         g.set_entropies(&[-0.1]);
-        assert!(Scene { graph: Some(g), ..Default::default() }.validate().is_err());
+        assert!(
+            Scene {
+                graph: Some(g),
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
     }
 
     #[test]
@@ -436,7 +612,11 @@ mod tests {
         g.float_above(([-500.0, -100.0, 0.0], [3500.0, 100.0, 300.0]));
         assert_eq!(g.nodes[0].position, [0.0, 0.0, 540.0]);
         assert_eq!(g.nodes[0].anchor, Some([0.0, 0.0, 0.0]));
-        assert_eq!(g.nodes[1].position, [3000.0, 0.0, 900.0], "already above: unchanged");
+        assert_eq!(
+            g.nodes[1].position,
+            [3000.0, 0.0, 900.0],
+            "already above: unchanged"
+        );
         assert_eq!(g.nodes[1].anchor, None);
         // A flat structure: lifted by 6 % of its size.
         let mut g = GraphLayer::new(&[[0.0; 3]], &[]);
@@ -447,13 +627,34 @@ mod tests {
     #[test]
     fn bad_cameras_are_refused() {
         for camera in [
-            CameraSpec { fov_y_deg: Some(0.0), ..Default::default() },
-            CameraSpec { fov_y_deg: Some(180.0), ..Default::default() },
-            CameraSpec { eye: Some([1.0; 3]), target: Some([1.0; 3]), ..Default::default() },
-            CameraSpec { up: Some([0.0; 3]), ..Default::default() },
-            CameraSpec { eye: Some([f64::INFINITY, 0.0, 0.0]), ..Default::default() },
+            CameraSpec {
+                fov_y_deg: Some(0.0),
+                ..Default::default()
+            },
+            CameraSpec {
+                fov_y_deg: Some(180.0),
+                ..Default::default()
+            },
+            CameraSpec {
+                eye: Some([1.0; 3]),
+                target: Some([1.0; 3]),
+                ..Default::default()
+            },
+            CameraSpec {
+                up: Some([0.0; 3]),
+                ..Default::default()
+            },
+            CameraSpec {
+                eye: Some([f64::INFINITY, 0.0, 0.0]),
+                ..Default::default()
+            },
         ] {
-            let e = Scene { camera, ..Default::default() }.validate().unwrap_err();
+            let e = Scene {
+                camera,
+                ..Default::default()
+            }
+            .validate()
+            .unwrap_err();
             assert!(matches!(e, RenderError::Camera(_)), "{e}");
         }
     }

@@ -6,7 +6,9 @@
 use std::path::{Path, PathBuf};
 
 use ergoscan_core::render::inputs::{BeliefInputs, Named, belief_scene};
-use ergoscan_core::render::{CameraSpec, OffscreenOptions, OffscreenRenderer, PointSize, Scene, encode_png, fixtures};
+use ergoscan_core::render::{
+    CameraSpec, OffscreenOptions, OffscreenRenderer, PointSize, Scene, encode_png, fixtures,
+};
 
 use super::error::CliError;
 
@@ -40,7 +42,12 @@ pub struct Args {
     #[arg(long, value_name = "REGION", requires = "graph")]
     current: Option<String>,
     /// A planned sequence of regions, comma separated (the first is the robot's region).
-    #[arg(long, value_name = "R0,R1,...", value_delimiter = ',', requires = "graph")]
+    #[arg(
+        long,
+        value_name = "R0,R1,...",
+        value_delimiter = ',',
+        requires = "graph"
+    )]
     plan: Vec<String>,
     /// Image width in pixels.
     #[arg(long, default_value_t = 1280)]
@@ -113,9 +120,9 @@ fn camera_spec(args: &Args) -> Result<CameraSpec, CliError> {
     let mut spec = CameraSpec::default();
     if let Some(c) = &args.camera {
         for part in c.split(';').map(str::trim).filter(|p| !p.is_empty()) {
-            let (key, value) = part
-                .split_once('=')
-                .ok_or_else(|| CliError::new(format!("--camera: expected key=value, got '{part}'")))?;
+            let (key, value) = part.split_once('=').ok_or_else(|| {
+                CliError::new(format!("--camera: expected key=value, got '{part}'"))
+            })?;
             match key.trim() {
                 "eye" => spec.eye = Some(parse_vec3("--camera eye", value)?),
                 "target" => spec.target = Some(parse_vec3("--camera target", value)?),
@@ -150,7 +157,11 @@ fn camera_spec(args: &Args) -> Result<CameraSpec, CliError> {
 
 /// `3px` -> pixels, `12` -> scene units.
 fn parse_point_size(s: &str) -> Result<PointSize, CliError> {
-    let bad = || CliError::new(format!("--point-size: expected e.g. '3px' (pixels) or '12' (scene units), got '{s}'"));
+    let bad = || {
+        CliError::new(format!(
+            "--point-size: expected e.g. '3px' (pixels) or '12' (scene units), got '{s}'"
+        ))
+    };
     let s = s.trim();
     let (number, pixels) = match s.strip_suffix("px") {
         Some(n) => (n.trim(), true),
@@ -160,7 +171,11 @@ fn parse_point_size(s: &str) -> Result<PointSize, CliError> {
     if !(r.is_finite() && r > 0.0) {
         return Err(bad());
     }
-    Ok(if pixels { PointSize::Pixels(r) } else { PointSize::World(r) })
+    Ok(if pixels {
+        PointSize::Pixels(r)
+    } else {
+        PointSize::World(r)
+    })
 }
 
 fn read_file(path: &Path) -> Result<Vec<u8>, CliError> {
@@ -168,24 +183,37 @@ fn read_file(path: &Path) -> Result<Vec<u8>, CliError> {
 }
 
 fn read_text(path: &Path) -> Result<String, CliError> {
-    String::from_utf8(read_file(path)?).map_err(|_| CliError::new(format!("{}: not UTF-8 text", path.display())))
+    String::from_utf8(read_file(path)?)
+        .map_err(|_| CliError::new(format!("{}: not UTF-8 text", path.display())))
 }
 
 fn named(f: &Option<(String, String)>) -> Option<Named<'_, str>> {
-    f.as_ref().map(|(name, data)| Named { name: name.as_str(), data: data.as_str() })
+    f.as_ref().map(|(name, data)| Named {
+        name: name.as_str(),
+        data: data.as_str(),
+    })
 }
 
 /// The scene for `--beliefs FILE.ply [--graph G.json ...]`: the files are read here, parsed in core.
 fn beliefs_scene(args: &Args, path: &Path) -> Result<Scene, CliError> {
     let text = |p: &Option<PathBuf>| -> Result<Option<(String, String)>, CliError> {
-        p.as_ref().map(|p| Ok((p.display().to_string(), read_text(p)?))).transpose()
+        p.as_ref()
+            .map(|p| Ok((p.display().to_string(), read_text(p)?)))
+            .transpose()
     };
     let beliefs = read_file(path)?;
     let beliefs_name = path.display().to_string();
     let (graph, regions, chain) = (text(&args.graph)?, text(&args.regions)?, text(&args.chain)?);
-    let point_size = args.point_size.as_deref().map(parse_point_size).transpose()?;
+    let point_size = args
+        .point_size
+        .as_deref()
+        .map(parse_point_size)
+        .transpose()?;
     let inputs = BeliefInputs {
-        beliefs: Named { name: &beliefs_name, data: &beliefs },
+        beliefs: Named {
+            name: &beliefs_name,
+            data: &beliefs,
+        },
         graph: named(&graph),
         regions: named(&regions),
         chain: named(&chain),
@@ -234,8 +262,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     check_output(&args.out)?;
 
-    let options = OffscreenOptions { sample_count: args.samples };
-    let mut renderer = pollster::block_on(OffscreenRenderer::new(options)).map_err(|e| CliError::new(e.to_string()))?;
+    let options = OffscreenOptions {
+        sample_count: args.samples,
+    };
+    let mut renderer = pollster::block_on(OffscreenRenderer::new(options))
+        .map_err(|e| CliError::new(e.to_string()))?;
     let image = pollster::block_on(renderer.render(&scene, args.width, args.height))
         .map_err(|e| CliError::new(e.to_string()))?;
     let png = encode_png(&image).map_err(|e| CliError::new(e.to_string()))?;
@@ -255,8 +286,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
 }
 
 fn check_output(out: &Path) -> Result<(), CliError> {
-    if out.extension().and_then(|e| e.to_str()).map(|e| e.eq_ignore_ascii_case("png")) != Some(true) {
-        return Err(CliError::new(format!("--out {}: the output must be a .png file", out.display())));
+    if out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.eq_ignore_ascii_case("png"))
+        != Some(true)
+    {
+        return Err(CliError::new(format!(
+            "--out {}: the output must be a .png file",
+            out.display()
+        )));
     }
     Ok(())
 }
@@ -294,24 +333,79 @@ mod tests {
 
     #[test]
     fn camera_flags_combine_and_separate_flags_win() {
-        let a = parse(&["--scenario", "paper-tank", "--camera", "eye=1,2,3; target=0,0,0;fov=30", "--fov", "50", "-o", "x.png"])
-            .unwrap();
+        let a = parse(&[
+            "--scenario",
+            "paper-tank",
+            "--camera",
+            "eye=1,2,3; target=0,0,0;fov=30",
+            "--fov",
+            "50",
+            "-o",
+            "x.png",
+        ])
+        .unwrap();
         let c = camera_spec(&a).unwrap();
         assert_eq!(c.eye, Some([1.0, 2.0, 3.0]));
         assert_eq!(c.target, Some([0.0; 3]));
         assert_eq!(c.fov_y_deg, Some(50.0));
-        let a = parse(&["--scenario", "paper-tank", "--camera", "eye=1,2", "-o", "x.png"]).unwrap();
-        assert!(camera_spec(&a).unwrap_err().to_string().contains("three numbers"));
-        let a = parse(&["--scenario", "paper-tank", "--camera", "zoom=2", "-o", "x.png"]).unwrap();
-        assert!(camera_spec(&a).unwrap_err().to_string().contains("unknown key 'zoom'"));
+        let a = parse(&[
+            "--scenario",
+            "paper-tank",
+            "--camera",
+            "eye=1,2",
+            "-o",
+            "x.png",
+        ])
+        .unwrap();
+        assert!(
+            camera_spec(&a)
+                .unwrap_err()
+                .to_string()
+                .contains("three numbers")
+        );
+        let a = parse(&[
+            "--scenario",
+            "paper-tank",
+            "--camera",
+            "zoom=2",
+            "-o",
+            "x.png",
+        ])
+        .unwrap();
+        assert!(
+            camera_spec(&a)
+                .unwrap_err()
+                .to_string()
+                .contains("unknown key 'zoom'")
+        );
     }
 
     #[test]
     fn sources_are_exclusive_and_required() {
         assert!(parse(&["-o", "x.png"]).is_err());
-        assert!(parse(&["--scenario", "paper-tank", "--beliefs", "b.ply", "-o", "x.png"]).is_err());
+        assert!(
+            parse(&[
+                "--scenario",
+                "paper-tank",
+                "--beliefs",
+                "b.ply",
+                "-o",
+                "x.png"
+            ])
+            .is_err()
+        );
         assert!(parse(&["--beliefs", "b.ply", "--graph", "g.json", "-o", "x.png"]).is_ok());
-        assert!(parse(&["--scenario", "paper-tank", "--graph", "g.json", "-o", "x.png"]).is_err());
+        assert!(
+            parse(&[
+                "--scenario",
+                "paper-tank",
+                "--graph",
+                "g.json",
+                "-o",
+                "x.png"
+            ])
+            .is_err()
+        );
         assert!(parse(&["--scenario", "paper-tank", "--samples", "2", "-o", "x.png"]).is_err());
     }
 

@@ -16,7 +16,7 @@ pub mod scenes;
 use std::path::PathBuf;
 use std::sync::{Mutex, OnceLock};
 
-use ergoscan_core::render::{OffscreenOptions, OffscreenRenderer, RenderError, Scene, encode_png};
+use ergoscan_core::render::{OffscreenOptions, OffscreenRenderer, RenderError, Scene};
 
 /// ΔE*ab above which a pixel counts as different (about "clearly visible at a glance").
 pub const DELTA_E: f64 = 12.0;
@@ -39,7 +39,8 @@ fn create() -> OffscreenRenderer {
 pub fn render(scene: &Scene, width: u32, height: u32) -> image::RgbaImage {
     let lock = RENDERER.get_or_init(|| Mutex::new(create()));
     let mut r = lock.lock().unwrap_or_else(|e| e.into_inner());
-    pollster::block_on(r.render(scene, width, height)).unwrap_or_else(|e| panic!("render failed: {e}"))
+    pollster::block_on(r.render(scene, width, height))
+        .unwrap_or_else(|e| panic!("render failed: {e}"))
 }
 
 pub fn golden_dir() -> PathBuf {
@@ -50,13 +51,23 @@ pub fn golden_dir() -> PathBuf {
 pub fn lab(p: [u8; 3]) -> [f64; 3] {
     let lin = |c: u8| {
         let c = c as f64 / 255.0;
-        if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
     };
     let (r, g, b) = (lin(p[0]), lin(p[1]), lin(p[2]));
     let x = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047;
     let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
     let z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
-    let f = |t: f64| if t > 216.0 / 24389.0 { t.cbrt() } else { (24389.0 / 27.0 * t + 16.0) / 116.0 };
+    let f = |t: f64| {
+        if t > 216.0 / 24389.0 {
+            t.cbrt()
+        } else {
+            (24389.0 / 27.0 * t + 16.0) / 116.0
+        }
+    };
     let (fx, fy, fz) = (f(x), f(y), f(z));
     [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
 }
@@ -101,7 +112,11 @@ pub struct Comparison {
 
 /// Compares `actual` with `expected` (same size).
 pub fn compare(actual: &image::RgbaImage, expected: &image::RgbaImage) -> Comparison {
-    assert_eq!(actual.dimensions(), expected.dimensions(), "image sizes differ");
+    assert_eq!(
+        actual.dimensions(),
+        expected.dimensions(),
+        "image sizes differ"
+    );
     let (w, h) = (actual.width() as usize, actual.height() as usize);
     let (la, le) = (lab_image(actual), lab_image(expected));
     let ab = nearest_delta(&la, &le, w, h);
@@ -117,12 +132,35 @@ pub fn compare(actual: &image::RgbaImage, expected: &image::RgbaImage) -> Compar
             *p = image::Rgba([255, 0, 0, 255]);
         } else {
             let e = expected.as_raw();
-            let grey = (0.3 * e[4 * i] as f64 + 0.59 * e[4 * i + 1] as f64 + 0.11 * e[4 * i + 2] as f64) as u8;
+            let grey = (0.3 * e[4 * i] as f64
+                + 0.59 * e[4 * i + 1] as f64
+                + 0.11 * e[4 * i + 2] as f64) as u8;
             let faded = 255 - (255 - grey) / 3;
             *p = image::Rgba([faded, faded, faded, 255]);
         }
     }
-    Comparison { differing: count as f64 / (w * h) as f64, worst, diff }
+    Comparison {
+        differing: count as f64 / (w * h) as f64,
+        worst,
+        diff,
+    }
+}
+
+/// The image as the smallest PNG the encoder makes (goldens live in the repository).
+pub fn small_png(img: &image::RgbaImage) -> Vec<u8> {
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let rgb = image::DynamicImage::ImageRgba8(img.clone()).to_rgb8();
+    let mut out = Vec::new();
+    PngEncoder::new_with_quality(&mut out, CompressionType::Best, FilterType::Adaptive)
+        .write_image(
+            rgb.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    out
 }
 
 /// Renders `scene` and checks it against `tests/golden/NAME.png` (see the module docs).
@@ -133,11 +171,12 @@ pub fn check_golden(name: &str, scene: &Scene, width: u32, height: u32) {
     let actual_path = dir.join(format!("{name}.actual.png"));
     let diff_path = dir.join(format!("{name}.diff.png"));
     let write = |path: &PathBuf, img: &image::RgbaImage| {
-        let bytes = encode_png(img).unwrap_or_else(|e| panic!("{e}"));
-        std::fs::write(path, bytes).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
+        std::fs::write(path, small_png(img))
+            .unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
     };
     if std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
-        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+        std::fs::create_dir_all(&dir)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
         write(&golden, &actual);
         let _ = std::fs::remove_file(&actual_path);
         let _ = std::fs::remove_file(&diff_path);

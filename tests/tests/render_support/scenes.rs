@@ -1,7 +1,9 @@
 //! The fixed scenes of the golden images. Everything is deterministic (seeded ChaCha8).
 
 use ergoscan_core::io::{BeliefCloud, PlyEncoding, write_belief_ply};
-use ergoscan_core::render::fixtures::{self, POINTS_PER_BEAM, bay_centre, binary_entropy, tank_graph};
+use ergoscan_core::render::fixtures::{
+    self, POINTS_PER_BEAM, bay_centre, binary_entropy, tank_graph,
+};
 use ergoscan_core::render::inputs::{BeliefInputs, Named, belief_scene};
 use ergoscan_core::render::{PointLayer, PointSize, SCAN_GREY, Scene};
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
@@ -72,7 +74,11 @@ pub fn tank_episode() -> Scene {
         *b = match region {
             0 | 3 => 0.02 + 0.06 * rng.random::<f64>(),
             1 | 4 => {
-                let dx = anomaly_dx.iter().find(|a| a.0 == region).map(|a| a.1).unwrap_or(0.0);
+                let dx = anomaly_dx
+                    .iter()
+                    .find(|a| a.0 == region)
+                    .map(|a| a.1)
+                    .unwrap_or(0.0);
                 let c = bay_centre(region);
                 let d = ((p[0] - c[0] - dx).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
                 if d < 110.0 && p[2] > 250.0 {
@@ -86,8 +92,17 @@ pub fn tank_episode() -> Scene {
             r => priors[r],
         };
     }
-    let members: Vec<Vec<usize>> = (0..9).map(|r| (r * POINTS_PER_BEAM..(r + 1) * POINTS_PER_BEAM).collect()).collect();
-    let entropies: Vec<f64> = members.iter().map(|m| m.iter().map(|&i| binary_entropy(beliefs[i])).fold(0.0, f64::max)).collect();
+    let members: Vec<Vec<usize>> = (0..9)
+        .map(|r| (r * POINTS_PER_BEAM..(r + 1) * POINTS_PER_BEAM).collect())
+        .collect();
+    let entropies: Vec<f64> = members
+        .iter()
+        .map(|m| {
+            m.iter()
+                .map(|&i| binary_entropy(beliefs[i]))
+                .fold(0.0, f64::max)
+        })
+        .collect();
 
     // The latest scan at region 4: 250 of the true points (beam + cube) with noise (σ² = 40).
     let mut truth: Vec<[f64; 3]> = points[4 * POINTS_PER_BEAM..5 * POINTS_PER_BEAM].to_vec();
@@ -96,7 +111,11 @@ pub fn tank_episode() -> Scene {
     let scan: Vec<[f64; 3]> = (0..250)
         .map(|_| {
             let p = truth[rng.random_range(0..truth.len())];
-            [p[0] + sigma * normal(&mut rng), p[1] + sigma * normal(&mut rng), p[2] + sigma * normal(&mut rng)]
+            [
+                p[0] + sigma * normal(&mut rng),
+                p[1] + sigma * normal(&mut rng),
+                p[2] + sigma * normal(&mut rng),
+            ]
         })
         .collect();
 
@@ -109,7 +128,8 @@ pub fn tank_episode() -> Scene {
     graph.planned = vec![4, 5, 8, 7, 4, 4, 3, 6, 7, 8];
     Scene {
         points: vec![
-            PointLayer::beliefs("reference", points, beliefs, fixtures::tank_point_size()).with_normals(normals),
+            PointLayer::beliefs("reference", points, beliefs, fixtures::tank_point_size())
+                .with_normals(normals),
             PointLayer::solid("latest scan", scan, SCAN_GREY, PointSize::World(14.0)),
         ],
         graph: Some(graph),
@@ -128,16 +148,23 @@ pub fn cylinder_beliefs() -> BeliefCloud {
     let mut cloud = BeliefCloud::default();
     for k in 0..30_000 {
         let (p, n) = if k < 24_000 {
-            let (t, z) = (rng.random::<f64>() * std::f64::consts::TAU - std::f64::consts::PI, rng.random::<f64>() * h);
+            let (t, z) = (
+                rng.random::<f64>() * std::f64::consts::TAU - std::f64::consts::PI,
+                rng.random::<f64>() * h,
+            );
             ([r * t.cos(), r * t.sin(), z], [t.cos(), t.sin(), 0.0])
         } else {
-            let (t, s) = (rng.random::<f64>() * std::f64::consts::TAU, r * rng.random::<f64>().sqrt());
+            let (t, s) = (
+                rng.random::<f64>() * std::f64::consts::TAU,
+                r * rng.random::<f64>().sqrt(),
+            );
             ([s * t.cos(), s * t.sin(), 0.0], [0.0, 0.0, 1.0])
         };
         let angle = p[1].atan2(p[0]);
         let on_wall = k < 24_000;
         let dist = if on_wall {
-            let da = (angle - dent.0 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let da = (angle - dent.0 + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
             ((da * r).powi(2) + (p[2] - dent.1).powi(2)).sqrt()
         } else {
             f64::MAX
@@ -175,13 +202,26 @@ pub const CYLINDER_GRAPH: &str = r#"{"regions": [{"name": "NE"}, {"name": "NW"},
 /// `ergoscan render --beliefs tank.ply --graph g.json --regions r.json --plan SW,SE,NE`.
 pub fn belief_ply_scene(dir: &std::path::Path) -> Scene {
     let path = dir.join("cylinder.ply");
-    std::fs::write(&path, write_belief_ply(&cylinder_beliefs(), PlyEncoding::BinaryLittleEndian)).unwrap();
+    std::fs::write(
+        &path,
+        write_belief_ply(&cylinder_beliefs(), PlyEncoding::BinaryLittleEndian),
+    )
+    .unwrap();
     let bytes = std::fs::read(&path).unwrap();
     let plan = vec!["SW".to_string(), "SE".to_string(), "NE".to_string()];
     let inputs = BeliefInputs {
-        beliefs: Named { name: "cylinder.ply", data: &bytes },
-        graph: Some(Named { name: "g.json", data: CYLINDER_GRAPH }),
-        regions: Some(Named { name: "r.json", data: CYLINDER_REGIONS }),
+        beliefs: Named {
+            name: "cylinder.ply",
+            data: &bytes,
+        },
+        graph: Some(Named {
+            name: "g.json",
+            data: CYLINDER_GRAPH,
+        }),
+        regions: Some(Named {
+            name: "r.json",
+            data: CYLINDER_REGIONS,
+        }),
         chain: None,
         current: None,
         plan: &plan,
@@ -199,17 +239,33 @@ pub const DIRECTED_W: [f64; 9] = [0.05, 0.2, 0.08, 0.1, 0.15, 0.04, 0.18, 0.12, 
 /// two-way ones their widths; probabilities written next to the arrows; no points.
 pub fn directed_chain() -> Scene {
     let g = RegionGraph::tank_grid(true).with_self_loops(true);
-    let chain = design_chain(&g, &DIRECTED_W, ChainMethod::MetropolisHastings, &DesignOptions::default())
-        .unwrap_or_else(|e| panic!("{e}"));
-    let positions: Vec<[f64; 3]> = (0..9).map(|i| {
-        let c = bay_centre(i);
-        [c[0], c[1], 0.0]
-    }).collect();
+    let chain = design_chain(
+        &g,
+        &DIRECTED_W,
+        ChainMethod::MetropolisHastings,
+        &DesignOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let positions: Vec<[f64; 3]> = (0..9)
+        .map(|i| {
+            let c = bay_centre(i);
+            [c[0], c[1], 0.0]
+        })
+        .collect();
     let mut layer = ergoscan_core::render::adapters::graph_layer(&g, &positions);
     ergoscan_core::render::adapters::set_chain(&mut layer, &chain.p);
     // Entropies in proportion to the targets (w ∝ h, SPEC 1.5), the largest at ln 2.
-    layer.set_entropies(&DIRECTED_W.iter().map(|w| w / 0.2 * std::f64::consts::LN_2).collect::<Vec<_>>());
-    let mut scene = Scene { graph: Some(layer), title: Some("directed grid, Metropolis-Hastings".into()), ..Default::default() };
+    layer.set_entropies(
+        &DIRECTED_W
+            .iter()
+            .map(|w| w / 0.2 * std::f64::consts::LN_2)
+            .collect::<Vec<_>>(),
+    );
+    let mut scene = Scene {
+        graph: Some(layer),
+        title: Some("directed grid, Metropolis-Hastings".into()),
+        ..Default::default()
+    };
     scene.style.edge_labels = true;
     // Straight down on the grid, so the layout reads like SPEC 3.1's diagram.
     scene.camera.eye = Some([1500.0, -1500.0, 9000.0]);

@@ -1,0 +1,94 @@
+//! The renderer's speed target (issue 5): one million belief-coloured points plus the 9-region
+//! graph at 1920×1080, offscreen, including the upload of the points, drawing, readback and PNG
+//! encoding, with a renderer already created (device and pipelines reused between frames).
+//! Target on lavapipe (2-core x86_64): median ≤ 1.5 s. Creating the renderer is measured apart.
+//!
+//! `cargo bench -p ergoscan-core --features render --bench render`
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ergoscan_core::render::fixtures::{IBeam, bay_centre, tank_graph};
+use ergoscan_core::render::{
+    OffscreenOptions, OffscreenRenderer, PointLayer, PointSize, Scene, encode_png,
+};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
+
+const POINTS: usize = 1_000_000;
+const WIDTH: u32 = 1920;
+const HEIGHT: u32 = 1080;
+
+/// Nine I-beams with a million points between them, beliefs varying along each beam, the directed
+/// grid with a plan and entropies.
+fn scene() -> Scene {
+    let beam = IBeam::default();
+    let per = POINTS / 9 + 1;
+    let mut points = Vec::with_capacity(POINTS);
+    let mut normals = Vec::with_capacity(POINTS);
+    for i in 0..9 {
+        let (p, n) = beam.sample(bay_centre(i), per, 100 + i as u64);
+        points.extend(p);
+        normals.extend(n);
+    }
+    points.truncate(POINTS);
+    normals.truncate(POINTS);
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let beliefs: Vec<f64> = points
+        .iter()
+        .map(|p| ((p[0] / 700.0).sin() * 0.45 + 0.5 + 0.04 * rng.random::<f64>()).clamp(0.0, 1.0))
+        .collect();
+    let mut graph = tank_graph(true, true);
+    graph.set_entropies(&[0.1, 0.6, 0.3, 0.69, 0.2, 0.5, 0.4, 0.05, 0.65]);
+    graph.set_probabilities(|i, j| if i == j { 0.3 } else { 0.25 });
+    graph.current = Some(4);
+    graph.planned = vec![4, 5, 8, 7, 6, 3, 0, 1, 2, 5];
+    Scene {
+        points: vec![
+            PointLayer::beliefs("reference", points, beliefs, PointSize::Pixels(1.5))
+                .with_normals(normals),
+        ],
+        graph: Some(graph),
+        title: Some("1 000 000 points".into()),
+        ..Default::default()
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let scene = scene();
+    let mut group = c.benchmark_group("render");
+    group.sample_size(10);
+    group.bench_function("create_renderer", |b| {
+        b.iter(|| {
+            black_box(
+                pollster::block_on(OffscreenRenderer::new(OffscreenOptions::default())).unwrap(),
+            )
+        })
+    });
+    let mut renderer =
+        pollster::block_on(OffscreenRenderer::new(OffscreenOptions::default())).unwrap();
+    eprintln!(
+        "adapter: {} ({:?})",
+        renderer.adapter_info().name,
+        renderer.adapter_info().backend
+    );
+    group.bench_function("frame_1M_points_1920x1080_png", |b| {
+        b.iter(|| {
+            let image = pollster::block_on(renderer.render(&scene, WIDTH, HEIGHT)).unwrap();
+            black_box(encode_png(&image).unwrap())
+        })
+    });
+    pollster::block_on(renderer.upload(&scene)).unwrap();
+    group.bench_function("frame_1M_points_1920x1080_without_upload_or_png", |b| {
+        b.iter(|| {
+            black_box(pollster::block_on(renderer.render_uploaded(&scene, WIDTH, HEIGHT)).unwrap())
+        })
+    });
+    let image = pollster::block_on(renderer.render(&scene, WIDTH, HEIGHT)).unwrap();
+    group.bench_function("png_1920x1080", |b| {
+        b.iter(|| black_box(encode_png(&image).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
