@@ -2,17 +2,22 @@
 //!
 //! - [`graph`]: the directed region graph, its JSON format and built-in graphs.
 //! - [`chain`]: Metropolis-Hastings, FMRMC, upper bound and modified upper bound; [`design_chain`].
+//! - [`plan`]: sequences from a chain (rollouts) or by exact search; the TV distance.
 //! - [`slem`]: second largest eigenvalue modulus and the spectral norms.
+//! - [`study`]: the paper's SLEM study (SPEC 3.2).
 //! - [`sdp`]: the conic programme form and its solvers.
 
 pub mod chain;
 pub mod graph;
+pub mod plan;
 pub mod sdp;
 pub mod slem;
+pub mod study;
 
 pub use chain::{
     Chain, ChainError, ChainMethod, CleanupTolerances, DesignOptions, Formulation, SolverChoice,
     SolverUsed, design_chain, formulate, normalise_target,
 };
 pub use graph::{GraphError, Region, RegionGraph};
+pub use plan::{Plan, PlanError, exact_plan, rollout_plan, tv_distance};
 pub use slem::{SpectrumError, slem};

@@ -132,6 +132,8 @@ pub struct DesignOptions {
     /// Which SDP solver (the default: dense with Clarabel as fallback when Clarabel is built in,
     /// dense only otherwise, e.g. on WASM).
     pub solver: SolverChoice,
+    /// Settings of the dense interior-point solver.
+    pub dense: crate::sequencer::sdp::dense::DenseOptions,
     /// Settings of Clarabel (reference and fallback solver).
     #[cfg(feature = "clarabel")]
     pub clarabel: crate::sequencer::sdp::clarabel::ClarabelSettings,
@@ -159,6 +161,43 @@ pub struct Chain {
     pub cleanup_change: f64,
     /// The normalised target `w` (`p w = w`).
     pub target: Vec<f64>,
+}
+
+impl Chain {
+    /// Regions the chain cannot reach from region 0, or from which it cannot get back to 0 (empty
+    /// when the chain is irreducible). A designed chain always has `w` as a stationary distribution,
+    /// but it can be reducible: the upper-bound programme's optimum sometimes makes a region
+    /// absorbing (its objective can exceed 1 and then does not force mixing). Visit frequencies of
+    /// a reducible chain do not converge to `w`.
+    pub fn unreached_regions(&self) -> Vec<usize> {
+        let n = self.p.nrows();
+        let reach = |forward: bool| {
+            let mut seen = vec![false; n];
+            let mut stack = vec![0usize];
+            seen[0] = true;
+            while let Some(a) = stack.pop() {
+                for (b, s) in seen.iter_mut().enumerate() {
+                    let v = if forward {
+                        self.p[(b, a)]
+                    } else {
+                        self.p[(a, b)]
+                    };
+                    if v > 0.0 && !*s {
+                        *s = true;
+                        stack.push(b);
+                    }
+                }
+            }
+            seen
+        };
+        let (f, b) = (reach(true), reach(false));
+        (0..n).filter(|&i| !f[i] || !b[i]).collect()
+    }
+
+    /// Whether every region reaches every other (see [`Chain::unreached_regions`]).
+    pub fn is_irreducible(&self) -> bool {
+        self.unreached_regions().is_empty()
+    }
 }
 
 /// The conic programme of a convex design (FMRMC, upper bound, modified upper bound) on `graph` for
