@@ -65,3 +65,35 @@ fn the_comparison_catches_real_changes_and_forgives_a_pixel_shift() {
     let no_plan = render(&scene, WIDTH, HEIGHT);
     assert!(compare(&no_plan, &base).differing > render_support::MAX_DIFFERING);
 }
+
+/// The OpenGL ES backend (what WebGL2 runs on, here through EGL and Mesa) draws the same picture
+/// as Vulkan. Skipped, with a message, where no GL adapter exists.
+#[test]
+fn the_gl_backend_matches_the_golden() {
+    use ergoscan_core::render::{OffscreenOptions, OffscreenRenderer};
+    let options = OffscreenOptions {
+        backends: Some(wgpu_backends_gl()),
+        ..Default::default()
+    };
+    let mut r = match pollster::block_on(OffscreenRenderer::new(options)) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("skipping: no OpenGL ES adapter ({e})");
+            return;
+        }
+    };
+    let actual = pollster::block_on(r.render(&scenes::tank_step0(), WIDTH, HEIGHT)).unwrap();
+    let golden = image::open(render_support::golden_dir().join("tank_step0.png"))
+        .unwrap()
+        .to_rgba8();
+    let c = compare(&actual, &golden);
+    assert!(
+        c.differing <= render_support::MAX_DIFFERING,
+        "GL differs from the Vulkan golden on {:.3} % of pixels",
+        100.0 * c.differing
+    );
+}
+
+fn wgpu_backends_gl() -> ergoscan_core::render::offscreen::Backends {
+    ergoscan_core::render::offscreen::Backends::GL
+}

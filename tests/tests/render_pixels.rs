@@ -161,8 +161,11 @@ fn widths_that_need_row_padding_come_back_whole() {
 
 #[test]
 fn bad_sizes_and_scenes_are_errors_not_panics() {
-    let mut r =
-        pollster::block_on(OffscreenRenderer::new(OffscreenOptions { sample_count: 1 })).unwrap();
+    let mut r = pollster::block_on(OffscreenRenderer::new(OffscreenOptions {
+        sample_count: 1,
+        backends: None,
+    }))
+    .unwrap();
     let good = scene(vec![belief_point([0.0; 3], 0.3, PointSize::Pixels(2.0))]);
     let e = pollster::block_on(r.render(&good, 0, 10)).unwrap_err();
     assert!(matches!(e, RenderError::ImageSize { width: 0, .. }), "{e}");

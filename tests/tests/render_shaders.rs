@@ -69,12 +69,21 @@ fn every_shader_validates_and_writes_glsl_es_300() {
 
 #[test]
 fn shaders_read_only_uniform_blocks_and_vertex_attributes() {
-    // No storage buffers, storage textures or workgroup memory: what WebGL2 lacks.
+    // No storage buffers, storage textures or workgroup memory: what WebGL2 lacks. Globals are
+    // uniform blocks or sampled textures (read with textureLoad).
     for (name, source) in SHADERS {
         let (module, _) = module(name, source);
         for (_, var) in module.global_variables.iter() {
+            let sampled = matches!(
+                module.types[var.ty].inner,
+                naga::TypeInner::Image {
+                    class: naga::ImageClass::Sampled { .. },
+                    ..
+                }
+            );
             assert!(
-                matches!(var.space, naga::AddressSpace::Uniform),
+                matches!(var.space, naga::AddressSpace::Uniform)
+                    || (var.space == naga::AddressSpace::Handle && sampled),
                 "{name}: global {:?} in {:?}",
                 var.name,
                 var.space

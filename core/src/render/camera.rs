@@ -96,6 +96,17 @@ impl View {
         bounds: Option<([f64; 3], [f64; 3])>,
         viewport: [f64; 4],
     ) -> Result<Self, RenderError> {
+        Self::with_margin(spec, bounds, viewport, 0.0)
+    }
+
+    /// Like [`View::new`], keeping the framed bounds a further `margin` pixels from every edge
+    /// (room for what is drawn around the points: the graph's discs, loops and badges).
+    pub fn with_margin(
+        spec: &CameraSpec,
+        bounds: Option<([f64; 3], [f64; 3])>,
+        viewport: [f64; 4],
+        margin: f64,
+    ) -> Result<Self, RenderError> {
         let fov_y_deg = spec.fov_y_deg.unwrap_or(DEFAULT_FOV_Y_DEG);
         if !(fov_y_deg > 0.0 && fov_y_deg < 180.0) {
             return Err(RenderError::Camera(format!(
@@ -124,6 +135,8 @@ impl View {
         let aspect = (viewport[2] / viewport[3]).max(1e-6);
         let tan_y = (fov_y_deg.to_radians() * 0.5).tan();
         let tan_x = tan_y * aspect;
+        let fill_x = (FRAME_FILL - 2.0 * margin / viewport[2].max(1.0)).max(0.3);
+        let fill_y = (FRAME_FILL - 2.0 * margin / viewport[3].max(1.0)).max(0.3);
 
         let (eye, target) = match (spec.eye.map(v), spec.target.map(v)) {
             (Some(eye), Some(target)) => (eye, target),
@@ -148,8 +161,7 @@ impl View {
                         .map(|c| {
                             let d = c - target;
                             let (x, y, z) = (d.dot(&right), d.dot(&cam_up), d.dot(&forward));
-                            (x.abs() / (tan_x * FRAME_FILL) - z)
-                                .max(y.abs() / (tan_y * FRAME_FILL) - z)
+                            (x.abs() / (tan_x * fill_x) - z).max(y.abs() / (tan_y * fill_y) - z)
                         })
                         .fold(0.0_f64, f64::max);
                     let extent = (hi - lo).norm().max(1e-9);
@@ -405,6 +417,21 @@ mod tests {
             // 3/4 view: eye in front (-y), left (-x), above (+z) of the target.
             let c = view.camera;
             assert!(c.eye[0] < c.target[0] && c.eye[1] < c.target[1] && c.eye[2] > c.target[2]);
+        }
+    }
+
+    #[test]
+    fn a_margin_keeps_the_bounds_away_from_the_edges() {
+        let bounds = ([0.0, -3000.0, 0.0], [3000.0, 0.0, 300.0]);
+        let view = View::with_margin(&CameraSpec::default(), Some(bounds), VP, 40.0).unwrap();
+        for k in 0..8 {
+            let p = [
+                if k & 1 == 0 { bounds.0[0] } else { bounds.1[0] },
+                if k & 2 == 0 { bounds.0[1] } else { bounds.1[1] },
+                if k & 4 == 0 { bounds.0[2] } else { bounds.1[2] },
+            ];
+            let [x, y] = view.project(p).unwrap();
+            assert!((40.0..=360.0).contains(&x) && (40.0..=260.0).contains(&y), "{x} {y}");
         }
     }
 

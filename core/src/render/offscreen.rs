@@ -15,6 +15,8 @@ use std::pin::Pin;
 use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll, Waker};
 
+pub use wgpu::Backends;
+
 use super::error::RenderError;
 use super::renderer::{FrameInfo, Renderer};
 use super::scene::Scene;
@@ -29,11 +31,16 @@ pub struct OffscreenOptions {
     /// Samples per pixel of the overlay: 1 (aliased) or 4 (antialiased arrows, discs and lines).
     /// The points are drawn with one sample either way (see [`super::renderer`]).
     pub sample_count: u32,
+    /// The backends to look at; `None`: `WGPU_BACKEND`, else all.
+    pub backends: Option<Backends>,
 }
 
 impl Default for OffscreenOptions {
     fn default() -> Self {
-        Self { sample_count: 4 }
+        Self {
+            sample_count: 4,
+            backends: None,
+        }
     }
 }
 
@@ -129,7 +136,10 @@ impl OffscreenRenderer {
     /// Finds an adapter (see the module docs for the environment variables), creates the device
     /// and the pipelines. This is the slow part (shader compilation); reuse the renderer.
     pub async fn new(options: OffscreenOptions) -> Result<Self, RenderError> {
-        let descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        if let Some(b) = options.backends {
+            descriptor.backends = b;
+        }
         let backends = descriptor.backends;
         let instance = wgpu::Instance::new(descriptor);
         let adapter = choose_adapter(&instance, backends).await?;

@@ -466,7 +466,14 @@ impl Renderer {
                 }
             }
         }
-        let view = View::new(&scene.camera, bounds, layout.scene)?;
+        // Room for the graph around its nodes: disc, self-loop and badge reach ~3.5 node radii
+        // from the node, and the bounds' corners usually lie outside the nodes.
+        let margin = if scene.graph.is_some() {
+            24.0 * layout.ui_scale as f64
+        } else {
+            0.0
+        };
+        let view = View::with_margin(&scene.camera, bounds, layout.scene, margin)?;
 
         let eye = view.eye();
         let o = self.origin;

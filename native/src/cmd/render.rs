@@ -12,9 +12,16 @@ use ergoscan_core::render::{
 
 use super::error::CliError;
 
+/// The flags of `ergoscan render` (boxed: they are many, and the subcommand enum stays small).
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    options: Box<Options>,
+}
+
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["scenario", "episode", "beliefs"])))]
-pub struct Args {
+struct Options {
     /// A built-in scenario (`paper-tank`: the paper's 3×3 tank of I-beams at its uniform prior) or a
     /// scenario file.
     #[arg(long, value_name = "NAME|FILE")]
@@ -116,7 +123,7 @@ fn parse_vec3(what: &str, s: &str) -> Result<[f64; 3], CliError> {
 }
 
 /// Parses `--camera eye=..;target=..;fov=..;up=..` and the separate flags (which win).
-fn camera_spec(args: &Args) -> Result<CameraSpec, CliError> {
+fn camera_spec(args: &Options) -> Result<CameraSpec, CliError> {
     let mut spec = CameraSpec::default();
     if let Some(c) = &args.camera {
         for part in c.split(';').map(str::trim).filter(|p| !p.is_empty()) {
@@ -195,7 +202,7 @@ fn named(f: &Option<(String, String)>) -> Option<Named<'_, str>> {
 }
 
 /// The scene for `--beliefs FILE.ply [--graph G.json ...]`: the files are read here, parsed in core.
-fn beliefs_scene(args: &Args, path: &Path) -> Result<Scene, CliError> {
+fn beliefs_scene(args: &Options, path: &Path) -> Result<Scene, CliError> {
     let text = |p: &Option<PathBuf>| -> Result<Option<(String, String)>, CliError> {
         p.as_ref()
             .map(|p| Ok((p.display().to_string(), read_text(p)?)))
@@ -225,7 +232,7 @@ fn beliefs_scene(args: &Args, path: &Path) -> Result<Scene, CliError> {
     belief_scene(&inputs).map_err(|e| CliError::new(e.to_string()))
 }
 
-fn scenario_scene(args: &Args, name: &str) -> Result<Scene, CliError> {
+fn scenario_scene(args: &Options, name: &str) -> Result<Scene, CliError> {
     match name {
         "paper-tank" | "paper-tank-directed" => {
             let mut scene = fixtures::paper_tank_step0(0.5, 1);
@@ -242,6 +249,22 @@ fn scenario_scene(args: &Args, name: &str) -> Result<Scene, CliError> {
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
+    let args = *args.options;
+    if args.beliefs.is_none() {
+        for (given, flag) in [
+            (args.graph.is_some(), "--graph"),
+            (args.regions.is_some(), "--regions"),
+            (args.chain.is_some(), "--chain"),
+            (args.current.is_some(), "--current"),
+            (!args.plan.is_empty(), "--plan"),
+        ] {
+            if given {
+                return Err(CliError::new(format!(
+                    "{flag} goes with --beliefs FILE.ply (a scenario or an episode brings its own graph)"
+                )));
+            }
+        }
+    }
     let mut scene = if let Some(path) = &args.episode {
         return Err(CliError::new(format!(
             "--episode {}: reading recorded episodes needs the simulation module (issue 4), which this build does not have yet",
@@ -264,6 +287,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
 
     let options = OffscreenOptions {
         sample_count: args.samples,
+        backends: None,
     };
     let mut renderer = pollster::block_on(OffscreenRenderer::new(options))
         .map_err(|e| CliError::new(e.to_string()))?;
@@ -325,10 +349,10 @@ mod tests {
         args: Args,
     }
 
-    fn parse(extra: &[&str]) -> Result<Args, clap::Error> {
+    fn parse(extra: &[&str]) -> Result<Options, clap::Error> {
         let mut v = vec!["render"];
         v.extend_from_slice(extra);
-        Cli::try_parse_from(v).map(|c| c.args)
+        Cli::try_parse_from(v).map(|c| *c.args.options)
     }
 
     #[test]
@@ -395,16 +419,24 @@ mod tests {
             .is_err()
         );
         assert!(parse(&["--beliefs", "b.ply", "--graph", "g.json", "-o", "x.png"]).is_ok());
+        let a = Args {
+            options: Box::new(
+                parse(&[
+                    "--scenario",
+                    "paper-tank",
+                    "--graph",
+                    "g.json",
+                    "-o",
+                    "x.png",
+                ])
+                .unwrap(),
+            ),
+        };
         assert!(
-            parse(&[
-                "--scenario",
-                "paper-tank",
-                "--graph",
-                "g.json",
-                "-o",
-                "x.png"
-            ])
-            .is_err()
+            run(a)
+                .unwrap_err()
+                .to_string()
+                .contains("--graph goes with --beliefs")
         );
         assert!(parse(&["--scenario", "paper-tank", "--samples", "2", "-o", "x.png"]).is_err());
     }

@@ -268,7 +268,7 @@ pub fn directed_chain() -> Scene {
     };
     scene.style.edge_labels = true;
     // Straight down on the grid, so the layout reads like SPEC 3.1's diagram.
-    scene.camera.eye = Some([1500.0, -1500.0, 9000.0]);
+    scene.camera.eye = Some([1500.0, -1500.0, 7800.0]);
     scene.camera.target = Some([1500.0, -1500.0, 0.0]);
     scene.camera.up = Some([0.0, 1.0, 0.0]);
     scene
