@@ -1,12 +1,15 @@
 // Point clouds as screen-space splats (the re_renderer way, laid out for WebGL2).
 //
-// Each point is one instance of a 4-vertex triangle strip. Its data comes from an instanced vertex
-// buffer (no storage buffers: WebGL2 has none in vertex shaders): position (f32x3), value (f32,
-// the belief's colour map entry 0..255, rounded on the CPU), normal (snorm8x4, zero = no normal). The vertex shader expands the quad around the
+// Each point is one instance of a 3-vertex triangle around the unit circle. Its data comes from an
+// instanced vertex buffer (no storage buffers: WebGL2 has none in vertex shaders), 16 bytes:
+// position (f32x3, relative to the scene's centre) and `packed` (unorm8x4: the normal's x, y, z
+// mapped from [-1, 1] to [0, 1], and the colour-map entry 0..255 chosen on the CPU; a normal of
+// (0.5, 0.5, 0.5), i.e. zero, means "no normal"). The vertex shader expands the triangle around the
 // projected centre by the splat radius (pixels, or scene units projected at the point's depth) and
 // picks the colour: viridis through a 256-entry uniform table, or the layer's solid colour, dimmed
-// by a diffuse light term when the point has a normal (so surfaces facing different ways differ). The fragment shader discards outside the unit
-// circle: round, depth-tested splats at the depth of their centre.
+// by a diffuse light term when the point has a normal (so surfaces facing different ways differ).
+// The fragment shader discards outside the unit circle: round, depth-tested splats at the depth of
+// their centre.
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -34,8 +37,7 @@ struct Layer {
 struct PointIn {
     @builtin(vertex_index) corner_index: u32,
     @location(0) position: vec3<f32>,
-    @location(1) value: f32,
-    @location(2) normal: vec4<f32>,
+    @location(1) packed: vec4<f32>,
 };
 
 struct SplatOut {
@@ -68,10 +70,10 @@ fn vs_main(in: PointIn) -> SplatOut {
 
     var colour = layer.solid;
     if (layer.params.z < 0.5) {
-        let index = u32(clamp(in.value, 0.0, 255.0) + 0.5);
+        let index = min(u32(in.packed.w * 255.0 + 0.5), 255u);
         colour = frame.colormap[index];
     }
-    let n = in.normal.xyz;
+    let n = in.packed.xyz * 2.0 - 1.0;
     if (dot(n, n) > 0.25) {
         // Two-sided diffuse light (thin structures are seen from both sides) plus ambient.
         let lambert = abs(dot(normalize(n), frame.light.xyz));

@@ -53,6 +53,25 @@ fn scene() -> Scene {
     }
 }
 
+/// User + system CPU time of this process (all threads, lavapipe's included), Linux only (NaN
+/// elsewhere).
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    let tick = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    (tick(11) + tick(12)) / 100.0
+}
+
 fn bench(c: &mut Criterion) {
     let scene = scene();
     let mut group = c.benchmark_group("render");
@@ -66,6 +85,18 @@ fn bench(c: &mut Criterion) {
     });
     let mut renderer =
         pollster::block_on(OffscreenRenderer::new(OffscreenOptions::default())).unwrap();
+    // Wall time depends on what else the machine runs; the process's CPU time per frame much
+    // less: print both for three frames first.
+    for _ in 0..3 {
+        let (t, c) = (std::time::Instant::now(), cpu_seconds());
+        let image = pollster::block_on(renderer.render(&scene, WIDTH, HEIGHT)).unwrap();
+        black_box(encode_png(&image).unwrap());
+        eprintln!(
+            "one frame: wall {:.3} s, cpu {:.3} s",
+            t.elapsed().as_secs_f64(),
+            cpu_seconds() - c
+        );
+    }
     eprintln!(
         "adapter: {} ({:?})",
         renderer.adapter_info().name,

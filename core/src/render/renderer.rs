@@ -37,19 +37,17 @@ pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
 pub const OVERLAY_WGSL: &str = include_str!("../../../shaders/overlay.wgsl");
 pub const BLIT_WGSL: &str = include_str!("../../../shaders/blit.wgsl");
 
-/// One point as the vertex shader reads it (20 bytes, instanced).
+/// One point as the vertex shader reads it (16 bytes, instanced).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct PointInstance {
     /// Position relative to the scene's origin (the centre of its bounds), so `f32` keeps precision
     /// for data far from zero.
     pub position: [f32; 3],
-    /// The belief's entry in the 256-entry colour map, `0.0..=255.0` (an exact integer, from
-    /// [`viridis_index`], so the CPU decides the rounding and the GPU only looks it up; ignored
-    /// by solid layers).
-    pub value: f32,
-    /// Unit normal as `snorm8x4` (`w` unused); all zero means no normal.
-    pub normal: [i8; 4],
+    /// `unorm8x4`: the unit normal's x, y, z mapped from `[-1, 1]` to `0..=255` (`[128; 3]`: no
+    /// normal), then the belief's entry in the 256-entry colour map (from [`viridis_index`], so the
+    /// CPU decides the rounding and the GPU only looks it up; 0 for solid layers).
+    pub packed: [u8; 4],
 }
 
 #[repr(C)]
@@ -187,8 +185,7 @@ impl Renderer {
             bind_group_layouts: &[Some(&frame_layout), Some(&layer_layout)],
             immediate_size: 0,
         });
-        let point_attributes =
-            wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Snorm8x4];
+        let point_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Unorm8x4];
         let points_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("ergoscan points"),
             layout: Some(&points_layout),
@@ -407,12 +404,15 @@ impl Renderer {
                     (p[1] - o[1]) as f32,
                     (p[2] - o[2]) as f32,
                 ],
-                value: beliefs.map(|b| viridis_index(b[i]) as f32).unwrap_or(0.0),
-                normal: layer
-                    .normals
-                    .as_ref()
-                    .map(|n| encode_normal(n[i]))
-                    .unwrap_or([0; 4]),
+                packed: {
+                    let [x, y, z] = layer
+                        .normals
+                        .as_ref()
+                        .map(|n| encode_normal(n[i]))
+                        .unwrap_or([128; 3]);
+                    let index = beliefs.map(|b| viridis_index(b[i]) as u8).unwrap_or(0);
+                    [x, y, z, index]
+                },
             })
             .collect();
         let chunks = instances
@@ -745,14 +745,15 @@ fn legend_of(g: &super::scene::GraphLayer) -> GraphLegend {
     }
 }
 
-/// A unit normal as `snorm8x4` (zero stays zero: no shading).
-fn encode_normal(n: [f64; 3]) -> [i8; 4] {
+/// A normal as three bytes: each unit component mapped from `[-1, 1]` to `0..=255` (`[128; 3]`,
+/// which reads back as almost zero, for a missing or degenerate normal: no shading).
+fn encode_normal(n: [f64; 3]) -> [u8; 3] {
     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
     if len.is_nan() || len <= 1e-12 {
-        return [0; 4];
+        return [128; 3];
     }
-    let q = |v: f64| ((v / len).clamp(-1.0, 1.0) * 127.0).round() as i8;
-    [q(n[0]), q(n[1]), q(n[2]), 0]
+    let q = |v: f64| (((v / len).clamp(-1.0, 1.0) + 1.0) * 127.5).round() as u8;
+    [q(n[0]), q(n[1]), q(n[2])]
 }
 
 impl PointLayer {
@@ -769,8 +770,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn instance_layout_is_twenty_bytes() {
-        assert_eq!(std::mem::size_of::<PointInstance>(), 20);
+    fn instance_layout_is_sixteen_bytes() {
+        assert_eq!(std::mem::size_of::<PointInstance>(), 16);
         assert_eq!(std::mem::size_of::<OverlayVertex>(), 12);
         // The frame uniform fits a WebGL2 uniform block (16 KiB).
         assert!(std::mem::size_of::<FrameUniform>() <= 16 << 10);
@@ -779,9 +780,14 @@ mod tests {
 
     #[test]
     fn normals_encode_to_snorm8() {
-        assert_eq!(encode_normal([0.0, 0.0, 2.0]), [0, 0, 127, 0]);
-        assert_eq!(encode_normal([0.0, -1.0, 0.0]), [0, -127, 0, 0]);
-        assert_eq!(encode_normal([0.0; 3]), [0; 4]);
-        assert_eq!(encode_normal([f64::NAN, 0.0, 0.0]), [0; 4]);
+        assert_eq!(encode_normal([0.0, 0.0, 2.0]), [128, 128, 255]);
+        assert_eq!(encode_normal([0.0, -1.0, 0.0]), [128, 0, 128]);
+        assert_eq!(encode_normal([0.0; 3]), [128; 3]);
+        assert_eq!(encode_normal([f64::NAN, 0.0, 0.0]), [128; 3]);
+        // What the shader decodes (b / 255 * 2 - 1): within 1/255 of the normal, and "none" is
+        // short enough (< 0.5) to switch shading off.
+        let decode = |b: u8| b as f64 / 255.0 * 2.0 - 1.0;
+        assert!((decode(encode_normal([0.6, 0.8, 0.0])[1]) - 0.8).abs() < 1.0 / 255.0);
+        assert!(decode(128).abs() < 0.01);
     }
 }
