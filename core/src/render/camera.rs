@@ -431,7 +431,10 @@ mod tests {
                 if k & 4 == 0 { bounds.0[2] } else { bounds.1[2] },
             ];
             let [x, y] = view.project(p).unwrap();
-            assert!((40.0..=360.0).contains(&x) && (40.0..=260.0).contains(&y), "{x} {y}");
+            assert!(
+                (40.0..=360.0).contains(&x) && (40.0..=260.0).contains(&y),
+                "{x} {y}"
+            );
         }
     }
 

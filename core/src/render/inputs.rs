@@ -5,8 +5,8 @@ use nalgebra::DMatrix;
 
 use super::adapters;
 use super::error::RenderError;
-use super::scene::{PointSize, Scene};
-use crate::io::{read_belief_ply, regions};
+use super::scene::{PointLayer, PointSize, SCAN_GREY, Scene};
+use crate::io::{read_belief_ply, read_point_cloud, regions};
 use crate::sequencer::RegionGraph;
 
 /// A file's contents with the name errors should use.
@@ -29,6 +29,8 @@ impl<T: ?Sized> Copy for Named<'_, T> {}
 pub struct BeliefInputs<'a> {
     /// The belief PLY (`x y z nx ny nz belief [entropy]`).
     pub beliefs: Named<'a, [u8]>,
+    /// The latest scan (a PLY or PCD point cloud), drawn in grey.
+    pub scan: Option<Named<'a, [u8]>>,
     /// A region graph (JSON, the sequencer's format).
     pub graph: Option<Named<'a, str>>,
     /// A region file (`ergoscan-regions`): entropies, and positions for regions without one.
@@ -80,6 +82,19 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
         ..Default::default()
     };
     scene.title = Some(name.rsplit(['/', '\\']).next().unwrap_or(name).to_string());
+    if let Some(scan) = inputs.scan {
+        let cloud = read_point_cloud(scan.data, scan.name)?;
+        let scan_size = match size {
+            PointSize::Pixels(r) => PointSize::Pixels(r),
+            PointSize::World(r) => PointSize::World(r * 0.8),
+        };
+        scene.points.push(PointLayer::solid(
+            "latest scan",
+            cloud.points,
+            SCAN_GREY,
+            scan_size,
+        ));
+    }
     let Some(g) = inputs.graph else {
         if inputs.regions.is_some()
             || inputs.chain.is_some()
@@ -270,6 +285,7 @@ mod tests {
                 name: "dir/b.ply",
                 data: bytes,
             },
+            scan: None,
             graph: Some(Named {
                 name: "g.json",
                 data: GRAPH,
@@ -367,6 +383,39 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("bad.ply"), "{e}");
+    }
+
+    #[test]
+    fn the_latest_scan_is_a_grey_layer() {
+        let bytes = ply();
+        let cloud = crate::io::PointCloud {
+            points: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            normals: None,
+            covariances: None,
+        };
+        let scan = crate::io::ply::write_cloud_ply(&cloud, PlyEncoding::Ascii, false);
+        let mut i = inputs(&bytes, &[]);
+        i.scan = Some(Named {
+            name: "scan.ply",
+            data: &scan,
+        });
+        let scene = belief_scene(&i).unwrap();
+        assert_eq!(scene.points.len(), 2);
+        assert_eq!(scene.points[1].positions, cloud.points);
+        assert_eq!(
+            scene.points[1].colour,
+            crate::render::PointColour::Solid(SCAN_GREY)
+        );
+        i.scan = Some(Named {
+            name: "scan.ply",
+            data: b"ply\nbroken",
+        });
+        assert!(
+            belief_scene(&i)
+                .unwrap_err()
+                .to_string()
+                .contains("scan.ply")
+        );
     }
 
     #[test]

@@ -35,6 +35,9 @@ struct Options {
     /// A belief PLY (`x y z nx ny nz belief [entropy]`, as `ergoscan detect` writes it).
     #[arg(long, value_name = "FILE.ply", conflicts_with = "scenario")]
     beliefs: Option<PathBuf>,
+    /// The latest scan (PLY or PCD point cloud), drawn in grey over the beliefs.
+    #[arg(long, value_name = "FILE", requires = "beliefs")]
+    scan: Option<PathBuf>,
     /// A region graph (JSON) to draw over the beliefs.
     #[arg(long, value_name = "G.json", requires = "beliefs")]
     graph: Option<PathBuf>,
@@ -209,6 +212,11 @@ fn beliefs_scene(args: &Options, path: &Path) -> Result<Scene, CliError> {
             .transpose()
     };
     let beliefs = read_file(path)?;
+    let scan = args
+        .scan
+        .as_ref()
+        .map(|p| Ok::<_, CliError>((p.display().to_string(), read_file(p)?)))
+        .transpose()?;
     let beliefs_name = path.display().to_string();
     let (graph, regions, chain) = (text(&args.graph)?, text(&args.regions)?, text(&args.chain)?);
     let point_size = args
@@ -221,6 +229,10 @@ fn beliefs_scene(args: &Options, path: &Path) -> Result<Scene, CliError> {
             name: &beliefs_name,
             data: &beliefs,
         },
+        scan: scan.as_ref().map(|(name, data)| Named {
+            name: name.as_str(),
+            data: data.as_slice(),
+        }),
         graph: named(&graph),
         regions: named(&regions),
         chain: named(&chain),
@@ -252,6 +264,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let args = *args.options;
     if args.beliefs.is_none() {
         for (given, flag) in [
+            (args.scan.is_some(), "--scan"),
             (args.graph.is_some(), "--graph"),
             (args.regions.is_some(), "--regions"),
             (args.chain.is_some(), "--chain"),

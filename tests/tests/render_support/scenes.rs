@@ -214,6 +214,7 @@ pub fn belief_ply_scene(dir: &std::path::Path) -> Scene {
             name: "cylinder.ply",
             data: &bytes,
         },
+        scan: None,
         graph: Some(Named {
             name: "g.json",
             data: CYLINDER_GRAPH,
