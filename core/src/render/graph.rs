@@ -106,11 +106,11 @@ pub fn draw_graph(
 
     // Stems from floating nodes down to their structure.
     for (i, node) in graph.nodes.iter().enumerate() {
-        if let (Some(anchor), Some((c, _))) = (node.anchor, screen[i]) {
-            if let Some((a, _)) = project(anchor) {
-                out.segment(c, a, s, STEM);
-                out.disc(a, 2.0 * s, STEM);
-            }
+        if let (Some(anchor), Some((c, _))) = (node.anchor, screen[i])
+            && let Some((a, _)) = project(anchor)
+        {
+            out.segment(c, a, s, STEM);
+            out.disc(a, 2.0 * s, STEM);
         }
     }
 

@@ -164,15 +164,15 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
         Some(k) => Some(find(k, "current region")?),
         None => layer.planned.first().copied(),
     };
-    if let (Some(c), Some(&first)) = (layer.current, layer.planned.first()) {
-        if c != first {
-            return Err(RenderError::Input {
-                file: g.name.into(),
-                reason: format!(
-                    "the plan starts at region {first} but the current region is {c}: a plan starts where the robot is"
-                ),
-            });
-        }
+    if let (Some(c), Some(&first)) = (layer.current, layer.planned.first())
+        && c != first
+    {
+        return Err(RenderError::Input {
+            file: g.name.into(),
+            reason: format!(
+                "the plan starts at region {first} but the current region is {c}: a plan starts where the robot is"
+            ),
+        });
     }
     scene.graph = Some(layer);
     Ok(scene)

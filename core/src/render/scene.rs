@@ -325,10 +325,10 @@ impl GraphLayer {
             if let Some(a) = node.anchor.filter(|a| !a.iter().all(|v| v.is_finite())) {
                 return Err(bad(format!("anchor {a:?} is not finite")));
             }
-            if let Some(h) = node.entropy {
-                if !(h.is_finite() && h >= 0.0) {
-                    return Err(bad(format!("entropy {h} is not a non-negative number")));
-                }
+            if let Some(h) = node.entropy
+                && !(h.is_finite() && h >= 0.0)
+            {
+                return Err(bad(format!("entropy {h} is not a non-negative number")));
             }
         }
         let check = |what: String, node: usize| {
@@ -341,14 +341,14 @@ impl GraphLayer {
         for e in &self.edges {
             check(format!("edge {} -> {}", e.from, e.to), e.from)?;
             check(format!("edge {} -> {}", e.from, e.to), e.to)?;
-            if let Some(value) = e.probability {
-                if !(0.0..=1.0).contains(&value) {
-                    return Err(RenderError::ProbabilityOutOfRange {
-                        from: e.from,
-                        to: e.to,
-                        value,
-                    });
-                }
+            if let Some(value) = e.probability
+                && !(0.0..=1.0).contains(&value)
+            {
+                return Err(RenderError::ProbabilityOutOfRange {
+                    from: e.from,
+                    to: e.to,
+                    value,
+                });
             }
         }
         if let Some(c) = self.current {
@@ -371,30 +371,30 @@ impl GraphLayer {
 impl CameraSpec {
     fn validate(&self) -> Result<(), RenderError> {
         for (name, v) in [("eye", self.eye), ("target", self.target), ("up", self.up)] {
-            if let Some(v) = v {
-                if !v.iter().all(|c| c.is_finite()) {
-                    return Err(RenderError::Camera(format!("{name} {v:?} is not finite")));
-                }
+            if let Some(v) = v
+                && !v.iter().all(|c| c.is_finite())
+            {
+                return Err(RenderError::Camera(format!("{name} {v:?} is not finite")));
             }
         }
-        if let Some(up) = self.up {
-            if up.iter().map(|c| c * c).sum::<f64>() == 0.0 {
-                return Err(RenderError::Camera("up vector is zero".into()));
-            }
+        if let Some(up) = self.up
+            && up.iter().map(|c| c * c).sum::<f64>() == 0.0
+        {
+            return Err(RenderError::Camera("up vector is zero".into()));
         }
-        if let Some(fov) = self.fov_y_deg {
-            if !(fov.is_finite() && fov > 0.0 && fov < 180.0) {
-                return Err(RenderError::Camera(format!(
-                    "field of view {fov}° is not in (0, 180)"
-                )));
-            }
+        if let Some(fov) = self.fov_y_deg
+            && !(fov.is_finite() && fov > 0.0 && fov < 180.0)
+        {
+            return Err(RenderError::Camera(format!(
+                "field of view {fov}° is not in (0, 180)"
+            )));
         }
-        if let (Some(e), Some(t)) = (self.eye, self.target) {
-            if e == t {
-                return Err(RenderError::Camera(format!(
-                    "eye and target are the same point {e:?}"
-                )));
-            }
+        if let (Some(e), Some(t)) = (self.eye, self.target)
+            && e == t
+        {
+            return Err(RenderError::Camera(format!(
+                "eye and target are the same point {e:?}"
+            )));
         }
         Ok(())
     }

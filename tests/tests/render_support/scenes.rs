@@ -48,14 +48,19 @@ fn cube_points(region: usize, dx: f64, n: usize, rng: &mut ChaCha8Rng) -> Vec<[f
 /// The directed grid's random-walk chain: from `j`, uniform over its out-neighbours and itself
 /// (column-stochastic; one-way edges get probability).
 pub fn random_walk(edges: &[(usize, usize)], n: usize) -> Vec<Vec<f64>> {
-    let mut p = vec![vec![0.0; n]; n];
-    for j in 0..n {
-        let outs: Vec<usize> = edges.iter().filter(|e| e.0 == j).map(|e| e.1).collect();
-        for &i in &outs {
-            p[i][j] = 1.0 / outs.len() as f64;
-        }
-    }
-    p
+    let columns: Vec<Vec<f64>> = (0..n)
+        .map(|j| {
+            let outs: Vec<usize> = edges.iter().filter(|e| e.0 == j).map(|e| e.1).collect();
+            let mut column = vec![0.0; n];
+            for &i in &outs {
+                column[i] = 1.0 / outs.len() as f64;
+            }
+            column
+        })
+        .collect();
+    (0..n)
+        .map(|i| columns.iter().map(|c| c[i]).collect())
+        .collect()
 }
 
 /// (2) The tank after a (synthetic) episode: regions 0, 1, 3 and 4 inspected, 1 and 4 anomalous
