@@ -1,0 +1,488 @@
+//! The region graph as overlay geometry, in screen space.
+//!
+//! - Node: a disc at the projected region position, tinted by the region entropy (white = known,
+//!   orange = most uncertain), outlined, with its label (region index or name) on it.
+//! - Edge `a -> b`: an arrow from disc to disc whose width grows linearly with the transition
+//!   probability `P[b][a]` (1 px at 0+, 7 px at 1, times the UI scale). An edge the chain never takes
+//!   (`P = 0`) is a thin dashed grey arrow: the move is allowed but unused, which is worth seeing
+//!   (e.g. Metropolis-Hastings gives one-way edges 0). Without a chain every arrow is 2 px.
+//! - A two-way pair is drawn as two arrows side by side (each offset to the left of its direction),
+//!   a one-way edge as one arrow on the centre line: one-way edges stand out as single arrows.
+//! - Self-loop: a small loop in the widest free angle between the node's edges, with an arrowhead,
+//!   its width following `P[i][i]`.
+//! - The robot's region: a magenta ring. The planned sequence: a magenta band under each planned
+//!   move and a magenta badge with the step numbers (`1`, `2,5` when a move repeats).
+
+use std::collections::BTreeMap;
+
+use super::colormap::{Rgba8, entropy_tint, luminance};
+use super::overlay::{Overlay, P2, add, length, normalise, perp, scale, sub};
+use super::scene::GraphLayer;
+
+pub const EDGE: Rgba8 = [45, 45, 45, 255];
+pub const EDGE_UNUSED: Rgba8 = [125, 125, 125, 255];
+pub const ROUTE: Rgba8 = [214, 39, 140, 255];
+pub const NODE_OUTLINE: Rgba8 = [45, 45, 45, 255];
+pub const NODE_NO_ENTROPY: Rgba8 = [228, 228, 228, 255];
+pub const STEM: Rgba8 = [110, 110, 110, 200];
+const WHITE: Rgba8 = [255, 255, 255, 255];
+const BLACK: Rgba8 = [20, 20, 20, 255];
+
+/// What the graph drawing used, so the legend explains only that.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GraphLegend {
+    pub probabilities: bool,
+    pub unused_edges: bool,
+    pub current: bool,
+    pub route: bool,
+    pub entropy: bool,
+}
+
+/// Sizes in pixels for UI scale `s`.
+struct Sizes {
+    s: f64,
+    node_r: f64,
+}
+
+impl Sizes {
+    fn width(&self, p: Option<f64>) -> f64 {
+        match p {
+            None => 2.0 * self.s,
+            Some(p) if p <= 0.0 => 1.0 * self.s,
+            Some(p) => self.s * (1.0 + 6.0 * p),
+        }
+    }
+    fn head(&self, w: f64) -> (f64, f64) {
+        (5.0 * self.s + 1.6 * w, 3.0 * self.s + 1.0 * w)
+    }
+}
+
+/// Width in pixels of the arrow of an edge with probability `p` at UI scale `s`.
+pub fn arrow_width(p: Option<f64>, s: u32) -> f64 {
+    Sizes {
+        s: s as f64,
+        node_r: 0.0,
+    }
+    .width(p)
+}
+
+/// Tessellates the graph. `project` maps a node position to pixels (`None` when behind the camera)
+/// and gives its depth, so farther nodes are painted first.
+pub fn draw_graph(
+    out: &mut Overlay,
+    graph: &GraphLayer,
+    project: impl Fn([f64; 3]) -> Option<(P2, f64)>,
+    ui_scale: u32,
+    edge_labels: bool,
+) -> GraphLegend {
+    let sz = Sizes {
+        s: ui_scale as f64,
+        node_r: 9.0 * ui_scale as f64,
+    };
+    let s = sz.s;
+    let screen: Vec<Option<(P2, f64)>> = graph.nodes.iter().map(|n| project(n.position)).collect();
+    let visible: Vec<P2> = screen.iter().flatten().map(|(p, _)| *p).collect();
+    let centroid = if visible.is_empty() {
+        [0.0, 0.0]
+    } else {
+        scale(
+            visible.iter().fold([0.0, 0.0], |acc, p| add(acc, *p)),
+            1.0 / visible.len() as f64,
+        )
+    };
+
+    // Planned moves: (from, to) -> step numbers (1-based).
+    let mut steps: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for (k, w) in graph.planned.windows(2).enumerate() {
+        steps.entry((w[0], w[1])).or_default().push(k + 1);
+    }
+
+    let mut legend = GraphLegend {
+        current: graph.current.is_some(),
+        route: !steps.is_empty(),
+        entropy: graph.nodes.iter().any(|n| n.entropy.is_some()),
+        ..Default::default()
+    };
+
+    // Stems from floating nodes down to their structure.
+    for (i, node) in graph.nodes.iter().enumerate() {
+        if let (Some(anchor), Some((c, _))) = (node.anchor, screen[i])
+            && let Some((a, _)) = project(anchor)
+        {
+            out.segment(c, a, s, STEM);
+            out.disc(a, 2.0 * s, STEM);
+        }
+    }
+
+    let mut badges: Vec<(P2, String)> = Vec::new();
+    let mut arrows = Overlay::default();
+    let mut bands = Overlay::default();
+    let mut seen = std::collections::BTreeSet::new();
+    for e in &graph.edges {
+        if !seen.insert((e.from, e.to)) {
+            continue;
+        }
+        let (Some((pa, _)), Some((pb, _))) = (screen[e.from], screen[e.to]) else {
+            continue;
+        };
+        legend.probabilities |= e.probability.is_some();
+        let unused = e.probability.is_some_and(|p| p <= 0.0);
+        legend.unused_edges |= unused;
+        let w = sz.width(e.probability);
+        let colour = if unused { EDGE_UNUSED } else { EDGE };
+        let planned = steps.get(&(e.from, e.to));
+        let label = edge_labels
+            .then(|| e.probability.map(format_probability))
+            .flatten();
+        if e.from == e.to {
+            let u = loop_direction(graph, &screen, e.from, centroid);
+            let (mid, label_at) = self_loop(
+                &mut arrows,
+                &mut bands,
+                pa,
+                u,
+                &sz,
+                w,
+                colour,
+                unused,
+                planned.is_some(),
+            );
+            if let Some(st) = planned {
+                badges.push((mid, join(st)));
+            }
+            if let Some(l) = label {
+                text_on_box(&mut arrows, label_at, &l, ui_scale);
+            }
+            continue;
+        }
+        let two_way = graph.edges.iter().any(|r| r.from == e.to && r.to == e.from);
+        let d = sub(pb, pa);
+        if length(d) < 2.0 * sz.node_r + 4.0 * s {
+            continue; // the nodes overlap on screen: no room for an arrow
+        }
+        let dir = normalise(d);
+        let n = perp(dir);
+        let offset = if two_way { w * 0.5 + 1.5 * s } else { 0.0 };
+        let gap = sz.node_r + 2.0 * s;
+        let start = add(add(pa, scale(dir, gap)), scale(n, offset));
+        let tip = add(sub(pb, scale(dir, gap)), scale(n, offset));
+        let (hl, hw) = sz.head(w);
+        let shaft_end = sub(tip, scale(dir, hl * 0.9));
+        if planned.is_some() {
+            bands.segment(start, tip, w + 6.0 * s, ROUTE);
+        }
+        if length(sub(shaft_end, start)) > 0.0 && length(sub(tip, start)) > hl {
+            if unused {
+                arrows.dashed_segment(start, shaft_end, w, 4.0 * s, 3.0 * s, colour);
+            } else {
+                arrows.segment(start, shaft_end, w, colour);
+            }
+        }
+        arrows.arrowhead(tip, dir, hl, hw, colour);
+        let mid = scale(add(start, tip), 0.5);
+        if let Some(st) = planned {
+            badges.push((add(mid, scale(n, -(offset + w * 0.5 + 7.0 * s))), join(st)));
+        }
+        if let Some(l) = label {
+            let side = if two_way { 1.0 } else { -1.0 };
+            let (tw, _) = Overlay::text_size(&l, ui_scale);
+            let away =
+                offset + w * 0.5 + 4.0 * s + (tw * 0.5 * n[0].abs()).max(3.5 * s * n[1].abs());
+            text_on_box(&mut arrows, add(mid, scale(n, side * away)), &l, ui_scale);
+        }
+    }
+
+    out.vertices.extend(bands.vertices);
+    out.vertices.extend(arrows.vertices);
+
+    // Nodes, far to near.
+    let mut order: Vec<usize> = (0..graph.nodes.len())
+        .filter(|&i| screen[i].is_some())
+        .collect();
+    order.sort_by(|&a, &b| {
+        let (da, db) = (
+            screen[a].map(|x| x.1).unwrap_or(0.0),
+            screen[b].map(|x| x.1).unwrap_or(0.0),
+        );
+        db.total_cmp(&da).then(a.cmp(&b))
+    });
+    let r = sz.node_r;
+    for i in order {
+        let Some((c, _)) = screen[i] else { continue };
+        let node = &graph.nodes[i];
+        let fill = node
+            .entropy
+            .map(|h| entropy_tint(h, graph.entropy_max))
+            .unwrap_or(NODE_NO_ENTROPY);
+        if graph.current == Some(i) {
+            out.disc(c, r + 4.5 * s, ROUTE);
+        }
+        out.disc(c, r, NODE_OUTLINE);
+        out.disc(c, r - 1.5 * s, fill);
+        let ink = if luminance(fill) > 0.5 { BLACK } else { WHITE };
+        let (tw, _) = Overlay::text_size(&node.label, ui_scale);
+        if tw <= 2.0 * r - 4.0 * s {
+            out.text_centred(c, &node.label, ui_scale, ink);
+        } else {
+            out.label(
+                add(c, [0.0, r + 9.0 * s]),
+                &node.label,
+                ui_scale,
+                BLACK,
+                [255, 255, 255, 220],
+                2.0 * s,
+            );
+        }
+    }
+    for (p, text) in badges {
+        out.label(p, &text, ui_scale, WHITE, ROUTE, 2.0 * s);
+    }
+    legend
+}
+
+/// Where node `i`'s self-loop goes: the middle of the widest angle between its edges on screen
+/// (so the loop sits in free space), or away from the graph's centre when it has no edges.
+fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, centroid: P2) -> P2 {
+    let Some((c, _)) = screen[i] else {
+        return [0.0, -1.0];
+    };
+    let mut angles: Vec<f64> = graph
+        .edges
+        .iter()
+        .filter(|e| e.from != e.to && (e.from == i || e.to == i))
+        .filter_map(|e| screen[if e.from == i { e.to } else { e.from }])
+        .map(|(p, _)| sub(p, c))
+        .filter(|d| length(*d) > 1e-6)
+        .map(|d| d[1].atan2(d[0]))
+        .collect();
+    if angles.is_empty() {
+        let outward = sub(c, centroid);
+        return if length(outward) > 1e-6 {
+            normalise(outward)
+        } else {
+            [0.0, -1.0]
+        };
+    }
+    angles.sort_by(f64::total_cmp);
+    let tau = std::f64::consts::TAU;
+    let mut best = (
+        angles[0] + tau - angles[angles.len() - 1],
+        angles[angles.len() - 1],
+    );
+    for w in angles.windows(2) {
+        if w[1] - w[0] > best.0 + 1e-9 {
+            best = (w[1] - w[0], w[0]);
+        }
+    }
+    let mid = best.1 + best.0 * 0.5;
+    [mid.cos(), mid.sin()]
+}
+
+fn join(steps: &[usize]) -> String {
+    steps
+        .iter()
+        .map(|k| k.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// `0.25` -> ".25", `1` -> "1", `0` -> "0": short enough to sit next to an arrow.
+pub fn format_probability(p: f64) -> String {
+    if p >= 0.995 {
+        "1".into()
+    } else if p < 0.005 {
+        "0".into()
+    } else {
+        format!("{:.2}", p).trim_start_matches('0').to_string()
+    }
+}
+
+fn text_on_box(out: &mut Overlay, c: P2, text: &str, ui_scale: u32) {
+    out.label(
+        c,
+        text,
+        ui_scale,
+        BLACK,
+        [255, 255, 255, 210],
+        ui_scale as f64,
+    );
+}
+
+/// Draws a self-loop on node `c` towards `u`; returns where its badge and its label go.
+#[allow(clippy::too_many_arguments)]
+fn self_loop(
+    arrows: &mut Overlay,
+    bands: &mut Overlay,
+    c: P2,
+    u: P2,
+    sz: &Sizes,
+    w: f64,
+    colour: Rgba8,
+    unused: bool,
+    planned: bool,
+) -> (P2, P2) {
+    let r = sz.node_r;
+    let rl = 0.85 * r;
+    let d = r + 0.45 * rl;
+    let lc = add(c, scale(u, d));
+    // The loop circle meets the node's circle at angles phi ± beta (seen from the loop's centre).
+    let phi = (-u[1]).atan2(-u[0]);
+    let beta = ((rl * rl + d * d - r * r) / (2.0 * rl * d))
+        .clamp(-1.0, 1.0)
+        .acos();
+    let (a0, a1) = (phi + beta, phi + std::f64::consts::TAU - beta);
+    let (hl, hw) = sz.head(w.min(3.0 * sz.s));
+    let end = a1 - (hl * 0.8 / rl);
+    if planned {
+        bands.arc(lc, rl, a0, a1, w + 6.0 * sz.s, ROUTE);
+    }
+    if unused {
+        let n = 6;
+        for k in (0..n).step_by(2) {
+            let t0 = a0 + (end - a0) * k as f64 / n as f64;
+            let t1 = a0 + (end - a0) * (k + 1) as f64 / n as f64;
+            arrows.arc(lc, rl, t0, t1, w, colour);
+        }
+    } else {
+        arrows.arc(lc, rl, a0, end, w, colour);
+    }
+    let tip = add(lc, scale([a1.cos(), a1.sin()], rl));
+    let tangent = [-a1.sin(), a1.cos()];
+    arrows.arrowhead(tip, tangent, hl, hw, colour);
+    let outer = add(lc, scale(u, rl + w * 0.5 + 8.0 * sz.s));
+    (outer, add(outer, scale(u, 8.0 * sz.s)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::scene::GraphLayer;
+
+    fn grid() -> GraphLayer {
+        let pos = [[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 100.0, 0.0]];
+        GraphLayer::new(&pos, &[(0, 1), (1, 0), (0, 2), (0, 0)])
+    }
+
+    /// Whether any triangle covers `p`.
+    fn covered(o: &Overlay, p: P2) -> bool {
+        o.vertices.chunks(3).any(|t| {
+            let [a, b, c] =
+                [t[0].position, t[1].position, t[2].position].map(|v| [v[0] as f64, v[1] as f64]);
+            let side = |u: P2, v: P2| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
+            let (d1, d2, d3) = (side(a, b), side(b, c), side(c, a));
+            !((d1 < 0.0 || d2 < 0.0 || d3 < 0.0) && (d1 > 0.0 || d2 > 0.0 || d3 > 0.0))
+        })
+    }
+
+    fn project(p: [f64; 3]) -> Option<(P2, f64)> {
+        Some(([p[0] + 50.0, p[1] + 50.0], 1.0))
+    }
+
+    #[test]
+    fn self_loops_go_where_there_are_no_edges() {
+        // Node 0 at the centre with edges to the right, left and below: the loop goes up.
+        let pos = [
+            [50.0, 50.0, 0.0],
+            [100.0, 50.0, 0.0],
+            [0.0, 50.0, 0.0],
+            [50.0, 100.0, 0.0],
+        ];
+        let g = GraphLayer::new(&pos, &[(0, 1), (2, 0), (0, 3), (0, 0)]);
+        let screen: Vec<_> = g.nodes.iter().map(|n| project(n.position)).collect();
+        let u = loop_direction(&g, &screen, 0, [0.0, 0.0]);
+        assert!((u[0]).abs() < 1e-9 && (u[1] + 1.0).abs() < 1e-9, "{u:?}");
+        // A corner with edges right and down: the loop points up-left, between them the long way.
+        let u = loop_direction(&g, &screen, 2, [0.0, 0.0]);
+        assert!(u[0] < -0.99, "{u:?}"); // only one edge (to the right): straight opposite
+        // No edges at all: away from the centre.
+        let lone = GraphLayer::new(&[[0.0; 3], [10.0, 0.0, 0.0]], &[]);
+        let screen: Vec<_> = lone.nodes.iter().map(|n| project(n.position)).collect();
+        let u = loop_direction(&lone, &screen, 1, [55.0, 50.0]);
+        assert!(u[0] > 0.99, "{u:?}");
+    }
+
+    #[test]
+    fn arrow_width_follows_probability() {
+        assert_eq!(arrow_width(Some(0.0), 1), 1.0);
+        assert_eq!(arrow_width(Some(1.0), 1), 7.0);
+        assert_eq!(arrow_width(Some(0.5), 2), 8.0);
+        assert_eq!(arrow_width(None, 1), 2.0);
+        assert!(arrow_width(Some(0.2), 1) < arrow_width(Some(0.3), 1));
+    }
+
+    #[test]
+    fn probabilities_format_short() {
+        assert_eq!(format_probability(0.25), ".25");
+        assert_eq!(format_probability(0.999), "1");
+        assert_eq!(format_probability(0.0), "0");
+        assert_eq!(format_probability(0.071), ".07");
+    }
+
+    #[test]
+    fn legend_reports_what_was_drawn() {
+        let mut g = grid();
+        let mut o = Overlay::default();
+        let l = draw_graph(&mut o, &g, project, 1, false);
+        assert_eq!(l, GraphLegend::default());
+        assert!(!o.vertices.is_empty());
+
+        g.set_probabilities(|i, j| if (i, j) == (2, 0) { 0.0 } else { 0.5 });
+        g.current = Some(0);
+        g.planned = vec![0, 1, 0, 0];
+        g.set_entropies(&[0.1, 0.2, 0.3]);
+        let mut o2 = Overlay::default();
+        let l = draw_graph(&mut o2, &g, project, 1, true);
+        assert_eq!(
+            l,
+            GraphLegend {
+                probabilities: true,
+                unused_edges: true,
+                current: true,
+                route: true,
+                entropy: true
+            }
+        );
+        assert!(o2.vertices.len() > o.vertices.len());
+        // Everything stays near the three nodes (no stray geometry).
+        assert!(
+            o2.vertices
+                .iter()
+                .all(|v| v.position.iter().all(|c| (-10.0..220.0).contains(c)))
+        );
+    }
+
+    #[test]
+    fn nodes_behind_the_camera_and_their_edges_are_skipped() {
+        let g = grid();
+        let mut o = Overlay::default();
+        draw_graph(
+            &mut o,
+            &g,
+            |p| (p[0] < 50.0).then(|| ([p[0], p[1]], 1.0)),
+            1,
+            false,
+        );
+        // Only nodes 0 and 2 are visible: no vertex near node 1 at x = 100.
+        assert!(o.vertices.iter().all(|v| v.position[0] < 60.0));
+    }
+
+    #[test]
+    fn two_way_arrows_sit_side_by_side_and_one_way_on_the_centre_line() {
+        // A horizontal two-way pair 0 <-> 1 at y = 50 and a vertical one-way 0 -> 2 at x = 50.
+        let g = GraphLayer::new(
+            &[[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [0.0, 100.0, 0.0]],
+            &[(0, 1), (1, 0), (0, 2)],
+        );
+        let mut o = Overlay::default();
+        draw_graph(&mut o, &g, project, 1, false);
+        // Midway between 0 and 1 (x = 100): the centre line is free, both sides are covered.
+        assert!(
+            !covered(&o, [100.0, 50.0]),
+            "two-way shafts leave the centre line free"
+        );
+        assert!(covered(&o, [100.0, 47.5]) && covered(&o, [100.0, 52.5]));
+        // The one-way edge 0 -> 2 runs down the centre line x = 50 (2 px wide).
+        assert!(covered(&o, [50.0, 100.0]));
+        assert!(!covered(&o, [52.0, 100.0]) && !covered(&o, [48.0, 100.0]));
+    }
+}
