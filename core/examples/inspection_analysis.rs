@@ -47,8 +47,10 @@ fn main() {
         PolicySpec::Ergodic(ErgodicOptions::default()),
         PolicySpec::ErgodicExact(ErgodicOptions::default()),
     ];
+    let mut finals: Vec<(String, Vec<f64>)> = Vec::new();
     for spec in policies {
         let mut tallies = Vec::with_capacity(trials);
+        let mut final_bce = Vec::with_capacity(trials);
         for t in 0..trials {
             let setup = s.draw_trial(seed, t);
             let n = s.len();
@@ -88,6 +90,7 @@ fn main() {
             let o = run_trial(&s, &setup, seed, p.as_mut(), options, Some(&mut observer))
                 .expect("a trial");
             tally.distinct = o.visits.iter().filter(|&&v| v > 0).count();
+            final_bce.push(o.bce_anomalous[s.steps]);
             for r in 0..n {
                 if setup.anomalous[r] {
                     let q = ((setup.priors[r] * 4.0) as usize).min(3);
@@ -150,5 +153,14 @@ fn main() {
             ));
         }
         println!("{line}");
+        finals.push((spec.label(), final_bce.into_iter().map(|b| b.unwrap_or(f64::NAN)).collect()));
+    }
+    // Paired differences over the same trials (common random numbers): policy minus random.
+    let (_, base) = &finals[0];
+    for (label, values) in &finals[1..] {
+        let d: Vec<f64> = values.iter().zip(base).filter(|(a, b)| a.is_finite() && b.is_finite()).map(|(a, b)| a - b).collect();
+        let m = d.iter().sum::<f64>() / d.len() as f64;
+        let sd = (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (d.len() - 1) as f64).sqrt();
+        println!("paired table I difference {label} - random: {m:.3} ± {:.3} (standard error, {} trials)", sd / (d.len() as f64).sqrt(), d.len());
     }
 }

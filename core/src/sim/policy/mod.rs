@@ -133,6 +133,10 @@ fn memory_suffix(o: &ErgodicOptions) -> &'static str {
     if o.memory { "-memory" } else { "" }
 }
 
+fn memory_title(o: &ErgodicOptions) -> &'static str {
+    if o.memory { ", with visit memory" } else { "" }
+}
+
 impl PolicySpec {
     /// The label: `random`, `greedy`, `ergodic-<method>` or `ergodic-exact`.
     pub fn label(&self) -> String {
@@ -150,13 +154,18 @@ impl PolicySpec {
             PolicySpec::Random => "Random".into(),
             PolicySpec::Greedy => "Maximum entropy (greedy)".into(),
             PolicySpec::Ergodic(o) => format!(
-                "Entropy ergodic ({}, K = {}, M = {})",
+                "Entropy ergodic ({}, K = {}, M = {}){}",
                 o.method.name().to_uppercase(),
                 o.horizon,
-                o.rollouts
+                o.rollouts,
+                memory_title(o)
             ),
             PolicySpec::ErgodicExact(o) => {
-                format!("Entropy ergodic, exact TV search (K = {})", o.horizon)
+                format!(
+                    "Entropy ergodic, exact TV search (K = {}){}",
+                    o.horizon,
+                    memory_title(o)
+                )
             }
         }
     }

@@ -295,3 +295,19 @@ fn history_target_scores_the_whole_trial() {
         assert!((lhs - rhs).abs() < 1e-9, "{lhs} vs {rhs}");
     }
 }
+
+#[test]
+fn every_policy_name_has_its_own_label_and_title() {
+    let options = ErgodicOptions::default();
+    let specs: Vec<PolicySpec> = POLICY_NAMES
+        .iter()
+        .map(|n| PolicySpec::named(n, &options).expect("a known name"))
+        .collect();
+    for (a, sa) in specs.iter().enumerate() {
+        for sb in &specs[a + 1..] {
+            assert_ne!(sa.label(), sb.label());
+            assert_ne!(sa.title(), sb.title(), "{} and {}", sa.label(), sb.label());
+        }
+    }
+    assert!(specs[4].title().ends_with("with visit memory"), "{}", specs[4].title());
+}
