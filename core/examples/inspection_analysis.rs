@@ -153,14 +153,29 @@ fn main() {
             ));
         }
         println!("{line}");
-        finals.push((spec.label(), final_bce.into_iter().map(|b| b.unwrap_or(f64::NAN)).collect()));
+        finals.push((
+            spec.label(),
+            final_bce
+                .into_iter()
+                .map(|b| b.unwrap_or(f64::NAN))
+                .collect(),
+        ));
     }
     // Paired differences over the same trials (common random numbers): policy minus random.
     let (_, base) = &finals[0];
     for (label, values) in &finals[1..] {
-        let d: Vec<f64> = values.iter().zip(base).filter(|(a, b)| a.is_finite() && b.is_finite()).map(|(a, b)| a - b).collect();
+        let d: Vec<f64> = values
+            .iter()
+            .zip(base)
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .map(|(a, b)| a - b)
+            .collect();
         let m = d.iter().sum::<f64>() / d.len() as f64;
         let sd = (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (d.len() - 1) as f64).sqrt();
-        println!("paired table I difference {label} - random: {m:.3} ± {:.3} (standard error, {} trials)", sd / (d.len() as f64).sqrt(), d.len());
+        println!(
+            "paired table I difference {label} - random: {m:.3} ± {:.3} (standard error, {} trials)",
+            sd / (d.len() as f64).sqrt(),
+            d.len()
+        );
     }
 }

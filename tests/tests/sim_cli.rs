@@ -41,7 +41,8 @@ fn a_study_writes_its_tables_json_and_plot_the_same_on_any_thread_count() {
     assert_eq!(policies[2]["label"], "ergodic-mh");
     assert_eq!(policies[0]["by_step"].as_array().unwrap().len(), 21);
     let png = image::open(dir.path().join("one/bce_by_step.png")).unwrap();
-    assert_eq!((png.width(), png.height()), (1400, 560));
+    // Three policies: two legend rows under the panels.
+    assert_eq!((png.width(), png.height()), (1400, 608));
     // Another number of moves is not the paper's study: no paper column.
     let short = study(dir.path(), "short", &["--steps", "5"]);
     assert_eq!(short.code, Some(0), "{}", short.stderr);

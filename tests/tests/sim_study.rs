@@ -256,3 +256,39 @@ fn study_parameters_are_checked_by_name() {
         .contains("horizon")
     );
 }
+
+#[test]
+fn reusing_an_unchanged_chain_gives_the_same_trial_as_designing_it_every_step() {
+    // The paper's MUB design (the dense SDP solver): reuse must change the solve count, nothing else.
+    let s = paper(false);
+    let options = TrialOptions {
+        steps: 20,
+        bce_clamp: DEFAULT_BCE_CLAMP,
+    };
+    let mut reused_somewhere = false;
+    for t in 0..4 {
+        let setup = s.draw_trial(5, t);
+        let run = |reuse_chain: bool| {
+            let spec = PolicySpec::Ergodic(ErgodicOptions {
+                reuse_chain,
+                rollouts: 200,
+                ..ErgodicOptions::default()
+            });
+            let mut p = spec.build();
+            run_trial(&s, &setup, 5, p.as_mut(), options, None).unwrap()
+        };
+        let (a, b) = (run(true), run(false));
+        assert_eq!(b.stats.chain_reuses, 0);
+        assert_eq!(b.stats.chain_designs, 20);
+        assert_eq!(a.stats.chain_designs + a.stats.chain_reuses, 20);
+        reused_somewhere |= a.stats.chain_reuses > 0;
+        assert_eq!(a.path, b.path, "trial {t}");
+        assert_eq!(a.bce_all, b.bce_all, "trial {t}");
+        assert_eq!(a.bce_anomalous, b.bce_anomalous, "trial {t}");
+        assert_eq!(a.final_probability, b.final_probability, "trial {t}");
+    }
+    assert!(
+        reused_somewhere,
+        "no trial reused a chain: the test shows nothing"
+    );
+}

@@ -376,7 +376,10 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
     let plot_err = |e: &dyn std::fmt::Display| CliError::new(format!("bce_by_step.png: {e}"));
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| CliError::new("bce_by_step.png: the embedded font is not a font"))?;
-    let (w, h) = (1400u32, 560u32);
+    // The legend gets its own strip under the panels (two entries a row), so it never hides a curve.
+    let legend_rows = result.policies.len().div_ceil(2) as u32;
+    let legend_h = 16 + 26 * legend_rows;
+    let (w, h) = (1400u32, 540 + legend_h);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
@@ -398,7 +401,8 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                 ("sans-serif", 22),
             )
             .map_err(|e| plot_err(&e))?;
-        let panels = body.split_evenly((1, 2));
+        let (plots, legend) = body.split_vertically(h - 50 - legend_h);
+        let panels = plots.split_evenly((1, 2));
         let colours = [
             RGBColor(31, 119, 180),
             RGBColor(214, 39, 40),
@@ -468,11 +472,7 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                         p.by_step.iter().map(|s| (s.step as f64, pick(s).mean)),
                         c.stroke_width(3),
                     ))
-                    .map_err(|e| plot_err(&e))?
-                    .label(p.title.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                    });
+                    .map_err(|e| plot_err(&e))?;
                 if let Some(f) = p.paper {
                     let v = if k == 0 { f.anomalous } else { f.all };
                     let x = result.steps as f64;
@@ -481,13 +481,23 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
                         .map_err(|e| plot_err(&e))?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.4))
-                .label_font(("sans-serif", 14))
-                .draw()
+        }
+        for (i, p) in result.policies.iter().enumerate() {
+            let c = colours[i % colours.len()];
+            let x = 90 + (i as i32 % 2) * (w as i32 / 2);
+            let y = 14 + (i as i32 / 2) * 26;
+            legend
+                .draw(&PathElement::new(
+                    vec![(x, y), (x + 34, y)],
+                    c.stroke_width(3),
+                ))
+                .map_err(|e| plot_err(&e))?;
+            legend
+                .draw(&Text::new(
+                    p.title.clone(),
+                    (x + 44, y - 9),
+                    ("sans-serif", 16).into_font(),
+                ))
                 .map_err(|e| plot_err(&e))?;
         }
         root.present().map_err(|e| plot_err(&e))?;

@@ -309,5 +309,9 @@ fn every_policy_name_has_its_own_label_and_title() {
             assert_ne!(sa.title(), sb.title(), "{} and {}", sa.label(), sb.label());
         }
     }
-    assert!(specs[4].title().ends_with("with visit memory"), "{}", specs[4].title());
+    assert!(
+        specs[4].title().ends_with("with visit memory"),
+        "{}",
+        specs[4].title()
+    );
 }
