@@ -6,10 +6,13 @@
 //! `cargo bench -p ergoscan-core --features render --bench render`
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ergoscan_core::render::fixtures::{IBeam, bay_centre, tank_graph};
 use ergoscan_core::render::{
-    OffscreenOptions, OffscreenRenderer, PointLayer, PointSize, Scene, encode_png,
+    OffscreenOptions, OffscreenRenderer, PointColour, PointLayer, PointSize, Scene, encode_png,
+    simulation,
 };
+use ergoscan_core::sim::Scenario;
+use ergoscan_core::sim::geometry::{IBeam, sample_faces};
+use ergoscan_core::sim::scenario::paper_tank;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -18,39 +21,38 @@ const POINTS: usize = 1_000_000;
 const WIDTH: u32 = 1920;
 const HEIGHT: u32 = 1080;
 
-/// Nine I-beams with a million points between them, beliefs varying along each beam, the directed
-/// grid with a plan and entropies.
+/// The paper's directed tank (its graph and step-0 scene) with a million points on its nine
+/// I-beams, beliefs varying along each beam, a plan and entropies.
 fn scene() -> Scene {
+    let tank = Scenario::build(&paper_tank(true), "builtin:paper-tank-directed", None).unwrap();
+    let mut scene = simulation::scenario_scene(&tank, 1, 0, Some(PointSize::Pixels(1.5)));
     let beam = IBeam::default();
     let per = POINTS / 9 + 1;
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
     let mut points = Vec::with_capacity(POINTS);
     let mut normals = Vec::with_capacity(POINTS);
-    for i in 0..9 {
-        let (p, n) = beam.sample(bay_centre(i), per, 100 + i as u64);
+    for region in &tank.regions {
+        let (p, n) = sample_faces(&beam.faces(region.position), per, &mut rng);
         points.extend(p);
         normals.extend(n);
     }
     points.truncate(POINTS);
     normals.truncate(POINTS);
-    let mut rng = ChaCha8Rng::seed_from_u64(9);
     let beliefs: Vec<f64> = points
         .iter()
         .map(|p| ((p[0] / 700.0).sin() * 0.45 + 0.5 + 0.04 * rng.random::<f64>()).clamp(0.0, 1.0))
         .collect();
-    let mut graph = tank_graph(true, true);
+    let layer = &mut scene.points[0];
+    layer.positions = points;
+    layer.normals = Some(normals);
+    layer.colour = PointColour::Belief(beliefs);
+    let graph = scene.graph.as_mut().unwrap();
     graph.set_entropies(&[0.1, 0.6, 0.3, 0.69, 0.2, 0.5, 0.4, 0.05, 0.65]);
     graph.set_probabilities(|i, j| if i == j { 0.3 } else { 0.25 });
     graph.current = Some(4);
     graph.planned = vec![4, 5, 8, 7, 6, 3, 0, 1, 2, 5];
-    Scene {
-        points: vec![
-            PointLayer::beliefs("reference", points, beliefs, PointSize::Pixels(1.5))
-                .with_normals(normals),
-        ],
-        graph: Some(graph),
-        title: Some("1 000 000 points".into()),
-        ..Default::default()
-    }
+    scene.title = Some("1 000 000 points".into());
+    scene
 }
 
 /// User + system CPU time of this process (all threads, lavapipe's included), Linux only (NaN

@@ -6,8 +6,9 @@
 //! whole image with the origin at the top left and `y` down.
 //!
 //! Default framing: the target is the centre of the bounds, the eye looks down at it from the front
-//! left (a 3/4 view: from `-x`, `-y`, `+z` for `up = +z`, so a grid laid out row by row along `-y`
-//! shows its first row at the back), at the smallest distance that keeps all eight corners of the
+//! left (a 3/4 view: from `-x`, `-y`, `+z` for `up = +z`; the sim's and the sequencer's grids put
+//! row `r` at `y = +1500 r`, so row 0 is in front, columns run left to right and later rows recede),
+//! at the smallest distance that keeps all eight corners of the
 //! bounds inside the picture with a margin, and the view is shifted so that they sit in its middle.
 
 use nalgebra::{Matrix4, Vector3};
@@ -19,7 +20,7 @@ use super::scene::CameraSpec;
 pub const DEFAULT_FOV_Y_DEG: f64 = 40.0;
 /// The default viewing direction (from the target towards the eye) in the frame (`x'`, `y'`, up)
 /// where `x'`, `y'` are the horizontal axes closest to `x`, `y`: from the front left and above.
-pub const DEFAULT_DIRECTION: [f64; 3] = [-0.55, -1.0, 0.95];
+pub const DEFAULT_DIRECTION: [f64; 3] = [-0.3, -1.0, 1.05];
 /// Fraction of the half-width and half-height of the picture the framed bounds may fill.
 pub const FRAME_FILL: f64 = 0.94;
 

@@ -8,13 +8,16 @@
 //! - [`renderer`]: pipelines and buffers on any `wgpu::Device` (WebGL2 limits, no storage buffers).
 //! - [`offscreen`]: its own device (respecting `WGPU_BACKEND`), render to a texture, read back.
 //! - [`graph`], [`legend`], [`overlay`], [`font`]: the 2-D annotation layer, tessellated on the CPU.
-//! - [`fixtures`]: the paper's 3×3 tank of I-beams as a ready scene.
+//! - [`simulation`]: scenes of the simulation: a scenario at step 0, a recorded episode at step `N`.
 //! - [`png`]: fast PNG encoding.
 //!
 //! ```no_run
 //! # async fn demo() -> Result<(), ergoscan_core::render::RenderError> {
-//! use ergoscan_core::render::{OffscreenOptions, OffscreenRenderer, encode_png, fixtures};
-//! let scene = fixtures::paper_tank_step0(0.5, 1);
+//! use ergoscan_core::render::{OffscreenOptions, OffscreenRenderer, encode_png, simulation};
+//! use ergoscan_core::sim::{Scenario, scenario::paper_tank};
+//! let tank = Scenario::build(&paper_tank(false), "builtin:paper-tank", None).unwrap();
+//! // Step 0 with the priors of trial 0 drawn from seed 1.
+//! let scene = simulation::scenario_scene(&tank, 1, 0, None);
 //! let mut renderer = OffscreenRenderer::new(OffscreenOptions::default()).await?;
 //! let image = renderer.render(&scene, 960, 640).await?;
 //! let png: Vec<u8> = encode_png(&image)?;
@@ -25,7 +28,6 @@ pub mod adapters;
 pub mod camera;
 pub mod colormap;
 pub mod error;
-pub mod fixtures;
 pub mod font;
 pub mod graph;
 pub mod inputs;
@@ -35,6 +37,7 @@ pub mod overlay;
 pub mod png;
 pub mod renderer;
 pub mod scene;
+pub mod simulation;
 
 pub use camera::{Camera, View};
 pub use colormap::{Rgba8, viridis};

@@ -5,5 +5,6 @@ pub mod detect;
 pub mod error;
 pub mod plan;
 pub mod render;
+pub mod scenario_arg;
 pub mod simulate;
 pub mod slem_study;

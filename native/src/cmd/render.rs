@@ -7,10 +7,12 @@ use std::path::{Path, PathBuf};
 
 use ergoscan_core::render::inputs::{BeliefInputs, Named, belief_scene};
 use ergoscan_core::render::{
-    CameraSpec, OffscreenOptions, OffscreenRenderer, PointSize, Scene, encode_png, fixtures,
+    CameraSpec, OffscreenOptions, OffscreenRenderer, PointSize, Scene, encode_png, simulation,
 };
+use ergoscan_core::sim::episode;
 
 use super::error::CliError;
+use super::scenario_arg::load_scenario;
 
 /// The flags of `ergoscan render` (boxed: they are many, and the subcommand enum stays small).
 #[derive(clap::Args)]
@@ -22,14 +24,26 @@ pub struct Args {
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["scenario", "episode", "beliefs"])))]
 struct Options {
-    /// A built-in scenario (`paper-tank`: the paper's 3×3 tank of I-beams at its uniform prior) or a
-    /// scenario file.
+    /// A built-in scenario (paper-tank, paper-tank-directed) or a scenario file (as `ergoscan
+    /// simulate` takes them), drawn at step 0: the reference points coloured by the priors of one
+    /// trial (--trial, --seed), the region graph with its self-loops, the robot at the start.
     #[arg(long, value_name = "NAME|FILE")]
     scenario: Option<String>,
-    /// A recorded episode (with --step): draws that step's beliefs, scan, chain and plan.
+    /// The mesh of a mesh scenario (overrides the path in the scenario file).
+    #[arg(long, value_name = "MESH", requires = "scenario")]
+    model: Option<PathBuf>,
+    /// The seed the scenario's trial is drawn from (as `ergoscan simulate --seed`) [default: 1].
+    #[arg(long, value_name = "S", requires = "scenario")]
+    seed: Option<u64>,
+    /// The trial whose priors colour the scenario (as `ergoscan simulate --trial`) [default: 0].
+    #[arg(long, value_name = "T", requires = "scenario")]
+    trial: Option<usize>,
+    /// A recorded episode (`ergoscan simulate --record FILE`): draws one step's beliefs, its scan in
+    /// grey, the region entropies, the robot's region, and the chain (arrow widths) and plan made
+    /// after it.
     #[arg(long, value_name = "FILE", conflicts_with = "beliefs")]
     episode: Option<PathBuf>,
-    /// The episode step to draw (0 = the first observation).
+    /// The episode step to draw: 0 is the first observation [default: the last step].
     #[arg(long, value_name = "N", requires = "episode")]
     step: Option<usize>,
     /// A belief PLY (`x y z nx ny nz belief [entropy]`, as `ergoscan detect` writes it).
@@ -219,11 +233,7 @@ fn beliefs_scene(args: &Options, path: &Path) -> Result<Scene, CliError> {
         .transpose()?;
     let beliefs_name = path.display().to_string();
     let (graph, regions, chain) = (text(&args.graph)?, text(&args.regions)?, text(&args.chain)?);
-    let point_size = args
-        .point_size
-        .as_deref()
-        .map(parse_point_size)
-        .transpose()?;
+    let point_size = point_size(args)?;
     let inputs = BeliefInputs {
         beliefs: Named {
             name: &beliefs_name,
@@ -244,20 +254,36 @@ fn beliefs_scene(args: &Options, path: &Path) -> Result<Scene, CliError> {
     belief_scene(&inputs).map_err(|e| CliError::new(e.to_string()))
 }
 
+fn point_size(args: &Options) -> Result<Option<PointSize>, CliError> {
+    args.point_size.as_deref().map(parse_point_size).transpose()
+}
+
+/// `--scenario NAME|FILE`: step 0 with the priors of one trial.
 fn scenario_scene(args: &Options, name: &str) -> Result<Scene, CliError> {
-    match name {
-        "paper-tank" | "paper-tank-directed" => {
-            let mut scene = fixtures::paper_tank_step0(0.5, 1);
-            if let Some(s) = &args.point_size {
-                scene.points[0].size = parse_point_size(s)?;
-            }
-            Ok(scene)
-        }
-        other => Err(CliError::new(format!(
-            "--scenario {other}: only the built-in 'paper-tank' can be drawn in this build; scenario files and \
-             recorded episodes need the simulation module (issue 4)"
-        ))),
+    let scenario = load_scenario(name, args.model.as_deref())?;
+    Ok(simulation::scenario_scene(
+        &scenario,
+        args.seed.unwrap_or(1),
+        args.trial.unwrap_or(0),
+        point_size(args)?,
+    ))
+}
+
+/// `--episode FILE [--step N]`.
+fn episode_scene(args: &Options, path: &Path) -> Result<Scene, CliError> {
+    let bytes = read_file(path)?;
+    let ep = episode::from_bytes(&bytes)
+        .map_err(|e| CliError::new(format!("{}: {e}", path.display())))?;
+    let last = simulation::last_step(&ep)
+        .ok_or_else(|| CliError::new(format!("{}: the episode has no steps", path.display())))?;
+    let step = args.step.unwrap_or(last);
+    if step > last {
+        return Err(CliError::new(format!(
+            "--step {step}: the episode has steps 0..={last}"
+        )));
     }
+    simulation::episode_scene(&ep, step, point_size(args)?)
+        .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -278,11 +304,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
             }
         }
     }
+    check_output(&args.out)?;
     let mut scene = if let Some(path) = &args.episode {
-        return Err(CliError::new(format!(
-            "--episode {}: reading recorded episodes needs the simulation module (issue 4), which this build does not have yet",
-            path.display()
-        )));
+        episode_scene(&args, path)?
     } else if let Some(path) = &args.beliefs {
         beliefs_scene(&args, path)?
     } else if let Some(name) = &args.scenario {
@@ -296,7 +320,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
     if let Some(t) = &args.title {
         scene.title = (!t.is_empty()).then(|| t.clone());
     }
-    check_output(&args.out)?;
 
     let options = OffscreenOptions {
         sample_count: args.samples,
@@ -452,6 +475,35 @@ mod tests {
                 .contains("--graph goes with --beliefs")
         );
         assert!(parse(&["--scenario", "paper-tank", "--samples", "2", "-o", "x.png"]).is_err());
+        // Each source's own flags need it.
+        assert!(parse(&["--scenario", "paper-tank", "--step", "3", "-o", "x.png"]).is_err());
+        assert!(parse(&["--episode", "e.jsonl", "--seed", "3", "-o", "x.png"]).is_err());
+        assert!(parse(&["--episode", "e.jsonl", "--model", "m.stl", "-o", "x.png"]).is_err());
+        assert!(
+            parse(&[
+                "--episode",
+                "e.jsonl",
+                "--scenario",
+                "paper-tank",
+                "-o",
+                "x.png"
+            ])
+            .is_err()
+        );
+        assert!(parse(&["--episode", "e.jsonl", "--step", "3", "-o", "x.png"]).is_ok());
+        assert!(
+            parse(&[
+                "--scenario",
+                "paper-tank",
+                "--seed",
+                "4",
+                "--trial",
+                "2",
+                "-o",
+                "x.png"
+            ])
+            .is_ok()
+        );
     }
 
     #[test]

@@ -1,12 +1,12 @@
 //! The fixed scenes of the golden images. Everything is deterministic (seeded ChaCha8).
 
 use ergoscan_core::io::{BeliefCloud, PlyEncoding, write_belief_ply};
-use ergoscan_core::render::fixtures::{
-    self, POINTS_PER_BEAM, bay_centre, binary_entropy, tank_graph,
-};
 use ergoscan_core::render::inputs::{BeliefInputs, Named, belief_scene};
-use ergoscan_core::render::{PointLayer, PointSize, SCAN_GREY, Scene};
+use ergoscan_core::render::{Scene, simulation};
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
+use ergoscan_core::sim::episode::{self, Episode};
+use ergoscan_core::sim::scenario::paper_tank;
+use ergoscan_core::sim::{ErgodicOptions, PolicySpec, Scenario};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -14,133 +14,48 @@ use rand_chacha::ChaCha8Rng;
 pub const WIDTH: u32 = 480;
 pub const HEIGHT: u32 = 320;
 
-/// A standard normal draw (Box-Muller).
-fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u: f64 = rng.random::<f64>().max(1e-300);
-    let v: f64 = rng.random();
-    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+/// `H(b)` in nats.
+fn binary_entropy(b: f64) -> f64 {
+    ergoscan_core::detector::point_entropy(b)
 }
 
-/// (1) The paper's tank at step 0: uniform prior 0.5, robot in region 0.
+/// The paper's tank (SPEC 3.1, 3.3), built as `ergoscan simulate --scenario NAME` builds it.
+pub fn paper_tank_scenario(directed: bool) -> Scenario {
+    let name = if directed {
+        "builtin:paper-tank-directed"
+    } else {
+        "builtin:paper-tank"
+    };
+    Scenario::build(&paper_tank(directed), name, None).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// (1) The paper's tank at step 0 (`ergoscan render --scenario paper-tank`): the priors of trial 0
+/// drawn from seed 1, the robot at region 0, the undirected grid with self-loops.
 pub fn tank_step0() -> Scene {
-    fixtures::paper_tank_step0(0.5, 1)
+    simulation::scenario_scene(&paper_tank_scenario(false), 1, 0, None)
 }
 
-/// Surface points of a 100-cube standing on the top flange of beam `region` at `dx` along it
-/// (its four sides and top; the bottom rests on the beam), as the simulation's anomaly.
-fn cube_points(region: usize, dx: f64, n: usize, rng: &mut ChaCha8Rng) -> Vec<[f64; 3]> {
-    let c = bay_centre(region);
-    let (x0, y0, z0, s) = (c[0] + dx - 50.0, c[1] - 50.0, 300.0, 100.0);
-    (0..n)
-        .map(|_| {
-            let (a, b) = (rng.random::<f64>() * s, rng.random::<f64>() * s);
-            match rng.random_range(0..5) {
-                0 => [x0 + a, y0 + b, z0 + s],
-                1 => [x0, y0 + a, z0 + b],
-                2 => [x0 + s, y0 + a, z0 + b],
-                3 => [x0 + a, y0, z0 + b],
-                _ => [x0 + a, y0 + s, z0 + b],
-            }
-        })
-        .collect()
+/// Moves of [`tank_episode`]'s recorded trial.
+pub const EPISODE_MOVES: usize = 5;
+/// The step [`tank_episode`] draws: the last one with a decision after it.
+pub const EPISODE_STEP: usize = 4;
+
+/// A real episode: the paper's ergodic policy (modified upper bound, K = 10, M = 1000) on the
+/// directed tank, seed 1, trial 0, five moves (`ergoscan simulate --scenario paper-tank-directed
+/// --policy ergodic --steps 5 --record FILE`), through the episode file format and back.
+pub fn recorded_episode() -> Episode {
+    let policy = PolicySpec::Ergodic(ErgodicOptions::default());
+    let ep = episode::record(&paper_tank_scenario(true), &policy, 1, 0, EPISODE_MOVES)
+        .unwrap_or_else(|e| panic!("{e}"));
+    episode::from_bytes(&episode::to_bytes(&ep)).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The directed grid's random-walk chain: from `j`, uniform over its out-neighbours and itself
-/// (column-stochastic; one-way edges get probability).
-pub fn random_walk(edges: &[(usize, usize)], n: usize) -> Vec<Vec<f64>> {
-    let columns: Vec<Vec<f64>> = (0..n)
-        .map(|j| {
-            let outs: Vec<usize> = edges.iter().filter(|e| e.0 == j).map(|e| e.1).collect();
-            let mut column = vec![0.0; n];
-            for &i in &outs {
-                column[i] = 1.0 / outs.len() as f64;
-            }
-            column
-        })
-        .collect();
-    (0..n)
-        .map(|i| columns.iter().map(|c| c[i]).collect())
-        .collect()
-}
-
-/// (2) The tank after a (synthetic) episode: regions 0, 1, 3 and 4 inspected, 1 and 4 anomalous
-/// (a cube on the top flange: its points' beliefs high, the rest low), the others still at
-/// their priors; the robot in region 4 with its latest scan in grey; a plan of 9 moves; the
-/// random-walk chain's widths.
+/// (2) The tank after that episode's step 4 (`ergoscan render --episode FILE --step 4`): the beliefs
+/// after five observations, step 4's scan in grey, the region entropies, the robot's region, the
+/// chain's widths and the plan for the last move.
 pub fn tank_episode() -> Scene {
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let (points, normals) = fixtures::tank_points(1);
-    let mut beliefs = vec![0.0; points.len()];
-    let priors = [0.5, 0.5, 0.62, 0.5, 0.5, 0.41, 0.55, 0.67, 0.35];
-    let anomaly_dx = [(1, 220.0), (4, -260.0)];
-    for (i, b) in beliefs.iter_mut().enumerate() {
-        let region = i / POINTS_PER_BEAM;
-        let p = points[i];
-        *b = match region {
-            0 | 3 => 0.02 + 0.06 * rng.random::<f64>(),
-            1 | 4 => {
-                let dx = anomaly_dx
-                    .iter()
-                    .find(|a| a.0 == region)
-                    .map(|a| a.1)
-                    .unwrap_or(0.0);
-                let c = bay_centre(region);
-                let d = ((p[0] - c[0] - dx).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
-                if d < 110.0 && p[2] > 250.0 {
-                    0.93 + 0.06 * rng.random::<f64>()
-                } else if d < 220.0 && p[2] > 250.0 {
-                    0.55 + 0.2 * rng.random::<f64>()
-                } else {
-                    0.05 + 0.15 * rng.random::<f64>()
-                }
-            }
-            r => priors[r],
-        };
-    }
-    let members: Vec<Vec<usize>> = (0..9)
-        .map(|r| (r * POINTS_PER_BEAM..(r + 1) * POINTS_PER_BEAM).collect())
-        .collect();
-    let entropies: Vec<f64> = members
-        .iter()
-        .map(|m| {
-            m.iter()
-                .map(|&i| binary_entropy(beliefs[i]))
-                .fold(0.0, f64::max)
-        })
-        .collect();
-
-    // The latest scan at region 4: 250 of the true points (beam + cube) with noise (σ² = 40).
-    let mut truth: Vec<[f64; 3]> = points[4 * POINTS_PER_BEAM..5 * POINTS_PER_BEAM].to_vec();
-    truth.extend(cube_points(4, -260.0, 250, &mut rng));
-    let sigma = 40f64.sqrt();
-    let scan: Vec<[f64; 3]> = (0..250)
-        .map(|_| {
-            let p = truth[rng.random_range(0..truth.len())];
-            [
-                p[0] + sigma * normal(&mut rng),
-                p[1] + sigma * normal(&mut rng),
-                p[2] + sigma * normal(&mut rng),
-            ]
-        })
-        .collect();
-
-    let mut graph = tank_graph(true, true);
-    graph.set_entropies(&entropies);
-    let edges: Vec<(usize, usize)> = graph.edges.iter().map(|e| (e.from, e.to)).collect();
-    let p = random_walk(&edges, 9);
-    graph.set_probabilities(|i, j| p[i][j]);
-    graph.current = Some(4);
-    graph.planned = vec![4, 5, 8, 7, 4, 4, 3, 6, 7, 8];
-    Scene {
-        points: vec![
-            PointLayer::beliefs("reference", points, beliefs, fixtures::tank_point_size())
-                .with_normals(normals),
-            PointLayer::solid("latest scan", scan, SCAN_GREY, PointSize::World(14.0)),
-        ],
-        graph: Some(graph),
-        title: Some("paper tank, step 7 (synthetic)".into()),
-        ..Default::default()
-    }
+    simulation::episode_scene(&recorded_episode(), EPISODE_STEP, None)
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A cylindrical tank (radius 2000, height 2500, open top) with a floor: 24 000 wall and 6 000
@@ -254,8 +169,8 @@ pub fn directed_chain() -> Scene {
     .unwrap_or_else(|e| panic!("{e}"));
     let positions: Vec<[f64; 3]> = (0..9)
         .map(|i| {
-            let c = bay_centre(i);
-            [c[0], c[1], 0.0]
+            g.position(i)
+                .unwrap_or_else(|| panic!("tank grid region {i} has no position"))
         })
         .collect();
     let mut layer = ergoscan_core::render::adapters::graph_layer(&g, &positions);
@@ -273,9 +188,10 @@ pub fn directed_chain() -> Scene {
         ..Default::default()
     };
     scene.style.edge_labels = true;
-    // Straight down on the grid, so the layout reads like SPEC 3.1's diagram.
-    scene.camera.eye = Some([1500.0, -1500.0, 7800.0]);
-    scene.camera.target = Some([1500.0, -1500.0, 0.0]);
+    // Straight down on the grid (row r at y = 1500 r, as everywhere): x to the right, y up, so
+    // row 0 is at the bottom, as in the 3/4 views.
+    scene.camera.eye = Some([1500.0, 1500.0, 7800.0]);
+    scene.camera.target = Some([1500.0, 1500.0, 0.0]);
     scene.camera.up = Some([0.0, 1.0, 0.0]);
     scene
 }

@@ -1,0 +1,227 @@
+//! `ergoscan render --scenario` and `--episode` end to end: a recorded episode drawn at a step and by
+//! default at its last, scenarios with their trial's priors, and bad input (exit 2, one line naming
+//! the file or flag, no PNG written).
+
+use ergoscan_tests::run_ergoscan;
+use std::path::Path;
+
+const SIZE: [&str; 4] = ["--width", "240", "--height", "160"];
+
+/// Records a short episode (3 moves, Metropolis-Hastings, 100 rollouts) to `dir/ep.jsonl`.
+fn record(dir: &Path) {
+    let r = run_ergoscan(
+        dir,
+        &[
+            "simulate",
+            "--quiet",
+            "--policy",
+            "ergodic",
+            "--method",
+            "mh",
+            "--rollouts",
+            "100",
+            "--steps",
+            "3",
+            "--record",
+            "ep.jsonl",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+}
+
+fn render(dir: &Path, args: &[&str]) -> ergoscan_tests::Run {
+    let mut all = vec!["render"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&SIZE);
+    run_ergoscan(dir, &all)
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (img.width(), img.height())
+}
+
+/// Exit 2, one line starting `error: ` and containing `needle`, and no `out.png`.
+fn expect_error(dir: &Path, args: &[&str], needle: &str) {
+    let _ = std::fs::remove_file(dir.join("out.png"));
+    let mut all = args.to_vec();
+    all.extend_from_slice(&["--out", "out.png"]);
+    let r = render(dir, &all);
+    assert_eq!(r.code, Some(2), "{needle}: {}", r.stderr);
+    let lines: Vec<&str> = r.stderr.trim_end().lines().collect();
+    assert_eq!(lines.len(), 1, "one line: {}", r.stderr);
+    assert!(lines[0].starts_with("error: "), "{}", r.stderr);
+    assert!(
+        lines[0].contains(needle),
+        "expected {needle:?} in {}",
+        r.stderr
+    );
+    assert!(!dir.join("out.png").exists(), "a PNG was written");
+}
+
+#[test]
+fn an_episode_renders_at_a_step_and_by_default_at_its_last() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    record(d);
+    let r = render(
+        d,
+        &["--episode", "ep.jsonl", "--step", "1", "--out", "s1.png"],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stderr.contains("wrote s1.png (240x160, "), "{}", r.stderr);
+    assert_eq!(png_size(&d.join("s1.png")), (240, 160));
+    let r = render(d, &["--episode", "ep.jsonl", "--out", "last.png"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let r = render(
+        d,
+        &["--episode", "ep.jsonl", "--step", "3", "--out", "s3.png"],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    // The default is the last step (3): the same picture.
+    assert!(
+        std::fs::read(d.join("last.png")).unwrap() == std::fs::read(d.join("s3.png")).unwrap(),
+        "the default step is not the last"
+    );
+    assert!(std::fs::read(d.join("s1.png")).unwrap() != std::fs::read(d.join("s3.png")).unwrap());
+}
+
+#[test]
+fn scenarios_render_with_their_trials_priors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let r = render(d, &["--scenario", "paper-tank-directed", "--out", "a.png"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stderr.contains("4500 points"), "{}", r.stderr);
+    let r = render(
+        d,
+        &[
+            "--scenario",
+            "paper-tank-directed",
+            "--seed",
+            "1",
+            "--trial",
+            "0",
+            "--out",
+            "b.png",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let r = render(
+        d,
+        &[
+            "--scenario",
+            "paper-tank-directed",
+            "--trial",
+            "4",
+            "--out",
+            "c.png",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let read = |f: &str| std::fs::read(d.join(f)).unwrap();
+    // Seed 1, trial 0 are the defaults; another trial has other priors.
+    assert!(read("a.png") == read("b.png"));
+    assert!(read("a.png") != read("c.png"));
+    // A scenario file, as `ergoscan simulate --dump-scenario` writes it.
+    let r = run_ergoscan(
+        d,
+        &[
+            "simulate",
+            "--quiet",
+            "--scenario",
+            "paper-tank",
+            "--dump-scenario",
+            "tank.json",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let r = render(d, &["--scenario", "tank.json", "--out", "f.png"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(png_size(&d.join("f.png")), (240, 160));
+}
+
+#[test]
+fn bad_episodes_and_steps_are_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    record(d);
+    expect_error(
+        d,
+        &["--episode", "ep.jsonl", "--step", "25"],
+        "--step 25: the episode has steps 0..=3",
+    );
+    expect_error(
+        d,
+        &["--episode", "missing.jsonl"],
+        "cannot read missing.jsonl",
+    );
+    std::fs::write(d.join("junk.jsonl"), "not json\n").unwrap();
+    expect_error(
+        d,
+        &["--episode", "junk.jsonl"],
+        "junk.jsonl: episode line 1:",
+    );
+    std::fs::write(d.join("empty.jsonl"), "").unwrap();
+    expect_error(
+        d,
+        &["--episode", "empty.jsonl"],
+        "empty.jsonl: episode: empty",
+    );
+    // Another version of the format is refused before the rest is read.
+    let text = std::fs::read_to_string(d.join("ep.jsonl")).unwrap();
+    assert!(text.contains("\"version\":1,"));
+    std::fs::write(
+        d.join("v9.jsonl"),
+        text.replacen("\"version\":1,", "\"version\":9,", 1),
+    )
+    .unwrap();
+    expect_error(
+        d,
+        &["--episode", "v9.jsonl"],
+        "v9.jsonl: episode: version 9 is not supported (this build reads version 1)",
+    );
+    // A header without steps.
+    let header = text.lines().next().unwrap();
+    std::fs::write(d.join("header.jsonl"), format!("{header}\n")).unwrap();
+    expect_error(
+        d,
+        &["--episode", "header.jsonl"],
+        "header.jsonl: the episode has no steps",
+    );
+    // A step line cut short.
+    let cut: String = text.lines().take(3).collect::<Vec<_>>().join("\n");
+    std::fs::write(d.join("cut.jsonl"), &cut[..cut.len() - 10]).unwrap();
+    expect_error(d, &["--episode", "cut.jsonl"], "cut.jsonl: episode line 3:");
+}
+
+#[test]
+fn bad_scenarios_are_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    expect_error(
+        d,
+        &["--scenario", "paper-ship"],
+        "--scenario paper-ship: no such built-in scenario (paper-tank, paper-tank-directed) or file",
+    );
+    expect_error(
+        d,
+        &["--scenario", "paper-tank", "--model", "tank.stl"],
+        "--model: the scenario builtin:paper-tank builds its own I-beams",
+    );
+    std::fs::write(d.join("bad.json"), "{\"format\": \"ergoscan-scenario\"}").unwrap();
+    expect_error(d, &["--scenario", "bad.json"], "bad.json");
+    expect_error(
+        d,
+        &["--scenario", "paper-tank", "--point-size", "big"],
+        "--point-size: expected",
+    );
+    // The output is checked before anything is built.
+    let r = render(d, &["--scenario", "paper-tank", "--out", "a.jpg"]);
+    assert_eq!(r.code, Some(2));
+    assert!(
+        r.stderr.contains("the output must be a .png file"),
+        "{}",
+        r.stderr
+    );
+}
