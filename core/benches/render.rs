@@ -7,8 +7,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ergoscan_core::render::{
-    OffscreenOptions, OffscreenRenderer, PointColour, PointLayer, PointSize, Scene, encode_png,
-    simulation,
+    OffscreenOptions, OffscreenRenderer, PointColour, PointSize, Scene, encode_png, simulation,
 };
 use ergoscan_core::sim::Scenario;
 use ergoscan_core::sim::geometry::{IBeam, sample_faces};

@@ -216,6 +216,11 @@ fn bad_scenarios_are_one_line_and_exit_2() {
         &["--scenario", "paper-tank", "--point-size", "big"],
         "--point-size: expected",
     );
+    expect_error(
+        d,
+        &["--scenario", "paper-tank", "--step", "3"],
+        "--step N goes with --episode",
+    );
     // The output is checked before anything is built.
     let r = render(d, &["--scenario", "paper-tank", "--out", "a.jpg"]);
     assert_eq!(r.code, Some(2));

@@ -30,13 +30,13 @@ struct Options {
     #[arg(long, value_name = "NAME|FILE")]
     scenario: Option<String>,
     /// The mesh of a mesh scenario (overrides the path in the scenario file).
-    #[arg(long, value_name = "MESH", requires = "scenario")]
+    #[arg(long, value_name = "MESH")]
     model: Option<PathBuf>,
     /// The seed the scenario's trial is drawn from (as `ergoscan simulate --seed`) [default: 1].
-    #[arg(long, value_name = "S", requires = "scenario")]
+    #[arg(long, value_name = "S")]
     seed: Option<u64>,
     /// The trial whose priors colour the scenario (as `ergoscan simulate --trial`) [default: 0].
-    #[arg(long, value_name = "T", requires = "scenario")]
+    #[arg(long, value_name = "T")]
     trial: Option<usize>,
     /// A recorded episode (`ergoscan simulate --record FILE`): draws one step's beliefs, its scan in
     /// grey, the region entropies, the robot's region, and the chain (arrow widths) and plan made
@@ -44,7 +44,7 @@ struct Options {
     #[arg(long, value_name = "FILE", conflicts_with = "beliefs")]
     episode: Option<PathBuf>,
     /// The episode step to draw: 0 is the first observation [default: the last step].
-    #[arg(long, value_name = "N", requires = "episode")]
+    #[arg(long, value_name = "N")]
     step: Option<usize>,
     /// A belief PLY (`x y z nx ny nz belief [entropy]`, as `ergoscan detect` writes it).
     #[arg(long, value_name = "FILE.ply", conflicts_with = "scenario")]
@@ -304,6 +304,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             }
         }
     }
+    check_source_flags(&args)?;
     check_output(&args.out)?;
     let mut scene = if let Some(path) = &args.episode {
         episode_scene(&args, path)?
@@ -342,6 +343,27 @@ pub fn run(args: Args) -> Result<(), CliError> {
         info.name,
         info.backend
     );
+    Ok(())
+}
+
+/// The flags that belong to one source (clap's `requires` does not hold them to it here, the
+/// sources being one group).
+fn check_source_flags(args: &Options) -> Result<(), CliError> {
+    let owned = [
+        (args.model.is_some(), "--model MESH", "--scenario"),
+        (args.seed.is_some(), "--seed S", "--scenario"),
+        (args.trial.is_some(), "--trial T", "--scenario"),
+        (args.step.is_some(), "--step N", "--episode"),
+    ];
+    for (given, flag, source) in owned {
+        let has = match source {
+            "--scenario" => args.scenario.is_some(),
+            _ => args.episode.is_some(),
+        };
+        if given && !has {
+            return Err(CliError::new(format!("{flag} goes with {source}")));
+        }
+    }
     Ok(())
 }
 
@@ -476,9 +498,33 @@ mod tests {
         );
         assert!(parse(&["--scenario", "paper-tank", "--samples", "2", "-o", "x.png"]).is_err());
         // Each source's own flags need it.
-        assert!(parse(&["--scenario", "paper-tank", "--step", "3", "-o", "x.png"]).is_err());
-        assert!(parse(&["--episode", "e.jsonl", "--seed", "3", "-o", "x.png"]).is_err());
-        assert!(parse(&["--episode", "e.jsonl", "--model", "m.stl", "-o", "x.png"]).is_err());
+        for (args, message) in [
+            (
+                &["--scenario", "paper-tank", "--step", "3"][..],
+                "--step N goes with --episode",
+            ),
+            (
+                &["--episode", "e.jsonl", "--seed", "3"],
+                "--seed S goes with --scenario",
+            ),
+            (
+                &["--episode", "e.jsonl", "--trial", "3"],
+                "--trial T goes with --scenario",
+            ),
+            (
+                &["--episode", "e.jsonl", "--model", "m.stl"],
+                "--model MESH goes with --scenario",
+            ),
+        ] {
+            let mut v = args.to_vec();
+            v.extend_from_slice(&["-o", "x.png"]);
+            let a = parse(&v).unwrap();
+            assert_eq!(
+                check_source_flags(&a).unwrap_err().to_string(),
+                message,
+                "{args:?}"
+            );
+        }
         assert!(
             parse(&[
                 "--episode",
@@ -490,20 +536,20 @@ mod tests {
             ])
             .is_err()
         );
-        assert!(parse(&["--episode", "e.jsonl", "--step", "3", "-o", "x.png"]).is_ok());
-        assert!(
-            parse(&[
-                "--scenario",
-                "paper-tank",
-                "--seed",
-                "4",
-                "--trial",
-                "2",
-                "-o",
-                "x.png"
-            ])
-            .is_ok()
-        );
+        let a = parse(&["--episode", "e.jsonl", "--step", "3", "-o", "x.png"]).unwrap();
+        assert!(check_source_flags(&a).is_ok());
+        let a = parse(&[
+            "--scenario",
+            "paper-tank",
+            "--seed",
+            "4",
+            "--trial",
+            "2",
+            "-o",
+            "x.png",
+        ])
+        .unwrap();
+        assert!(check_source_flags(&a).is_ok());
     }
 
     #[test]
