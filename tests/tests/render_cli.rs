@@ -141,6 +141,40 @@ fn scenarios_render_with_their_trials_priors() {
     assert_eq!(png_size(&d.join("f.png")), (240, 160));
 }
 
+/// The water tank of `examples/water-tank.json` (a mesh scenario) with the shared CAD model.
+#[test]
+fn a_mesh_scenario_renders_with_its_model() {
+    let Some(shared) = ergoscan_tests::shared_dir() else {
+        eprintln!("skipping: ../shared/ (the water-tank model) is not there");
+        return;
+    };
+    let model = shared.join("data/water-tank/generic_water_tank.stl");
+    if !model.is_file() {
+        eprintln!("skipping: {} is not there", model.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = ergoscan_tests::repo_root().join("examples/water-tank.json");
+    let r = render(
+        dir.path(),
+        &[
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--model",
+            model.to_str().unwrap(),
+            "--out",
+            "tank.png",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("wrote tank.png (240x160, "),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(png_size(&dir.path().join("tank.png")), (240, 160));
+}
+
 #[test]
 fn bad_episodes_and_steps_are_one_line_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();

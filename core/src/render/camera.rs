@@ -7,8 +7,9 @@
 //!
 //! Default framing: the target is the centre of the bounds, the eye looks down at it from the front
 //! left (a 3/4 view: from `-x`, `-y`, `+z` for `up = +z`; the sim's and the sequencer's grids put
-//! row `r` at `y = +1500 r`, so row 0 is in front, columns run left to right and later rows recede),
-//! at the smallest distance that keeps all eight corners of the
+//! row `r` at `y = +1500 r`, so row 0 is in front, columns run left to right and later rows recede;
+//! a scene much longer in `y` than in `x` is seen from the `+x` side instead, its long axis across
+//! the picture), at the smallest distance that keeps all eight corners of the
 //! bounds inside the picture with a margin, and the view is shifted so that they sit in its middle.
 
 use nalgebra::{Matrix4, Vector3};
@@ -75,8 +76,13 @@ fn basis(forward: Vector3<f64>, up: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>
     (right, right.cross(&f), f)
 }
 
-/// The default direction from target to eye, expressed in world coordinates.
-fn default_direction(up: Vector3<f64>) -> Vector3<f64> {
+/// A structure whose horizontal extent along `y'` is this many times that along `x'` is seen from
+/// the side (from `+x'`) instead of the front, so its long axis runs across the picture.
+pub const LONG_AXIS_RATIO: f64 = 1.5;
+
+/// The default direction from target to eye, expressed in world coordinates, for a scene within
+/// `lo..hi`: [`DEFAULT_DIRECTION`], turned a quarter about `up` when the scene is long in `y'`.
+fn default_direction(up: Vector3<f64>, lo: Vector3<f64>, hi: Vector3<f64>) -> Vector3<f64> {
     let up = up.normalize();
     // Horizontal axes: `x` and `y` projected onto the plane normal to `up` (or `z` when `up` ~ x).
     let project = |w: Vector3<f64>| w - up * w.dot(&up);
@@ -86,7 +92,16 @@ fn default_direction(up: Vector3<f64>) -> Vector3<f64> {
     }
     let ex = ex.normalize();
     let ey = up.cross(&ex);
+    let d = hi - lo;
+    // The bounds' extent along a unit axis: the sum of the box's edges projected on it.
+    let extent =
+        |e: Vector3<f64>| d.x.abs() * e.x.abs() + d.y.abs() * e.y.abs() + d.z.abs() * e.z.abs();
     let [dx, dy, dz] = DEFAULT_DIRECTION;
+    let (dx, dy) = if extent(ey) > LONG_AXIS_RATIO * extent(ex) {
+        (-dy, dx)
+    } else {
+        (dx, dy)
+    };
     (ex * dx + ey * dy + up * dz).normalize()
 }
 
@@ -145,12 +160,12 @@ impl View {
                 let target = if (eye - centre).norm() > 0.0 {
                     centre
                 } else {
-                    centre + default_direction(up) * -1.0
+                    centre + default_direction(up, lo, hi) * -1.0
                 };
                 (eye, target)
             }
             (None, target) => {
-                let dir = default_direction(up);
+                let dir = default_direction(up, lo, hi);
                 let (right, cam_up, forward) = basis(-dir, up);
                 let mut target = target.unwrap_or(centre);
                 let recentre = spec.target.is_none();
@@ -342,6 +357,32 @@ mod tests {
                 .sum();
         }
         out
+    }
+
+    #[test]
+    fn a_scene_long_in_y_is_seen_from_the_side_with_its_length_across() {
+        let spec = CameraSpec::default();
+        // The tank grid (about square): from the front (-y), +x to the right.
+        let square = View::new(
+            &spec,
+            Some(([-500.0, -100.0, 0.0], [3500.0, 3100.0, 540.0])),
+            VP,
+        )
+        .unwrap();
+        assert!(square.camera.eye[1] < -100.0);
+        let (a, b) = (
+            square.project([0.0, 1500.0, 0.0]).unwrap(),
+            square.project([3000.0, 1500.0, 0.0]).unwrap(),
+        );
+        assert!(b[0] > a[0] + 100.0, "{a:?} {b:?}");
+        // Three times longer in y than in x: from +x, +y to the right.
+        let long = View::new(&spec, Some(([0.0, 0.0, 0.0], [1.8, 5.4, 5.4])), VP).unwrap();
+        assert!(long.camera.eye[0] > 1.8, "{:?}", long.camera);
+        let (a, b) = (
+            long.project([0.9, 0.0, 2.7]).unwrap(),
+            long.project([0.9, 5.4, 2.7]).unwrap(),
+        );
+        assert!(b[0] > a[0] + 100.0, "{a:?} {b:?}");
     }
 
     #[test]

@@ -8,9 +8,9 @@
 //!   the same priors `ergoscan simulate --record --seed S --trial T` starts from); for an episode
 //!   the beliefs after step `N`'s observation ([`Episode::beliefs_at`]).
 //! - For an episode, the scan of step `N` in neutral grey ([`SCAN_GREY`]).
-//! - The region graph: a node per region at its position, raised to the top of its region's points
-//!   and floated above the structure (with a stem down to it) so discs and arrows do not hide the
-//!   points; the directed edges and, when the graph allows staying, a self-loop per region. Nodes
+//! - The region graph: a node per region at its position (for a floor plan of regions, like the
+//!   paper's tank, raised to the top of its region's points and floated above the structure with a
+//!   stem down to it, so discs and arrows do not hide the points); the directed edges and, when the graph allows staying, a self-loop per region. Nodes
 //!   are labelled with the region's name when it fits in the disc (two characters), else with its
 //!   index (the paper tank's `bay-4` is drawn as `4`).
 //! - Node tint: the region entropy (SPEC 1.5), from the beliefs at step 0, from
@@ -104,8 +104,14 @@ fn points_bounds(points: &[[f64; 3]]) -> Option<([f64; 3], [f64; 3])> {
     }))
 }
 
-/// The graph layer: nodes at the regions' positions (raised to their region's top), edges plus a
-/// self-loop per region when staying is allowed, floated above `points`' bounds.
+/// Regions whose positions differ in height by at most this fraction of the structure's height
+/// are a floor plan (the paper's tank): their nodes float above the structure. Others (regions
+/// stacked in height, like the water tank's lower and upper bays) are drawn where they are.
+pub const FLOOR_PLAN_SPREAD: f64 = 0.1;
+
+/// The graph layer: edges plus a self-loop per region when staying is allowed; nodes at the
+/// regions' positions, for a floor plan ([`FLOOR_PLAN_SPREAD`]) raised to the top of their
+/// region's points and floated above `bounds` (the stem shows where they belong).
 fn graph_layer(
     regions: &[RegionView<'_>],
     points: &[[f64; 3]],
@@ -113,9 +119,18 @@ fn graph_layer(
     self_loops: bool,
     bounds: Option<([f64; 3], [f64; 3])>,
 ) -> GraphLayer {
+    let (z_lo, z_hi) = regions
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+            (a.min(r.position[2]), b.max(r.position[2]))
+        });
+    let floor_plan = bounds.filter(|(lo, hi)| z_hi - z_lo <= FLOOR_PLAN_SPREAD * (hi[2] - lo[2]));
     let positions: Vec<[f64; 3]> = regions
         .iter()
         .map(|r| {
+            if floor_plan.is_none() {
+                return r.position;
+            }
             let top = r
                 .members
                 .iter()
@@ -135,7 +150,7 @@ fn graph_layer(
             node.label = r.name.to_string();
         }
     }
-    if let Some(b) = bounds {
+    if let Some(b) = floor_plan {
         layer.float_above(b);
     }
     layer
@@ -373,6 +388,57 @@ mod tests {
         assert!(g.planned.is_empty());
         let e = episode_scene(&ep, 4, None).unwrap_err().to_string();
         assert!(e.contains("step 4: the episode has steps 0..=3"), "{e}");
+    }
+
+    #[test]
+    fn stacked_regions_stay_where_they_are_a_floor_plan_floats() {
+        let points = [
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, 4.0],
+            [1.0, 0.0, 5.0],
+        ];
+        let (low, high) = ([0usize, 1], [2usize, 3]);
+        let stacked = [
+            RegionView {
+                name: "lower",
+                position: [0.0, 0.0, 0.5],
+                members: &low,
+            },
+            RegionView {
+                name: "U",
+                position: [0.5, 0.0, 4.5],
+                members: &high,
+            },
+        ];
+        let bounds = points_bounds(&points);
+        let g = graph_layer(&stacked, &points, &[(0, 1), (1, 0)], false, bounds);
+        assert_eq!(g.nodes[0].position, [0.0, 0.0, 0.5]);
+        assert_eq!(g.nodes[1].position, [0.5, 0.0, 4.5]);
+        assert!(g.nodes.iter().all(|n| n.anchor.is_none()));
+        // Long names become the index, short ones stay.
+        assert_eq!(
+            (g.nodes[0].label.as_str(), g.nodes[1].label.as_str()),
+            ("0", "U")
+        );
+        assert_eq!(g.edges.len(), 2);
+        // Side by side at one height: raised to their tops, floated above the bounds (top 5 plus
+        // 0.3 of the height 5).
+        let side = [
+            RegionView {
+                position: [0.0, 0.0, 0.0],
+                ..stacked[0]
+            },
+            RegionView {
+                position: [1.0, 0.0, 0.0],
+                ..stacked[1]
+            },
+        ];
+        let g = graph_layer(&side, &points, &[(0, 1), (1, 0)], true, bounds);
+        assert_eq!(g.nodes[0].anchor, Some([0.0, 0.0, 1.0]));
+        assert_eq!(g.nodes[1].anchor, Some([1.0, 0.0, 5.0]));
+        assert!((g.nodes[1].position[2] - 6.5).abs() < 1e-12);
+        assert_eq!(g.edges.len(), 4);
     }
 
     #[test]
