@@ -4,6 +4,12 @@
 //! that one form, so the fast dense interior-point solver and Clarabel (the reference and fallback,
 //! native only) can be cross-checked on exactly the same programme.
 
+pub mod dense;
 pub mod problem;
 
-pub use problem::{ConicProblem, ConicSolution, Lmi, LmiEntry, SolveStatus};
+#[cfg(feature = "clarabel")]
+pub mod clarabel;
+
+pub use problem::{
+    ConicProblem, ConicSolution, Equality, Lmi, LmiEntry, ProblemError, SolveStatus,
+};
