@@ -5,6 +5,7 @@ use std::sync::Arc;
 use super::bayes::{apply_weights, bayes_update, update_weights};
 use super::chi2::ChiSquareTail;
 use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_map};
+use super::parallel::{for_each_chunk, for_each_chunk_pair, threads};
 use super::params::validate_prior;
 use super::region::point_entropy;
 use super::{DetectorError, DetectorParams, Neighbourhood, ReferenceIndex, Scan};
@@ -123,30 +124,49 @@ impl Detector {
                 )
             },
         )?;
-        // … then applied one by one, in scan order.
-        let dense = n * 8 >= self.beliefs.len();
-        let mut touched = vec![false; if dense { self.beliefs.len() } else { 0 }];
-        let mut updated = Vec::new();
-        for &t in &obs.rank() {
-            let (m, w) = steps[t as usize];
-            let m = m as usize;
-            self.beliefs[m] = apply_weights(self.beliefs[m], w);
-            if dense {
-                touched[m] = true;
-            } else {
-                updated.push(m);
+        // … gathered into scan order …
+        let rank = obs.rank();
+        let mut in_order: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
+        for_each_chunk(&mut in_order, 4096, |start, chunk| {
+            for (off, step) in chunk.iter_mut().enumerate() {
+                *step = steps[rank[start + off] as usize];
             }
-        }
-        if dense {
-            updated = touched
+        });
+        drop(steps);
+        // … and applied in scan order. A reference point's updates depend only on its own
+        // earlier ones, so with many updates the beliefs are split into parts that apply their
+        // own updates side by side (each part reads every step; the result is the same).
+        let dense = n * 8 >= self.beliefs.len();
+        let updated = if dense {
+            let len = self.beliefs.len();
+            let mut touched = vec![false; len];
+            let part = len.div_ceil(threads()).max(1);
+            for_each_chunk_pair(&mut self.beliefs, &mut touched, part, |start, bs, ts| {
+                let end = start + bs.len();
+                for &(m, w) in &in_order {
+                    let m = m as usize;
+                    if (start..end).contains(&m) {
+                        bs[m - start] = apply_weights(bs[m - start], w);
+                        ts[m - start] = true;
+                    }
+                }
+            });
+            touched
                 .iter()
                 .enumerate()
                 .filter_map(|(m, &t)| t.then_some(m))
-                .collect();
+                .collect()
         } else {
+            let mut updated = Vec::with_capacity(n);
+            for &(m, w) in &in_order {
+                let m = m as usize;
+                self.beliefs[m] = apply_weights(self.beliefs[m], w);
+                updated.push(m);
+            }
             updated.sort_unstable();
             updated.dedup();
-        }
+            updated
+        };
         Ok(UpdateReport {
             updated,
             updates: n,

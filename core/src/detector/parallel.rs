@@ -23,6 +23,36 @@ where
         .for_each(|(c, slice)| f(c * chunk, slice));
 }
 
+/// [`for_each_chunk`] over two slices of the same length at once: `f(first_index, a, b)`.
+pub(crate) fn for_each_chunk_pair<T, U, F>(a: &mut [T], b: &mut [U], chunk: usize, f: F)
+where
+    T: Send,
+    U: Send,
+    F: Fn(usize, &mut [T], &mut [U]) + Sync + Send,
+{
+    assert_eq!(a.len(), b.len(), "slices of one length");
+    let chunk = chunk.max(1);
+    #[cfg(feature = "parallel")]
+    a.par_chunks_mut(chunk)
+        .zip(b.par_chunks_mut(chunk))
+        .enumerate()
+        .for_each(|(c, (x, y))| f(c * chunk, x, y));
+    #[cfg(not(feature = "parallel"))]
+    a.chunks_mut(chunk)
+        .zip(b.chunks_mut(chunk))
+        .enumerate()
+        .for_each(|(c, (x, y))| f(c * chunk, x, y));
+}
+
+/// How many tasks can usefully run at once (1 without the `parallel` feature). Only for sizing
+/// work: no result may depend on it.
+pub(crate) fn threads() -> usize {
+    #[cfg(feature = "parallel")]
+    return rayon::current_num_threads().max(1);
+    #[cfg(not(feature = "parallel"))]
+    return 1;
+}
+
 /// The smallest `i < n` for which `bad(i)` holds, searched in parallel with the `parallel`
 /// feature (the answer is the same either way).
 pub(crate) fn first_index<F>(n: usize, bad: F) -> Option<usize>
