@@ -21,13 +21,16 @@
 //! tree order (a heap: node 1 is the root, node `i` has children `2i`, `2i + 1`, and leaf `j` is
 //! node `2^depth + j`); the points are stored in tree order, coordinates as separate arrays.
 
+// Points, boxes and query slots are parallel coordinate arrays, indexed together.
+#![allow(clippy::needless_range_loop)]
+
 mod build;
 pub(crate) mod search;
 
 #[cfg(test)]
 mod tests;
 
-/// Points per leaf. 8 measured fastest for the detector's k = 5 (see the README's speed notes).
+/// Points per leaf. 8 measured fastest for the detector's k = 5 (16 was within noise, 4 slower).
 pub(crate) const LEAF: usize = 8;
 
 /// An axis-aligned bounding box; the empty box has `lo = +∞`, `hi = −∞`.
