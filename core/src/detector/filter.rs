@@ -4,8 +4,8 @@ use std::sync::Arc;
 
 use super::bayes::{apply_weights, bayes_update, update_weights};
 use super::chi2::ChiSquareTail;
-use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_sorted};
-use super::parallel::for_each_chunk;
+use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_map};
+use super::parallel::{for_each_chunk, for_each_chunk_pair, threads};
 use super::params::validate_prior;
 use super::region::point_entropy;
 use super::{DetectorError, DetectorParams, Neighbourhood, ReferenceIndex, Scan};
@@ -109,46 +109,64 @@ impl Detector {
 
     /// SPEC 1.3 scan mode: one update per observed point, in scan order.
     fn update_scan_mode(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
-        let n = obs.order.len();
+        let n = obs.evidence.len();
         let c = self.params.smoothing;
-        let rank = obs.rank();
-        let lls =
-            scan_neighbourhood_sorted(&obs.tree_points, &obs.evidence, self.params.k, &self.tail)?;
-        // The weights of every update, gathered into scan order in parallel …
-        let mut steps: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
-        for_each_chunk(&mut steps, 4096, |start, chunk| {
-            for (off, step) in chunk.iter_mut().enumerate() {
-                let j = rank[start + off] as usize;
-                let ll = &lls[j];
-                *step = (
-                    obs.evidence[j].nearest,
+        // The weights of every update, in tree order (where the likelihoods are computed) …
+        let steps: Vec<(u32, Option<(f64, f64)>)> = scan_neighbourhood_map(
+            &obs.tree,
+            &obs.evidence,
+            self.params.k,
+            &self.tail,
+            |t, ll| {
+                (
+                    obs.evidence[t].nearest,
                     update_weights(ll.ln_l0, ll.ln_l1, c),
-                );
+                )
+            },
+        )?;
+        // … gathered into scan order …
+        let rank = obs.rank();
+        let mut in_order: Vec<(u32, Option<(f64, f64)>)> = vec![(0, None); n];
+        for_each_chunk(&mut in_order, 4096, |start, chunk| {
+            for (off, step) in chunk.iter_mut().enumerate() {
+                *step = steps[rank[start + off] as usize];
             }
         });
-        // … then applied one by one, in scan order.
+        drop(steps);
+        // … and applied in scan order. A reference point's updates depend only on its own
+        // earlier ones, so with many updates the beliefs are split into parts that apply their
+        // own updates side by side (each part reads every step; the result is the same).
         let dense = n * 8 >= self.beliefs.len();
-        let mut touched = vec![false; if dense { self.beliefs.len() } else { 0 }];
-        let mut updated = Vec::new();
-        for &(m, w) in &steps {
-            let m = m as usize;
-            self.beliefs[m] = apply_weights(self.beliefs[m], w);
-            if dense {
-                touched[m] = true;
-            } else {
-                updated.push(m);
-            }
-        }
-        if dense {
-            updated = touched
+        let updated = if dense {
+            let len = self.beliefs.len();
+            let mut touched = vec![false; len];
+            let part = len.div_ceil(threads()).max(1);
+            for_each_chunk_pair(&mut self.beliefs, &mut touched, part, |start, bs, ts| {
+                let end = start + bs.len();
+                for &(m, w) in &in_order {
+                    let m = m as usize;
+                    if (start..end).contains(&m) {
+                        bs[m - start] = apply_weights(bs[m - start], w);
+                        ts[m - start] = true;
+                    }
+                }
+            });
+            touched
                 .iter()
                 .enumerate()
                 .filter_map(|(m, &t)| t.then_some(m))
-                .collect();
+                .collect()
         } else {
+            let mut updated = Vec::with_capacity(n);
+            for &(m, w) in &in_order {
+                let m = m as usize;
+                self.beliefs[m] = apply_weights(self.beliefs[m], w);
+                updated.push(m);
+            }
             updated.sort_unstable();
             updated.dedup();
-        }
+            updated
+        };
         Ok(UpdateReport {
             updated,
             updates: n,

@@ -23,6 +23,7 @@ mod covariance;
 mod error;
 mod filter;
 pub mod halfspace;
+mod kdtree;
 pub mod likelihood;
 mod parallel;
 mod params;
@@ -30,7 +31,6 @@ pub mod pose;
 mod reference;
 pub mod region;
 mod scan;
-mod spatial;
 
 pub use bayes::bayes_update;
 pub use chi2::{ChiSquareTail, ln_chi2_sf, ln_gamma};

@@ -1,0 +1,133 @@
+//! Building the tree: median splits on the widest axis, then the node boxes bottom-up.
+
+use std::cmp::Ordering;
+
+use super::{Aabb, KdTree, LEAF, LeafBlock};
+use crate::detector::parallel::for_each_chunk;
+
+/// A point being placed, with its index in the caller's slice. The split positions only
+/// decide the tree's shape, never a search result (searches prune with the exact boxes of the
+/// `f64` points), so the placement runs on `f32` copies: half the memory to move.
+#[derive(Debug, Clone, Copy)]
+struct Item {
+    p: [f32; 3],
+    id: u32,
+}
+
+/// Subtrees with fewer points than this are built on one thread.
+#[cfg(feature = "parallel")]
+const PARALLEL_MIN: usize = 1 << 14;
+
+impl KdTree {
+    /// Builds the tree over `points` (finite, at most `u32::MAX`; may be empty). The result
+    /// depends on the points alone, never on the thread count.
+    pub fn new(points: &[[f64; 3]]) -> KdTree {
+        let n = points.len();
+        let leaves = n.div_ceil(LEAF).max(1);
+        let depth = leaves.next_power_of_two().trailing_zeros();
+        let mut items: Vec<Item> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Item {
+                p: p.map(|v| v as f32),
+                id: i as u32,
+            })
+            .collect();
+        place(&mut items, depth);
+        let mut blocks = vec![LeafBlock::PADDING; n.div_ceil(LEAF)];
+        for_each_chunk(&mut blocks, 1024, |start, chunk| {
+            for (off, b) in chunk.iter_mut().enumerate() {
+                let j = start + off;
+                for (i, it) in items[j * LEAF..((j + 1) * LEAF).min(n)].iter().enumerate() {
+                    let p = points[it.id as usize];
+                    b.x[i] = p[0];
+                    b.y[i] = p[1];
+                    b.z[i] = p[2];
+                    b.id[i] = it.id;
+                }
+            }
+        });
+        let mut tree = KdTree {
+            blocks,
+            ids: items.iter().map(|it| it.id).collect(),
+            boxes: vec![Aabb::EMPTY; 2 << depth],
+            depth,
+        };
+        drop(items);
+        tree.compute_boxes();
+        tree
+    }
+
+    fn compute_boxes(&mut self) {
+        let first_leaf = 1usize << self.depth;
+        let blocks = &self.blocks;
+        let n = self.ids.len();
+        let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
+        for_each_chunk(leaves, 1024, |start, chunk| {
+            for (off, b) in chunk.iter_mut().enumerate() {
+                let j = start + off;
+                for t in j * LEAF..((j + 1) * LEAF).min(n) {
+                    let (blk, i) = (&blocks[j], t % LEAF);
+                    b.grow([blk.x[i], blk.y[i], blk.z[i]]);
+                }
+            }
+        });
+        // Inner nodes from the deepest level up; node i's children are 2i and 2i + 1.
+        for i in (1..first_leaf).rev() {
+            let child = |c: usize| {
+                if c >= first_leaf {
+                    &leaves[c - first_leaf]
+                } else {
+                    &inner[c]
+                }
+            };
+            let u = child(2 * i).union(child(2 * i + 1));
+            inner[i] = u;
+        }
+    }
+}
+
+/// Orders `items`, the points of a subtree whose leaves are `levels` levels below it, so that
+/// the first `LEAF << (levels − 1)` of them (the left subtree, filled first) are those with the
+/// smallest coordinate along the widest axis of the subtree's points.
+fn place(items: &mut [Item], levels: u32) {
+    if levels == 0 || items.len() <= LEAF {
+        return;
+    }
+    let left = LEAF << (levels - 1);
+    if items.len() <= left {
+        return place(items, levels - 1);
+    }
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for it in items.iter() {
+        for a in 0..3 {
+            lo[a] = if it.p[a] < lo[a] { it.p[a] } else { lo[a] };
+            hi[a] = if it.p[a] > hi[a] { it.p[a] } else { hi[a] };
+        }
+    }
+    let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+        0
+    } else if ext[1] >= ext[2] {
+        1
+    } else {
+        2
+    };
+    // one comparison per axis, so that each reads a fixed field (coordinates are never NaN)
+    fn by<const A: usize>(a: &Item, b: &Item) -> Ordering {
+        a.p[A].partial_cmp(&b.p[A]).unwrap_or(Ordering::Equal)
+    }
+    match axis {
+        0 => items.select_nth_unstable_by(left, by::<0>),
+        1 => items.select_nth_unstable_by(left, by::<1>),
+        _ => items.select_nth_unstable_by(left, by::<2>),
+    };
+    let (a, b) = items.split_at_mut(left);
+    #[cfg(feature = "parallel")]
+    if a.len() + b.len() >= PARALLEL_MIN {
+        rayon::join(|| place(a, levels - 1), || place(b, levels - 1));
+        return;
+    }
+    place(a, levels - 1);
+    place(b, levels - 1);
+}

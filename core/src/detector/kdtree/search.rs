@@ -1,0 +1,283 @@
+//! Exact searches: the `c` nearest points of a tree for a group of up to [`LEAF`] query points
+//! (one traversal for the group), and the points within a radius.
+//!
+//! Order: by squared distance [`dist2`], ties by the point's index in the caller's slice (the
+//! tree's `id`), lowest first. Pruning drops a node only when its box's lower bound is strictly
+//! greater than the current `c`-th distance, so a tie with a lower index is never missed.
+
+use super::{Aabb, KdTree, LEAF, dist2};
+
+/// Enough for any tree of at most `u32::MAX` points: a depth-first search holds at most one
+/// pending sibling per level plus the node being expanded.
+const STACK: usize = 64;
+
+/// A candidate neighbour packed into one integer that orders as `(d2, id)`: the bits of the
+/// squared distance (non-negative, so its bit pattern orders like its value; `+∞` too), the
+/// point's id, then its tree position (which never decides: ids are distinct).
+#[inline]
+fn pack(d2: f64, id: u32, pos: usize) -> u128 {
+    ((d2.to_bits() as u128) << 64) | ((id as u128) << 32) | pos as u128
+}
+
+/// Above every packed candidate at a distance up to `+∞` and below every NaN one (padding
+/// slots and a query's own slot have NaN distances, whose bit patterns are larger): the
+/// threshold a candidate must be below while a query has fewer than `c`.
+const OPEN: u128 = (0x7FF0_0000_0000_0001u128) << 64;
+
+/// The `c` nearest target points of each query point of a group (reused between groups).
+#[derive(Debug, Clone)]
+pub(crate) struct Neighbours {
+    c: usize,
+    m: usize,
+    /// Query coordinates (slots past `m` are unused).
+    qx: [f64; LEAF],
+    qy: [f64; LEAF],
+    qz: [f64; LEAF],
+    /// Target position each query point skips (itself, when the target is its own tree).
+    skip: [usize; LEAF],
+    len: [usize; LEAF],
+    /// The `c`-th distance found so far (`+∞` until `c` are found).
+    worst: [f64; LEAF],
+    /// The `c`-th candidate found so far ([`OPEN`] until `c` are found): a new one must be
+    /// below it.
+    worst_key: [u128; LEAF],
+    /// A target leaf to scan before the traversal (`usize::MAX`: none): the group's own leaf
+    /// in an all-kNN search, else the leaf of the previous group's first answer. Scanning it
+    /// first gives the traversal a tight bound from the start; it changes no result.
+    hint: usize,
+    /// Per query point, `c` packed candidates ([`pack`]), ascending.
+    keys: Vec<u128>,
+    /// Per query point, the tree positions of its candidates (filled when a search ends).
+    pos: Vec<u32>,
+}
+
+impl Neighbours {
+    /// Searches for `c ≥ 1` neighbours per query point.
+    pub fn new(c: usize) -> Self {
+        let c = c.max(1);
+        Neighbours {
+            c,
+            m: 0,
+            qx: [0.0; LEAF],
+            qy: [0.0; LEAF],
+            qz: [0.0; LEAF],
+            skip: [usize::MAX; LEAF],
+            len: [0; LEAF],
+            worst: [f64::INFINITY; LEAF],
+            worst_key: [OPEN; LEAF],
+            hint: usize::MAX,
+            keys: vec![0; LEAF * c],
+            pos: vec![0; LEAF * c],
+        }
+    }
+
+    fn set_query(&mut self, j: usize, p: [f64; 3], skip: usize) {
+        self.qx[j] = p[0];
+        self.qy[j] = p[1];
+        self.qz[j] = p[2];
+        self.skip[j] = skip;
+    }
+
+    /// The neighbours in `target` of the points of leaf `leaf` of `queries`. With `same`
+    /// (`target` is `queries`), each point's own position is skipped.
+    pub fn of_leaf(&mut self, queries: &KdTree, leaf: usize, target: &KdTree, same: bool) {
+        let range = queries.leaf_range(leaf);
+        self.m = range.len();
+        for (j, t) in range.enumerate() {
+            self.set_query(j, queries.point(t), if same { t } else { usize::MAX });
+        }
+        if same {
+            self.hint = leaf;
+        }
+        self.run(queries.leaf_box(leaf), target);
+    }
+
+    /// The neighbours in `target` of up to [`LEAF`] arbitrary points.
+    pub fn of_points(&mut self, points: &[[f64; 3]], target: &KdTree) {
+        assert!(points.len() <= LEAF, "at most LEAF query points");
+        self.m = points.len();
+        let mut b = Aabb::EMPTY;
+        for (j, p) in points.iter().enumerate() {
+            self.set_query(j, *p, usize::MAX);
+            b.grow(*p);
+        }
+        self.run(&b, target);
+    }
+
+    /// Target tree positions of query point `j`'s neighbours, nearest first (fewer than `c`
+    /// only when the target has fewer points).
+    #[inline]
+    pub fn row(&self, j: usize) -> &[u32] {
+        &self.pos[j * self.c..j * self.c + self.len[j]]
+    }
+
+    fn run(&mut self, group: &Aabb, target: &KdTree) {
+        self.len[..self.m].fill(0);
+        self.worst = [f64::INFINITY; LEAF];
+        self.worst_key = [OPEN; LEAF];
+        if target.len() == 0 || self.m == 0 {
+            return;
+        }
+        let first_leaf = 1usize << target.depth;
+        let boxes = &target.boxes;
+        let mut bound = f64::INFINITY;
+        let hint = self.hint;
+        if hint < target.leaves() {
+            self.scan_leaf(target, hint);
+            bound = self.bound();
+        }
+        let mut stack = [(0usize, 0.0f64); STACK];
+        stack[0] = (1, group.dist2_to_box(&boxes[1]));
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let (node, lb) = stack[sp];
+            if lb > bound {
+                continue;
+            }
+            if node >= first_leaf {
+                // (padding leaves past the last point are empty)
+                let leaf = node - first_leaf;
+                if leaf < target.leaves() && leaf != hint {
+                    self.scan_leaf(target, leaf);
+                    bound = self.bound();
+                }
+                continue;
+            }
+            let (l, r) = (2 * node, 2 * node + 1);
+            let (dl, dr) = (group.dist2_to_box(&boxes[l]), group.dist2_to_box(&boxes[r]));
+            // The nearer child goes on top, so it is searched first.
+            let (near, dn, far, df) = if dl <= dr {
+                (l, dl, r, dr)
+            } else {
+                (r, dr, l, dl)
+            };
+            if df <= bound {
+                stack[sp] = (far, df);
+                sp += 1;
+            }
+            if dn <= bound {
+                stack[sp] = (near, dn);
+                sp += 1;
+            }
+        }
+        for j in 0..self.m {
+            let base = j * self.c;
+            for i in base..base + self.len[j] {
+                self.pos[i] = self.keys[i] as u32;
+            }
+        }
+        if self.len[0] > 0 {
+            self.hint = self.pos[0] as usize / LEAF;
+        }
+    }
+
+    /// The largest `c`-th distance of the group.
+    #[inline]
+    fn bound(&self) -> f64 {
+        let mut b = 0.0;
+        for &w in &self.worst[..self.m] {
+            b = if w > b { w } else { b };
+        }
+        b
+    }
+
+    #[inline]
+    fn scan_leaf(&mut self, target: &KdTree, leaf: usize) {
+        let b = target.leaf_box(leaf);
+        // the box test of all query slots at once (it vectorises)
+        let mut near = [0.0; LEAF];
+        for (j, n) in near.iter_mut().enumerate() {
+            *n = b.dist2_to_point(&[self.qx[j], self.qy[j], self.qz[j]]);
+        }
+        let block = target.leaf_block(leaf);
+        let first = leaf * LEAF;
+        for j in 0..self.m {
+            if near[j] > self.worst[j] {
+                continue;
+            }
+            // Padding slots have NaN distances; so does the query's own slot. A NaN
+            // candidate packs above `OPEN`, so neither is ever taken.
+            let mut d = block.dist2(&[self.qx[j], self.qy[j], self.qz[j]]);
+            if let Some(own) = self.skip[j].checked_sub(first)
+                && own < LEAF
+            {
+                d[own] = f64::NAN;
+            }
+            if self.c == 1 {
+                // the best slot, then against the best so far
+                let mut best = pack(d[0], block.id[0], first);
+                for (i, &di) in d.iter().enumerate().skip(1) {
+                    let k = pack(di, block.id[i], first + i);
+                    best = if k < best { k } else { best };
+                }
+                if best < self.worst_key[j] {
+                    self.keys[j] = best;
+                    self.len[j] = 1;
+                    self.worst_key[j] = best;
+                    self.worst[j] = d[best as u32 as usize - first];
+                }
+                continue;
+            }
+            for (i, &di) in d.iter().enumerate() {
+                let k = pack(di, block.id[i], first + i);
+                if k < self.worst_key[j] {
+                    self.offer(j, k);
+                }
+            }
+        }
+    }
+
+    /// Inserts a candidate known to be below the current worst, in order.
+    #[inline]
+    fn offer(&mut self, j: usize, key: u128) {
+        let c = self.c;
+        let base = j * c;
+        let n = self.len[j].min(c - 1);
+        let mut i = base + n;
+        while i > base && self.keys[i - 1] > key {
+            self.keys[i] = self.keys[i - 1];
+            i -= 1;
+        }
+        self.keys[i] = key;
+        self.len[j] = n + 1;
+        if n + 1 == c {
+            let w = self.keys[base + c - 1];
+            self.worst_key[j] = w;
+            self.worst[j] = f64::from_bits((w >> 64) as u64);
+        }
+    }
+}
+
+impl KdTree {
+    /// Tree positions of the points within squared distance `r2` of `p` (unordered).
+    pub fn within(&self, p: &[f64; 3], r2: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        if self.len() == 0 {
+            return out;
+        }
+        let first_leaf = 1usize << self.depth;
+        let mut stack = [0usize; STACK];
+        stack[0] = 1;
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = stack[sp];
+            if self.boxes[node].dist2_to_point(p) > r2 {
+                continue;
+            }
+            if node >= first_leaf {
+                for t in self.leaf_range(node - first_leaf) {
+                    if dist2(&self.point(t), p) <= r2 {
+                        out.push(t);
+                    }
+                }
+            } else {
+                stack[sp] = 2 * node;
+                stack[sp + 1] = 2 * node + 1;
+                sp += 2;
+            }
+        }
+        out
+    }
+}
