@@ -129,6 +129,40 @@ impl ChiSquareTail {
         self.dof
     }
 
+    /// The `x` beyond which the tail is negligible next to a smoothing `c > 0`: for every
+    /// `x ≥` the returned value, `exp(ln_sf(x)) < c · 2⁻⁵⁵ · e⁻²`, so `exp(ln_sf(x)) + c == c`
+    /// exactly in `f64` (half an ulp of `c` is at least `c · 2⁻⁵⁴`). The detector's update then
+    /// skips the tail there with the same result to the bit. `+∞` when `c` is not a normal positive
+    /// number well above the smallest `f64` (no shortcut).
+    pub fn negligible_beyond(&self, c: f64) -> f64 {
+        if !(c.is_finite() && c >= 1e-290) {
+            return f64::INFINITY;
+        }
+        let target = c.ln() - 55.0 * std::f64::consts::LN_2 - 2.0;
+        // ln_sf decreases in x: double an upper end until it is below the target, then bisect,
+        // always keeping `hi` where the tail is below it.
+        let (mut lo, mut hi) = (0.0_f64, (2.0 * self.dof).max(1.0));
+        while self.ln_sf(hi) > target {
+            lo = hi;
+            hi *= 2.0;
+            if !hi.is_finite() {
+                return f64::INFINITY;
+            }
+        }
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if self.ln_sf(mid) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
+    }
+
     /// `ln P(χ²_ν > x)`: 0 for `x ≤ 0`, `−∞` for `x = +∞`, NaN for NaN; finite and ≤ 0 otherwise.
     #[inline]
     pub fn ln_sf(&self, x: f64) -> f64 {
@@ -374,6 +408,26 @@ mod tests {
             let b = t.ln_sf(x + dx);
             prop_assert!(a.is_finite() && a <= 0.0);
             prop_assert!(b <= a + 1e-12 * a.abs().max(1e-300));
+        }
+    }
+
+    #[test]
+    fn beyond_the_negligible_point_the_tail_vanishes_next_to_c() {
+        for dof in [3.0, 15.0, 30.0, 150.0] {
+            let t = ChiSquareTail::new(dof).unwrap();
+            for c in [0.5, 1.0, 0.01, 1e-6, 3.0] {
+                let x = t.negligible_beyond(c);
+                assert!(x.is_finite() && x > dof, "dof {dof}, c {c}: {x}");
+                // Below it the tail still matters (the shortcut is not taken too early) …
+                assert!(t.ln_sf(0.98 * x) > c.ln() - 40.2 - 1.0, "dof {dof}, c {c}");
+                // … and from it on, adding the likelihood to c changes nothing.
+                for f in [1.0, 1.0 + 1e-12, 1.5, 3.0, 1e3] {
+                    let l = t.ln_sf(f * x).exp();
+                    assert_eq!(l + c, c, "dof {dof}, c {c}, x {}", f * x);
+                }
+            }
+            assert_eq!(t.negligible_beyond(0.0), f64::INFINITY);
+            assert_eq!(t.negligible_beyond(f64::NAN), f64::INFINITY);
         }
     }
 }

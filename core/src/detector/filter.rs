@@ -28,6 +28,8 @@ pub struct Detector {
     params: DetectorParams,
     /// `dof_per_point · k` degrees of freedom (scan mode).
     tail: ChiSquareTail,
+    /// Sums of squared distances from which that tail is negligible next to the smoothing.
+    negligible: f64,
     /// The reference self-neighbour table (reference mode).
     table: Option<Arc<[u32]>>,
     accumulator: ReferenceAccumulator,
@@ -65,11 +67,13 @@ impl Detector {
                 Some(index.self_neighbours(params.k))
             }
         };
+        let negligible = tail.negligible_beyond(params.smoothing);
         Ok(Detector {
             index,
             beliefs: priors,
             params,
             tail,
+            negligible,
             table,
             accumulator: ReferenceAccumulator::default(),
         })
@@ -117,6 +121,7 @@ impl Detector {
             &obs.evidence,
             self.params.k,
             &self.tail,
+            self.negligible,
             |t, ll| {
                 (
                     obs.evidence[t].nearest,

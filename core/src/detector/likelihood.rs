@@ -200,16 +200,20 @@ pub(crate) fn scan_neighbourhood_sorted(
     k: usize,
     tail: &ChiSquareTail,
 ) -> Result<Vec<LogLikelihoods>, DetectorError> {
-    scan_neighbourhood_map(tree, evidence, k, tail, |_, ll| ll)
+    scan_neighbourhood_map(tree, evidence, k, tail, f64::INFINITY, |_, ll| ll)
 }
 
 /// [`scan_neighbourhood_sorted`], with `f(t, log-likelihoods)` of every tree position `t`
-/// stored instead (so that the detector computes its update weights in the same pass).
+/// stored instead (so that the detector computes its update weights in the same pass). A sum at
+/// or above `negligible` gets the log-likelihood `−∞` without evaluating the tail: pass
+/// [`ChiSquareTail::negligible_beyond`] of the smoothing when only `exp(ln L) + c` is used (the
+/// same bits), `+∞` for the exact logarithms.
 pub(crate) fn scan_neighbourhood_map<T, F>(
     tree: &KdTree,
     evidence: &[PointEvidence],
     k: usize,
     tail: &ChiSquareTail,
+    negligible: f64,
     f: F,
 ) -> Result<Vec<T>, DetectorError>
 where
@@ -236,8 +240,16 @@ where
                 chunk[t - start] = f(
                     t,
                     LogLikelihoods {
-                        ln_l0: tail.ln_sf(s0),
-                        ln_l1: tail.ln_sf(s1),
+                        ln_l0: if s0 >= negligible {
+                            f64::NEG_INFINITY
+                        } else {
+                            tail.ln_sf(s0)
+                        },
+                        ln_l1: if s1 >= negligible {
+                            f64::NEG_INFINITY
+                        } else {
+                            tail.ln_sf(s1)
+                        },
                     },
                 );
             }
