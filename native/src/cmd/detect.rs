@@ -5,7 +5,6 @@
 //! is renamed into place, so a failure never leaves a half-written output. Every error is one line
 //! that names the file or the flag at fault.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -25,6 +24,7 @@ use ergoscan_core::io::{
 };
 
 use super::error::CliError;
+use super::output::write_atomic;
 
 const DEFAULT_POINTS: usize = 100_000;
 
@@ -304,28 +304,6 @@ fn read_scan(
     let scan =
         io::scan_from_manifest(&manifest, cloud, sigma, &name, &points_name).map_err(io_err)?;
     Ok((scan, frame.into()))
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let fail = |what: &str, e: std::io::Error| {
-        CliError::new(format!("{}: cannot {what}: {e}", show(path)))
-    };
-    std::fs::create_dir_all(&dir).map_err(|e| fail("create its folder", e))?;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".ergoscan-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| fail("create a temporary file beside it", e))?;
-    tmp.write_all(bytes).map_err(|e| fail("write", e))?;
-    tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
-    tmp.persist(path)
-        .map_err(|e| fail("rename the temporary file onto it", e.error))?;
-    Ok(())
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {

@@ -12,6 +12,7 @@ use ergoscan_core::render::{
 use ergoscan_core::sim::episode;
 
 use super::error::CliError;
+use super::output::write_atomic;
 use super::scenario_arg::load_scenario;
 
 /// The flags of `ergoscan render` (boxed: they are many, and the subcommand enum stays small).
@@ -331,7 +332,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let image = pollster::block_on(renderer.render(&scene, args.width, args.height))
         .map_err(|e| CliError::new(e.to_string()))?;
     let png = encode_png(&image).map_err(|e| CliError::new(e.to_string()))?;
-    write_atomically(&args.out, &png)?;
+    write_atomic(&args.out, &png)?;
     let info = renderer.adapter_info();
     let points: usize = scene.points.iter().map(|l| l.positions.len()).sum();
     eprintln!(
@@ -379,20 +380,6 @@ fn check_output(out: &Path) -> Result<(), CliError> {
             out.display()
         )));
     }
-    Ok(())
-}
-
-/// Writes `bytes` to a temporary file next to `out`, then renames it over `out`.
-fn write_atomically(out: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    use std::io::Write;
-    let dir = match out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let fail = |e: std::io::Error| CliError::new(format!("cannot write {}: {e}", out.display()));
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(fail)?;
-    tmp.write_all(bytes).map_err(fail)?;
-    tmp.persist(out).map_err(|e| fail(e.error))?;
     Ok(())
 }
 

@@ -7,8 +7,8 @@
 //! (or the episode) through temporary files renamed into place. Every error is one line naming the
 //! file, flag or field at fault.
 
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use ergoscan_core::sim::score::DEFAULT_BCE_CLAMP;
@@ -17,6 +17,7 @@ use ergoscan_core::sim::{
 };
 
 use super::error::CliError;
+use super::output::write_atomic;
 use super::scenario_arg::{build_scenario, load_scenario_file};
 
 #[derive(clap::Args)]
@@ -292,24 +293,6 @@ fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
     builder
         .build()
         .map_err(|e| CliError::new(format!("--threads: cannot start the thread pool: {e}")))
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let fail =
-        |e: &dyn std::fmt::Display| CliError::new(format!("{}: cannot write: {e}", path.display()));
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        std::fs::create_dir_all(&dir).map_err(|e| fail(&e))?;
-    }
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(|e| fail(&e))?;
-    tmp.write_all(bytes).map_err(|e| fail(&e))?;
-    tmp.as_file().sync_all().map_err(|e| fail(&e))?;
-    tmp.persist(path).map_err(|e| fail(&e.error))?;
-    Ok(())
 }
 
 /// The font of the plots (DejaVu Sans, see `native/assets/DejaVuSans.LICENSE.txt`).

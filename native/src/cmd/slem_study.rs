@@ -7,13 +7,14 @@
 
 use super::chain::{SolverArg, emit};
 use super::error::CliError;
+use super::output::write_atomic;
 use ergoscan_core::sequencer::study::{SlemStudy, SlemStudyConfig, StudyGraph, run_slem_study};
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use std::fmt::Write as _;
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::IsTerminal;
+use std::path::PathBuf;
 
 /// DejaVu Sans (see `native/assets/DejaVuSans.LICENSE.txt`): plots need a font and the machine may
 /// have none.
@@ -142,24 +143,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
     }
     let _ = writeln!(t, "wrote {}", args.out.display());
     emit(&t)
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let fail = |e: std::io::Error| CliError::new(format!("cannot write {}: {e}", path.display()));
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(fail)?;
-    tmp.write_all(bytes).map_err(fail)?;
-    // tempfile creates 0600; results are ordinary files.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(fail)?;
-    }
-    tmp.persist(path).map_err(|e| fail(e.error))?;
-    Ok(())
 }
 
 fn trials_csv(study: &SlemStudy) -> String {
