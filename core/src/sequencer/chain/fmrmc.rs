@@ -49,17 +49,27 @@ pub(crate) fn not_two_way_connected(graph: &RegionGraph) -> Vec<usize> {
     (0..n).filter(|&i| !seen[i]).collect()
 }
 
+/// `Ok` when the two-way edges connect every region, else the error of `method` naming the
+/// regions they leave out (FMRMC and Metropolis-Hastings move only along two-way edges).
+pub(crate) fn require_two_way_connected(
+    graph: &RegionGraph,
+    method: ChainMethod,
+) -> Result<(), ChainError> {
+    let unreachable = not_two_way_connected(graph);
+    if unreachable.is_empty() {
+        return Ok(());
+    }
+    Err(ChainError::NotTwoWayConnected {
+        method,
+        detail: graph.list(&unreachable),
+        regions: unreachable,
+    })
+}
+
 pub(crate) fn formulate(graph: &RegionGraph, w: &[f64]) -> Result<Formulation, ChainError> {
     let method = ChainMethod::Fmrmc;
     let n = graph.len();
-    let unreachable = not_two_way_connected(graph);
-    if !unreachable.is_empty() {
-        return Err(ChainError::NotTwoWayConnected {
-            method,
-            regions: unreachable.clone(),
-            detail: graph.list(&unreachable),
-        });
-    }
+    require_two_way_connected(graph, method)?;
     let q: Vec<f64> = w.iter().map(|v| v.sqrt()).collect();
     let pairs = two_way_pairs(graph);
     let n_pairs = pairs.len();

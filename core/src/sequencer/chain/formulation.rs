@@ -8,6 +8,7 @@
 //! after checking that they are consistent, see the method modules).
 
 use super::{ChainError, ChainMethod};
+use crate::sequencer::RegionGraph;
 use crate::sequencer::sdp::{ConicProblem, Lmi, LmiEntry};
 use nalgebra::DMatrix;
 
@@ -141,6 +142,41 @@ pub(crate) fn spectral_norm_lmi(
             .collect(),
         terms: lmi_terms,
     }
+}
+
+/// The norm-bound designs (UB and MUB): minimise `t ≥ ‖A‖₂` over the entries of `P` on the
+/// support, with `A_ij = coefficient(i, j) · P_ij + constant(i, j)`, subject to the column sums,
+/// `Pw = w` and `P ≥ 0`.
+pub(crate) fn norm_bound_formulation(
+    method: ChainMethod,
+    graph: &RegionGraph,
+    w: &[f64],
+    constant: impl Fn(usize, usize) -> f64,
+    coefficient: impl Fn(usize, usize) -> f64,
+) -> Result<Formulation, ChainError> {
+    let n = graph.len();
+    let entries = support_entries(graph);
+    let m = entries.len();
+    let mut problem = skeleton(m);
+    problem.equalities = stationary_equalities(method, graph, w, &entries)?;
+    let constant = &constant;
+    let constant: Vec<MatrixEntry> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j, constant(i, j))))
+        .collect();
+    let terms: MatrixTerms = entries
+        .iter()
+        .enumerate()
+        .map(|(v, &(i, j))| (v, vec![(i, j, coefficient(i, j))]))
+        .collect();
+    problem
+        .lmis
+        .push(spectral_norm_lmi(n, m, &constant, &terms));
+    Ok(Formulation {
+        method,
+        problem,
+        entries: entries.iter().map(|&(i, j)| vec![(i, j, 1.0)]).collect(),
+        n,
+    })
 }
 
 /// Builds the shared skeleton: `n_vars = unknowns + 1`, objective `t`, orthant on the unknowns.

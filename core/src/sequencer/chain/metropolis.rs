@@ -3,7 +3,7 @@
 //! `P_ij = (1/d_j) min(1, w_i d_j / (w_j d_i))`; the diagonal takes the rest. One-way edges cannot
 //! be used (the acceptance ratio needs the reverse proposal). Closed form, no solver.
 
-use super::fmrmc::not_two_way_connected;
+use super::fmrmc::require_two_way_connected;
 use super::{ChainError, ChainMethod};
 use crate::sequencer::RegionGraph;
 use nalgebra::DMatrix;
@@ -17,14 +17,7 @@ pub(crate) fn design(
 ) -> Result<DMatrix<f64>, ChainError> {
     let method = ChainMethod::MetropolisHastings;
     let n = graph.len();
-    let unreachable = not_two_way_connected(graph);
-    if !unreachable.is_empty() {
-        return Err(ChainError::NotTwoWayConnected {
-            method,
-            regions: unreachable.clone(),
-            detail: graph.list(&unreachable),
-        });
-    }
+    require_two_way_connected(graph, method)?;
     let neighbours: Vec<Vec<usize>> = (0..n).map(|j| graph.two_way_neighbours(j)).collect();
     let degree: Vec<f64> = neighbours.iter().map(|l| l.len() as f64).collect();
     let mut p = DMatrix::zeros(n, n);

@@ -10,39 +10,17 @@
 //! the LMI onto `q⊥` would shrink it to side `2(n − 1)` but make every coefficient matrix dense, which
 //! costs every solver more than the two rows it saves, so the LMI stays sparse at side `2n`.
 
-use super::formulation::{
-    Formulation, MatrixEntry, MatrixTerms, skeleton, spectral_norm_lmi, stationary_equalities,
-    support_entries,
-};
+use super::formulation::{Formulation, norm_bound_formulation};
 use super::{ChainError, ChainMethod};
 use crate::sequencer::RegionGraph;
 
 pub(crate) fn formulate(graph: &RegionGraph, w: &[f64]) -> Result<Formulation, ChainError> {
-    let method = ChainMethod::ModifiedUpperBound;
-    let n = graph.len();
     let q: Vec<f64> = w.iter().map(|v| v.sqrt()).collect();
-    let entries = support_entries(graph);
-    let m = entries.len();
-    let mut problem = skeleton(m);
-    problem.equalities = stationary_equalities(method, graph, w, &entries)?;
-    let constant: Vec<MatrixEntry> = (0..n)
-        .flat_map(|i| {
-            let q = &q;
-            (0..n).map(move |j| (i, j, -q[i] * q[j]))
-        })
-        .collect();
-    let terms: MatrixTerms = entries
-        .iter()
-        .enumerate()
-        .map(|(v, &(i, j))| (v, vec![(i, j, q[j] / q[i])]))
-        .collect();
-    problem
-        .lmis
-        .push(spectral_norm_lmi(n, m, &constant, &terms));
-    Ok(Formulation {
-        method,
-        problem,
-        entries: entries.iter().map(|&(i, j)| vec![(i, j, 1.0)]).collect(),
-        n,
-    })
+    norm_bound_formulation(
+        ChainMethod::ModifiedUpperBound,
+        graph,
+        w,
+        |i, j| -q[i] * q[j],
+        |i, j| q[j] / q[i],
+    )
 }
