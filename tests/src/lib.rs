@@ -61,6 +61,27 @@ pub struct Run {
     pub stderr: String,
 }
 
+impl Run {
+    /// Asserts the command line's failure contract and returns the error line: exit code 2, no
+    /// panic, exactly one line on stderr, starting `error: ` and containing each of `needles`.
+    /// `context` goes into every failure message.
+    pub fn assert_one_line_error(&self, needles: &[&str], context: &str) -> &str {
+        let ctx = format!(
+            "{context}\nstdout: {}\nstderr: {}",
+            self.stdout, self.stderr
+        );
+        assert_eq!(self.code, Some(2), "exit code: {ctx}");
+        assert!(!self.stderr.contains("panicked"), "panic: {ctx}");
+        let lines: Vec<&str> = self.stderr.trim_end().lines().collect();
+        assert_eq!(lines.len(), 1, "not one line: {ctx}");
+        assert!(lines[0].starts_with("error: "), "no `error: `: {ctx}");
+        for needle in needles {
+            assert!(lines[0].contains(needle), "missing {needle:?}: {ctx}");
+        }
+        lines[0]
+    }
+}
+
 /// Runs `ergoscan` with `args` in `dir`.
 pub fn run_ergoscan(dir: &Path, args: &[&str]) -> Run {
     let out = Command::new(ergoscan_bin())

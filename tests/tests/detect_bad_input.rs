@@ -65,14 +65,7 @@ impl Case {
             "args {all:?}\nstdout: {}\nstderr: {}",
             run.stdout, run.stderr
         );
-        assert_eq!(run.code, Some(2), "{ctx}");
-        let lines: Vec<&str> = run.stderr.lines().collect();
-        assert_eq!(lines.len(), 1, "not one line: {ctx}");
-        assert!(lines[0].starts_with("error: "), "{ctx}");
-        for w in want {
-            assert!(lines[0].contains(w), "missing `{w}`: {ctx}");
-        }
-        assert!(!run.stderr.contains("panicked"), "{ctx}");
+        let line = run.assert_one_line_error(want, &format!("args {all:?}"));
         assert_eq!(
             std::fs::read(self.path().join("out.ply")).unwrap(),
             SENTINEL,
@@ -84,7 +77,7 @@ impl Case {
             let name = e.unwrap().file_name().to_string_lossy().into_owned();
             assert!(!name.starts_with(".ergoscan-"), "left {name}: {ctx}");
         }
-        println!("{}", lines[0]);
+        println!("{line}");
     }
 }
 

@@ -46,16 +46,7 @@ fn expect_error(dir: &Path, args: &[&str], needle: &str) {
     let _ = std::fs::remove_file(dir.join("out.png"));
     let mut all = args.to_vec();
     all.extend_from_slice(&["--out", "out.png"]);
-    let r = render(dir, &all);
-    assert_eq!(r.code, Some(2), "{needle}: {}", r.stderr);
-    let lines: Vec<&str> = r.stderr.trim_end().lines().collect();
-    assert_eq!(lines.len(), 1, "one line: {}", r.stderr);
-    assert!(lines[0].starts_with("error: "), "{}", r.stderr);
-    assert!(
-        lines[0].contains(needle),
-        "expected {needle:?} in {}",
-        r.stderr
-    );
+    render(dir, &all).assert_one_line_error(&[needle], &format!("render {all:?}"));
     assert!(!dir.join("out.png").exists(), "a PNG was written");
 }
 

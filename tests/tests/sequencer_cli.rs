@@ -1,70 +1,20 @@
 //! `ergoscan chain`, `plan` and `slem-study` through the binary: output shapes, and bad input as one
 //! line on stderr with exit code 2.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::OnceLock;
+use std::path::Path;
 
-/// The `ergoscan` binary of this test's profile, built once per test process.
-fn ergoscan() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let exe = std::env::current_exe().expect("test executable path");
-        let profile_dir = exe
-            .parent()
-            .and_then(Path::parent)
-            .expect("test executable under <target>/<profile>/deps")
-            .to_path_buf();
-        let profile = match profile_dir.file_name().and_then(|s| s.to_str()) {
-            Some("debug") | None => "dev".to_owned(),
-            Some(other) => other.to_owned(),
-        };
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .parent()
-            .unwrap()
-            .to_path_buf();
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .args(["build", "--quiet", "-p", "ergoscan", "--profile", &profile])
-            .current_dir(root)
-            .status()
-            .expect("run cargo build -p ergoscan");
-        assert!(status.success(), "cargo build -p ergoscan failed");
-        profile_dir.join(format!("ergoscan{}", std::env::consts::EXE_SUFFIX))
-    })
-}
+use ergoscan_tests::{Run, run_ergoscan};
 
-struct Out {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Out {
-    let out = Command::new(ergoscan())
-        .args(args)
-        .output()
-        .expect("run ergoscan");
-    Out {
-        code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
+/// Runs `ergoscan` in this crate's folder (the working directory Cargo gives integration tests).
+fn run(args: &[&str]) -> Run {
+    run_ergoscan(Path::new(env!("CARGO_MANIFEST_DIR")), args)
 }
 
 /// Exit 2 and exactly one line `error: ...` containing `needle`.
 fn assert_one_line_error(args: &[&str], needle: &str) {
     let out = run(args);
-    assert_eq!(out.code, Some(2), "{args:?}: stderr {}", out.stderr);
-    let lines: Vec<&str> = out.stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "{args:?}: {}", out.stderr);
-    assert!(lines[0].starts_with("error: "), "{}", lines[0]);
-    assert!(
-        lines[0].contains(needle),
-        "{args:?}: {:?} lacks {needle:?}",
-        lines[0]
-    );
-    assert!(out.stdout.is_empty());
+    out.assert_one_line_error(&[needle], &format!("args {args:?}"));
+    assert!(out.stdout.is_empty(), "{args:?}: {}", out.stdout);
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {

@@ -166,21 +166,7 @@ fn expect_error(dir: &Path, scenario: Option<serde_json::Value>, extra: &[&str],
         args.extend_from_slice(&["--scenario", "bad.json"]);
     }
     args.extend_from_slice(extra);
-    let r = run_ergoscan(dir, &args);
-    assert_eq!(r.code, Some(2), "{needle}: {}", r.stderr);
-    assert_eq!(
-        r.stderr.trim_end().lines().count(),
-        1,
-        "one line: {}",
-        r.stderr
-    );
-    assert!(r.stderr.starts_with("error: "), "{}", r.stderr);
-    assert!(
-        r.stderr.contains(needle),
-        "expected {needle:?} in {}",
-        r.stderr
-    );
-    assert!(!r.stderr.contains("panicked"));
+    run_ergoscan(dir, &args).assert_one_line_error(&[needle], &format!("args {args:?}"));
     // The earlier study's tables are untouched.
     assert_eq!(
         std::fs::read_to_string(dir.join("out/tables.md")).unwrap(),
