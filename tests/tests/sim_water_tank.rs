@@ -4,7 +4,7 @@
 use ergoscan_core::io::{MeshFormat, read_mesh, sample_mesh};
 use ergoscan_core::sim::policy::PolicySpec;
 use ergoscan_core::sim::scenario::{Scenario, ScenarioFile, StructureSpec};
-use ergoscan_core::sim::{TrialOptions, run_trial};
+use ergoscan_core::sim::{TrialOptions, TrialOutcome, TrialSetup, run_trial};
 use ergoscan_tests::{repo_root, run_ergoscan, shared_dir};
 
 fn water_tank() -> Option<Scenario> {
@@ -50,6 +50,16 @@ fn the_example_cuts_the_tank_into_ten_regions_with_one_object_each() {
     assert_eq!(s.detector.epsilon, 0.02);
 }
 
+/// The trial's first observation alone (at the start region, no moves).
+fn first_observation(s: &Scenario, setup: &TrialSetup) -> TrialOutcome {
+    let mut p = PolicySpec::Random.build();
+    let options = TrialOptions {
+        steps: 0,
+        bce_clamp: 1e-12,
+    };
+    run_trial(s, setup, 1, p.as_mut(), options, None).unwrap()
+}
+
 #[test]
 fn a_visit_finds_an_object_on_the_floor() {
     let Some(s) = water_tank() else { return };
@@ -58,19 +68,7 @@ fn a_visit_finds_an_object_on_the_floor() {
         .map(|t| s.draw_trial(1, t))
         .find(|t| t.anomalous[0])
         .unwrap();
-    let mut p = PolicySpec::Random.build();
-    let o = run_trial(
-        &s,
-        &setup,
-        1,
-        p.as_mut(),
-        TrialOptions {
-            steps: 0,
-            bce_clamp: 1e-12,
-        },
-        None,
-    )
-    .unwrap();
+    let o = first_observation(&s, &setup);
     assert!(
         o.final_probability[0] > 0.99,
         "bay-0-lower: {}",
@@ -81,19 +79,7 @@ fn a_visit_finds_an_object_on_the_floor() {
         .map(|t| s.draw_trial(1, t))
         .find(|t| !t.anomalous[0])
         .unwrap();
-    let mut p = PolicySpec::Random.build();
-    let o = run_trial(
-        &s,
-        &setup,
-        1,
-        p.as_mut(),
-        TrialOptions {
-            steps: 0,
-            bce_clamp: 1e-12,
-        },
-        None,
-    )
-    .unwrap();
+    let o = first_observation(&s, &setup);
     assert!(
         o.final_probability[0] <= setup.priors[0] + 0.05,
         "clean bay-0-lower: {} (prior {})",

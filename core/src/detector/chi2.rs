@@ -418,9 +418,10 @@ mod tests {
             for c in [0.5, 1.0, 0.01, 1e-6, 3.0] {
                 let x = t.negligible_beyond(c);
                 assert!(x.is_finite() && x > dof, "dof {dof}, c {c}: {x}");
-                // Below it the tail still matters (the shortcut is not taken too early) …
+                // A little below it the tail is still above the bound (the shortcut is not
+                // wastefully late) …
                 assert!(t.ln_sf(0.98 * x) > c.ln() - 40.2 - 1.0, "dof {dof}, c {c}");
-                // … and from it on, adding the likelihood to c changes nothing.
+                // … and from it on, adding the likelihood to c changes nothing (not too early).
                 for f in [1.0, 1.0 + 1e-12, 1.5, 3.0, 1e3] {
                     let l = t.ln_sf(f * x).exp();
                     assert_eq!(l + c, c, "dof {dof}, c {c}, x {}", f * x);
