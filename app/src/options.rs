@@ -1,0 +1,131 @@
+//! What the viewer is asked to open and do at start (the flags of `ergoscan view`, the web page's
+//! URL query): plain data, parsed by the shells.
+
+use ergoscan_core::sim::{MethodName, Scenario};
+use std::sync::Arc;
+
+/// A file's name (as the user gave it: errors name it) and its bytes.
+#[derive(Clone, Debug)]
+pub struct NamedBytes {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+/// Something to open.
+#[derive(Clone)]
+pub enum OpenRequest {
+    /// A built scenario: a live simulation with the run settings of [`ViewOptions::run`].
+    Scenario(Arc<Scenario>),
+    /// A recorded episode (JSON lines).
+    Episode(NamedBytes),
+    /// A belief PLY, with an optional region graph (JSON) and region file.
+    Beliefs {
+        beliefs: NamedBytes,
+        graph: Option<NamedBytes>,
+        regions: Option<NamedBytes>,
+    },
+    /// A dropped or opened file of any kind: the kind is told from its name and contents.
+    File(NamedBytes),
+}
+
+impl std::fmt::Debug for OpenRequest {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OpenRequest::Scenario(s) => write!(f, "Scenario({})", s.source),
+            OpenRequest::Episode(b) => write!(f, "Episode({})", b.name),
+            OpenRequest::Beliefs { beliefs, .. } => write!(f, "Beliefs({})", beliefs.name),
+            OpenRequest::File(b) => write!(f, "File({})", b.name),
+        }
+    }
+}
+
+/// The settings of a live run (the same meaning as `ergoscan simulate --record`'s flags).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    /// A policy name of `simulate` (`random`, `greedy`, `ergodic`, `ergodic-exact`, `-memory`).
+    pub policy: String,
+    pub method: MethodName,
+    pub seed: u64,
+    pub trial: usize,
+    /// Moves after the first observation; `None`: the scenario's.
+    pub steps: Option<usize>,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        Self {
+            policy: "ergodic".into(),
+            method: MethodName::Mub,
+            seed: 1,
+            trial: 0,
+            steps: None,
+        }
+    }
+}
+
+/// Everything the viewer is told at start.
+#[derive(Clone, Debug)]
+pub struct ViewOptions {
+    pub open: Option<OpenRequest>,
+    pub run: RunSettings,
+    /// Start playing.
+    pub play: bool,
+    /// Go to this step at start (and, with `play`, play until it is reached).
+    pub steps: Option<usize>,
+    /// Window size in logical pixels.
+    pub size: [u32; 2],
+    /// Start with the panels hidden (the view fills the window).
+    pub hide_panels: bool,
+    /// Scripted: write what the window shows to this PNG once the step is reached.
+    pub screenshot: Option<String>,
+    /// Scripted: the screenshot's size (default: the view's size in the window).
+    pub screenshot_size: Option<[u32; 2]>,
+    /// Scripted: exit after the screenshot (or once the step is reached).
+    pub exit: bool,
+    /// Orbit the camera for this many frames, then print the frame times and exit.
+    pub bench_frames: Option<usize>,
+    /// Write the app's state as JSON here on exit (camera, step, error; for tests and tools).
+    pub report: Option<String>,
+    /// Point budget while the camera moves (points drawn at most); full detail at rest.
+    pub point_budget: Option<u64>,
+    /// Playback speed in steps per second.
+    pub speed: f64,
+    /// Files to open as if dropped on the window once the first content shows (scripted tests of
+    /// drag and drop: a bad one must leave the app running with its error).
+    pub drop_after: Vec<String>,
+    /// The graphics backend to use: `webgpu`, `webgl2` (web), `vulkan`, `gl` (native); `None`:
+    /// the best there is (`WGPU_BACKEND` natively).
+    pub backend: Option<String>,
+    /// The `<canvas>` element's id (web).
+    pub canvas_id: String,
+    /// Present with vsync (off for benchmarks).
+    pub vsync: bool,
+}
+
+impl Default for ViewOptions {
+    fn default() -> Self {
+        Self {
+            open: None,
+            run: RunSettings::default(),
+            play: false,
+            steps: None,
+            size: [1280, 800],
+            hide_panels: false,
+            screenshot: None,
+            screenshot_size: None,
+            exit: false,
+            bench_frames: None,
+            report: None,
+            point_budget: Some(DEFAULT_POINT_BUDGET),
+            speed: 2.0,
+            drop_after: Vec::new(),
+            backend: None,
+            canvas_id: "ergoscan".into(),
+            vsync: true,
+        }
+    }
+}
+
+/// Points drawn at most while the camera moves (Potree's default budget is 1 to 2 million on a GPU;
+/// this is sized for a CPU rasteriser to keep 20 frames a second at 1280x720).
+pub const DEFAULT_POINT_BUDGET: u64 = 300_000;

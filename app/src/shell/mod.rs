@@ -1,0 +1,700 @@
+//! The shell: one winit `ApplicationHandler` for the desktop window and the web canvas (as in the
+//! wgpu examples). It owns the window, the GPU and egui, turns window events into egui input and
+//! actions, and draws each frame: panels by egui, the 3-D view by the scene renderer into a texture
+//! egui shows. Differences between the targets are few and marked: the GPU starts asynchronously
+//! on the web (its result comes back as a [`UserEvent`]), files come as bytes from the page there,
+//! and screenshots are downloads.
+
+pub mod frames;
+mod gpu;
+pub mod report;
+pub mod script;
+#[cfg(target_arch = "wasm32")]
+mod web;
+
+use std::sync::Arc;
+
+use ergoscan_core::render::{CameraSpec, Scene};
+use web_time::Instant;
+use winit::application::ApplicationHandler;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoopProxy};
+use winit::window::{Window, WindowId};
+
+use crate::error::AppError;
+use crate::options::{NamedBytes, ViewOptions};
+use crate::state::{Action, AppState, SceneKey};
+use crate::ui::{self, FrameStatus, files::FileBrowser};
+pub use gpu::{Gpu, surface_format};
+use script::{BENCH_REST_FRAMES, Script};
+
+#[cfg(target_arch = "wasm32")]
+pub use web::{WebHandle, start_web};
+
+/// Events the app sends itself.
+pub enum UserEvent {
+    /// The GPU is set up (or failed), asynchronously on the web.
+    Gpu(Result<Gpu, AppError>),
+    /// A file arrived as bytes (the web page's drop or file picker).
+    Open(NamedBytes),
+}
+
+/// How a run of the window ended.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// An error to report with exit code 2 (the GPU could not start, a screenshot failed).
+    pub error: Option<AppError>,
+    /// The benchmark's lines, when `--bench-frames` was given.
+    pub bench: Option<String>,
+}
+
+/// Seconds after the last camera move that frames still draw with the point budget.
+const SETTLE_S: f64 = 0.2;
+
+/// The application.
+pub struct App {
+    options: ViewOptions,
+    state: AppState,
+    proxy: EventLoopProxy<UserEvent>,
+    window: Option<Arc<Window>>,
+    gpu: Option<Gpu>,
+    egui_ctx: egui::Context,
+    egui_state: Option<egui_winit::State>,
+    browser: FileBrowser,
+    clock: frames::FrameClock,
+    script: Script,
+    /// The scene drawn last, with what decided it.
+    scene: Option<Scene>,
+    scene_key: Option<SceneKey>,
+    drawn: Option<(SceneKey, CameraSpec, [u32; 2], bool)>,
+    view_id: Option<egui::TextureId>,
+    view_px: [u32; 2],
+    last_move: Option<Instant>,
+    status: FrameStatus,
+    repaint: bool,
+    pending_screenshot: Option<String>,
+    shot_path: Option<String>,
+    outcome: Outcome,
+    first_frame: Option<Instant>,
+    started: Instant,
+    /// The web page's hooks (file picker, download, status attributes).
+    #[cfg(target_arch = "wasm32")]
+    page: web::Page,
+}
+
+impl App {
+    pub fn new(options: ViewOptions, proxy: EventLoopProxy<UserEvent>) -> Self {
+        let mut state = AppState::new(&options);
+        if let Some(request) = options.open.clone() {
+            state.open(request, &native_mesh_loader(None));
+        }
+        state.timeline.playing = options.play;
+        if let Some(n) = options.steps {
+            if options.play {
+                state.timeline.stop_at = Some(n);
+            }
+        }
+        let script = Script::new(&options);
+        Self {
+            #[cfg(target_arch = "wasm32")]
+            page: web::Page::new(&options.canvas_id),
+            options,
+            state,
+            proxy,
+            window: None,
+            gpu: None,
+            egui_ctx: egui::Context::default(),
+            egui_state: None,
+            browser: FileBrowser::default(),
+            clock: frames::FrameClock::default(),
+            script,
+            scene: None,
+            scene_key: None,
+            drawn: None,
+            view_id: None,
+            view_px: [1, 1],
+            last_move: None,
+            status: FrameStatus::default(),
+            repaint: true,
+            pending_screenshot: None,
+            shot_path: None,
+            outcome: Outcome::default(),
+            first_frame: None,
+            started: Instant::now(),
+        }
+    }
+
+    /// The state (for reports and tests).
+    pub fn state(&self) -> &AppState {
+        &self.state
+    }
+
+    pub fn into_outcome(self) -> Outcome {
+        self.outcome
+    }
+
+    fn instance(&self, event_loop: &ActiveEventLoop) -> wgpu::InstanceDescriptor {
+        #[cfg(not(target_arch = "wasm32"))]
+        let mut d = wgpu::InstanceDescriptor::new_with_display_handle_from_env(Box::new(
+            event_loop.owned_display_handle(),
+        ));
+        #[cfg(target_arch = "wasm32")]
+        let mut d = {
+            let _ = event_loop;
+            wgpu::InstanceDescriptor::new_without_display_handle()
+        };
+        if let Some(b) = self.options.backend.as_deref() {
+            d.backends = match b {
+                "webgpu" => wgpu::Backends::BROWSER_WEBGPU,
+                "webgl2" | "gl" => wgpu::Backends::GL,
+                "vulkan" => wgpu::Backends::VULKAN,
+                _ => d.backends,
+            };
+        }
+        d
+    }
+
+    fn create_window(&mut self, event_loop: &ActiveEventLoop) -> Result<(), AppError> {
+        let [w, h] = self.options.size;
+        #[allow(unused_mut)]
+        let mut attributes = Window::default_attributes()
+            .with_title("ergoscan")
+            .with_inner_size(winit::dpi::LogicalSize::new(w as f64, h as f64));
+        #[cfg(target_arch = "wasm32")]
+        {
+            use winit::platform::web::WindowAttributesExtWebSys;
+            attributes = attributes
+                .with_canvas(self.page.canvas())
+                .with_prevent_default(true)
+                .with_focusable(true);
+        }
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| AppError::Gpu(format!("cannot open a window: {e}")))?,
+        );
+        let descriptor = self.instance(event_loop);
+        let size = window.inner_size();
+        let size = [size.width.max(1), size.height.max(1)];
+        let vsync = self.options.vsync && self.options.bench_frames.is_none();
+        self.egui_state = Some(egui_winit::State::new(
+            self.egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(2048),
+        ));
+        self.window = Some(window.clone());
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            let instance = wgpu::Instance::new(descriptor);
+            let surface = instance
+                .create_surface(window.clone())
+                .map_err(|e| AppError::Gpu(format!("cannot draw in the window: {e}")))?;
+            let gpu = pollster::block_on(Gpu::new(&instance, surface, size, vsync))?;
+            self.gpu_ready(gpu);
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            let proxy = self.proxy.clone();
+            wasm_bindgen_futures::spawn_local(async move {
+                let instance = wgpu::util::new_instance_with_webgpu_detection(descriptor).await;
+                let result = match instance.create_surface(window.clone()) {
+                    Ok(surface) => Gpu::new(&instance, surface, size, vsync).await,
+                    Err(e) => Err(AppError::Gpu(format!("cannot draw on the canvas: {e}"))),
+                };
+                let _ = proxy.send_event(UserEvent::Gpu(result));
+            });
+        }
+        Ok(())
+    }
+
+    fn gpu_ready(&mut self, gpu: Gpu) {
+        self.status.backend = gpu.backend().into();
+        self.status.adapter = if gpu.adapter.name.is_empty() {
+            "browser adapter".into()
+        } else {
+            gpu.adapter.name.clone()
+        };
+        if let Some(egui_state) = &mut self.egui_state {
+            egui_state.set_max_texture_side(gpu.device.limits().max_texture_dimension_2d as usize);
+        }
+        self.gpu = Some(gpu);
+        #[cfg(target_arch = "wasm32")]
+        self.page.set("data-backend", &self.status.backend);
+        self.request_redraw();
+    }
+
+    fn request_redraw(&mut self) {
+        self.repaint = true;
+        if let Some(w) = &self.window {
+            w.request_redraw();
+        }
+    }
+
+    /// Opens a file from disk as if dropped (native).
+    #[cfg(not(target_arch = "wasm32"))]
+    fn open_path(&mut self, path: &str) {
+        let p = std::path::Path::new(path);
+        match std::fs::read(p) {
+            Ok(bytes) => {
+                let loader = native_mesh_loader(p.parent().map(std::path::Path::to_path_buf));
+                self.state.open_bytes(
+                    NamedBytes {
+                        name: path.to_string(),
+                        bytes,
+                    },
+                    &loader,
+                );
+            }
+            Err(e) => self.state.error = Some(format!("{path}: cannot read: {e}")),
+        }
+        self.request_redraw();
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn open_path(&mut self, path: &str) {
+        self.state.error = Some(format!("{path}: the page opens files dropped on it or picked"));
+    }
+
+    fn handle_ui(&mut self, out: ui::UiOutput, event_loop: &ActiveEventLoop) {
+        if std::env::var_os("ERGOSCAN_DEBUG_INPUT").is_some() && !out.actions.is_empty() {
+            eprintln!("actions: {:?}", out.actions);
+        }
+        for a in out.actions {
+            let camera = matches!(
+                a,
+                Action::Orbit { .. } | Action::Pan { .. } | Action::Zoom(_) | Action::Pinch(_)
+            );
+            if camera {
+                self.last_move = Some(Instant::now());
+            }
+            self.state.apply(a);
+        }
+        if out.camera_moving {
+            self.last_move = Some(Instant::now());
+        }
+        if let Some(p) = out.open_path {
+            self.open_path(&p);
+        }
+        if out.open_dialog {
+            #[cfg(target_arch = "wasm32")]
+            self.page.pick_file();
+            #[cfg(not(target_arch = "wasm32"))]
+            self.browser.toggle();
+        }
+        if out.screenshot {
+            self.pending_screenshot = Some(default_screenshot_name());
+        }
+        if out.quit {
+            event_loop.exit();
+        }
+    }
+
+    /// Whether the camera moved recently (frames draw with the point budget).
+    fn moving(&self) -> bool {
+        self.last_move
+            .is_some_and(|t| t.elapsed().as_secs_f64() < SETTLE_S)
+            || self.script.bench_left.is_some_and(|n| n > 0)
+    }
+
+    /// Brings the scene up to date with the state and draws the 3-D view if anything changed.
+    fn draw_view(&mut self, size: [u32; 2]) {
+        let key = self.state.scene_key();
+        if self.scene_key.as_ref() != Some(&key) {
+            match self.state.scene() {
+                Ok(s) => self.scene = s,
+                Err(e) => {
+                    self.state.error = Some(e.to_string());
+                    self.scene = None;
+                }
+            }
+            self.scene_key = Some(key.clone());
+            self.drawn = None;
+        }
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        let Some(scene) = self.scene.as_mut() else {
+            return;
+        };
+        scene.camera = self.state.orbit.as_ref().map(|o| o.spec()).unwrap_or_default();
+        let moving = self.last_move.is_some_and(|t| t.elapsed().as_secs_f64() < SETTLE_S)
+            || self.script.bench_left.is_some_and(|n| n > 0);
+        let budget = if moving { self.options.point_budget } else { None };
+        let signature = (key, scene.camera, size, budget.is_some());
+        let bench = self.script.bench_left.is_some();
+        if self.drawn.as_ref() == Some(&signature) && !bench {
+            return;
+        }
+        let upload = self.drawn.as_ref().is_none_or(|d| d.0 != signature.0);
+        gpu.scene.set_point_budget(budget);
+        match gpu.draw_view(scene, upload) {
+            Ok(info) => {
+                self.state.resolved = Some(info.view.camera);
+                if self.state.orbit.is_none() {
+                    self.state.framed = Some(info.view.camera);
+                }
+                self.state.last_view = Some(info.view);
+                self.status.points_drawn = gpu.scene.points_drawn();
+                self.status.points_total = gpu.scene.points_uploaded();
+                self.status.subsampled = self.status.points_drawn < self.status.points_total;
+                self.drawn = Some(signature);
+            }
+            Err(e) => self.state.error = Some(e.to_string()),
+        }
+    }
+
+    fn frame(&mut self, event_loop: &ActiveEventLoop) {
+        let (Some(window), Some(_)) = (self.window.clone(), self.gpu.as_ref()) else {
+            return;
+        };
+        let dt = self.clock.tick();
+        self.repaint = false;
+        if self.state.poll_live() {
+            self.repaint = true;
+        }
+        if self.state.tick(dt) {
+            self.repaint = true;
+        }
+        self.run_script_before();
+        self.status.frame_ms = self.clock.median_ms();
+        let Some(egui_state) = self.egui_state.as_mut() else { return };
+        let raw = egui_state.take_egui_input(&window);
+        if std::env::var_os("ERGOSCAN_DEBUG_INPUT").is_some() && !raw.events.is_empty() {
+            eprintln!("egui events: {:?}", raw.events);
+        }
+        let mut out = ui::UiOutput::default();
+        let view_id = self.view_id;
+        let state = &self.state;
+        let status = &self.status;
+        let browser = &mut self.browser;
+        let full = self.egui_ctx.run_ui(raw, |ui| {
+            out = ui::show(ui, state, view_id, status, browser);
+        });
+        egui_state.handle_platform_output(&window, full.platform_output);
+        let view_rect = out.view_rect;
+        self.handle_ui(out, event_loop);
+        let ppp = full.pixels_per_point;
+        if let Some(rect) = view_rect {
+            self.view_px = [
+                (rect.width() * ppp).round().max(1.0) as u32,
+                (rect.height() * ppp).round().max(1.0) as u32,
+            ];
+        }
+        if let Some(gpu) = self.gpu.as_mut() {
+            self.view_id = Some(gpu.view_texture(self.view_px));
+        }
+        self.draw_view(self.view_px);
+        let primitives = self.egui_ctx.tessellate(full.shapes, ppp);
+        let clear = ui::clear_colour(&self.state);
+        if let Some(gpu) = self.gpu.as_mut() {
+            gpu.paint(&primitives, full.textures_delta, ppp, clear);
+        }
+        if self.first_frame.is_none() && self.scene.is_some() {
+            self.first_frame = Some(Instant::now());
+        }
+        self.take_screenshot();
+        self.run_script_after(event_loop);
+        if let Some(src) = self.state.content.source() {
+            window.set_title(&format!("ergoscan — {src}"));
+        }
+        #[cfg(target_arch = "wasm32")]
+        self.page.report(&self.state, self.scene.is_some());
+        let egui_wants = full
+            .viewport_output
+            .get(&egui::ViewportId::ROOT)
+            .is_some_and(|v| v.repaint_delay.is_zero());
+        if egui_wants
+            || self.state.timeline.playing
+            || self.state.is_running()
+            || self.moving()
+            || self.script.active()
+            || self.pending_screenshot.is_some()
+        {
+            self.repaint = true;
+        }
+    }
+
+    fn run_script_before(&mut self) {
+        // Seek to the target step of a scripted run that does not play.
+        if let Some(t) = self.script.target {
+            if !self.options.play {
+                let (available, _) = self.state.steps();
+                if available > 0 && self.state.timeline.step != t {
+                    self.state.timeline.seek(t, available);
+                }
+            }
+        }
+        if let Some(n) = self.script.bench_left {
+            if n > 0 && self.scene.is_some() {
+                self.state.apply(Action::Orbit {
+                    dx: 720.0 / self.script.bench_total.max(1) as f64,
+                    dy: 0.0,
+                });
+            }
+        }
+    }
+
+    fn run_script_after(&mut self, event_loop: &ActiveEventLoop) {
+        if self.script.done || self.scene.is_none() && !self.script.reached(&self.state) {
+            return;
+        }
+        if self.drawn.is_none() && self.scene.is_some() {
+            return;
+        }
+        if !self.script.drops.is_empty() {
+            let drops = std::mem::take(&mut self.script.drops);
+            for d in drops {
+                self.open_path(&d);
+            }
+            return;
+        }
+        if let Some(n) = self.script.bench_left {
+            let ms = self.clock_last_ms();
+            if n > 0 {
+                if n < self.script.bench_total {
+                    self.script.bench_moving.push(ms);
+                }
+                self.script.bench_left = Some(n - 1);
+                return;
+            }
+            if self.script.bench_rest.len() < BENCH_REST_FRAMES {
+                self.drawn = None;
+                self.script.bench_rest.push(ms);
+                return;
+            }
+            self.script.bench_left = None;
+            self.outcome.bench = Some(report::bench_lines(
+                &self.script.bench_moving,
+                &self.script.bench_rest[1..],
+                &self.status,
+                self.options.point_budget,
+                self.view_px,
+            ));
+            if self.script.screenshot.is_none() {
+                self.finish(event_loop);
+            }
+            return;
+        }
+        if !self.script.reached(&self.state) {
+            return;
+        }
+        if let Some(path) = self.script.screenshot.take() {
+            self.pending_screenshot = Some(path);
+            return;
+        }
+        if self.pending_screenshot.is_some() || self.gpu.as_ref().is_some_and(Gpu::screenshot_pending) {
+            return;
+        }
+        if self.script.exit {
+            self.finish(event_loop);
+        }
+        self.script.done = true;
+    }
+
+    fn clock_last_ms(&self) -> f64 {
+        self.clock.last_ms()
+    }
+
+    fn finish(&mut self, event_loop: &ActiveEventLoop) {
+        self.script.done = true;
+        self.write_report();
+        event_loop.exit();
+    }
+
+    fn write_report(&self) {
+        if let Some(path) = &self.options.report {
+            let r = report::Report::of(
+                &self.state,
+                &self.status,
+                self.first_frame.map(|t| (t - self.started).as_secs_f64()),
+            );
+            if let Err(e) = report::write_atomic(path, &r.to_json()) {
+                eprintln!("error: {path}: {e}");
+            }
+        }
+    }
+
+    fn take_screenshot(&mut self) {
+        let Some(gpu) = self.gpu.as_mut() else { return };
+        if let Some(path) = self.pending_screenshot.take() {
+            let Some(scene) = self.scene.as_ref() else {
+                self.state.error = Some("screenshot: nothing to show yet".into());
+                return;
+            };
+            let size = self.options.screenshot_size.unwrap_or(self.view_px);
+            // Full detail, the view's camera, the scene uploaded by the last frame.
+            gpu.scene.set_point_budget(None);
+            if let Err(e) = gpu.start_screenshot(scene, size) {
+                self.state.error = Some(e.to_string());
+                return;
+            }
+            self.drawn = None;
+            self.shot_path = Some(path);
+        }
+        let wait = !cfg!(target_arch = "wasm32");
+        if let Some(result) = gpu.take_screenshot(wait) {
+            let path = self.shot_path.take().unwrap_or_else(default_screenshot_name);
+            match result.and_then(|img| self.save_png(&img, &path)) {
+                Ok(()) => {}
+                Err(e) => {
+                    if self.script.exit {
+                        self.outcome.error = Some(e.clone());
+                    }
+                    self.state.error = Some(e.to_string());
+                }
+            }
+        }
+    }
+}
+
+impl App {
+    /// Writes a screenshot: a PNG file natively (through a temporary file renamed into place), a
+    /// download in the browser.
+    fn save_png(&mut self, image: &image::RgbaImage, path: &str) -> Result<(), AppError> {
+        let png = ergoscan_core::render::encode_png(image).map_err(|e| AppError::Screenshot {
+            file: path.into(),
+            reason: e.to_string(),
+        })?;
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            report::write_atomic(path, &png).map_err(|e| AppError::Screenshot {
+                file: path.into(),
+                reason: e.to_string(),
+            })
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            self.page.download(path, &png);
+            Ok(())
+        }
+    }
+}
+
+/// `ergoscan-YYYYMMDD-HHMMSS.png`-like names would need a clock crate; a counter per run will do.
+fn default_screenshot_name() -> String {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    format!("ergoscan-screenshot-{n}.png")
+}
+
+/// Reads the mesh a scenario file names, relative to the scenario's folder.
+#[cfg(not(target_arch = "wasm32"))]
+fn native_mesh_loader(base: Option<std::path::PathBuf>) -> impl Fn(&str) -> Result<Vec<u8>, String> {
+    move |p: &str| {
+        let path = match &base {
+            Some(b) => b.join(p),
+            None => std::path::PathBuf::from(p),
+        };
+        std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+fn native_mesh_loader(_base: Option<std::path::PathBuf>) -> impl Fn(&str) -> Result<Vec<u8>, String> {
+    |p: &str| Err(format!("{p}: drop the mesh together with the scenario"))
+}
+
+impl ApplicationHandler<UserEvent> for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_some() {
+            return;
+        }
+        if let Err(e) = self.create_window(event_loop) {
+            self.fail(e, event_loop);
+        }
+    }
+
+    fn user_event(&mut self, event_loop: &ActiveEventLoop, event: UserEvent) {
+        match event {
+            UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(gpu),
+            UserEvent::Gpu(Err(e)) => self.fail(e, event_loop),
+            UserEvent::Open(file) => {
+                self.state.open_bytes(file, &native_mesh_loader(None));
+                self.request_redraw();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        if let (Some(w), Some(s)) = (&self.window, &mut self.egui_state) {
+            let r = s.on_window_event(w, &event);
+            if r.repaint {
+                self.repaint = true;
+            }
+        }
+        match event {
+            WindowEvent::CloseRequested => {
+                self.write_report();
+                event_loop.exit();
+            }
+            WindowEvent::Resized(size) => {
+                if let Some(gpu) = &mut self.gpu {
+                    gpu.resize([size.width, size.height]);
+                }
+                self.request_redraw();
+            }
+            WindowEvent::ScaleFactorChanged { .. } => self.request_redraw(),
+            WindowEvent::DroppedFile(path) => self.open_path(&path.display().to_string()),
+            WindowEvent::RedrawRequested => self.frame(event_loop),
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.repaint {
+            if let Some(w) = &self.window {
+                w.request_redraw();
+            }
+            event_loop.set_control_flow(ControlFlow::Poll);
+        } else {
+            self.clock.idle();
+            event_loop.set_control_flow(ControlFlow::Wait);
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        self.write_report();
+    }
+}
+
+impl App {
+    fn fail(&mut self, e: AppError, event_loop: &ActiveEventLoop) {
+        #[cfg(target_arch = "wasm32")]
+        {
+            self.page.set("data-error", &e.to_string());
+            let _ = event_loop;
+            self.outcome.error = Some(e);
+        }
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            self.outcome.error = Some(e);
+            event_loop.exit();
+        }
+    }
+}
+
+/// Runs the viewer in a desktop window until it is closed (or a script ends it).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn run_native(options: ViewOptions) -> Result<Outcome, AppError> {
+    let event_loop = winit::event_loop::EventLoop::<UserEvent>::with_user_event()
+        .build()
+        .map_err(|e| AppError::Gpu(no_display_hint(&e.to_string())))?;
+    let mut app = App::new(options, event_loop.create_proxy());
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| AppError::Gpu(format!("the window's event loop failed: {e}")))?;
+    let outcome = app.into_outcome();
+    match outcome.error {
+        Some(e) => Err(e),
+        None => Ok(outcome),
+    }
+}
+
+/// The one line to print when no window can be opened.
+pub fn no_display_hint(reason: &str) -> String {
+    format!(
+        "cannot open a window ({reason}); run it under a display (e.g. `xvfb-run -a ergoscan view ...`), or draw pictures with `ergoscan render`"
+    )
+}

@@ -1,0 +1,457 @@
+//! The app's state and logic, free of the window, the GPU and egui: every user action is an
+//! [`Action`], applied by [`AppState::apply`]; the shells only turn input into actions and draw.
+
+pub mod content;
+pub mod layers;
+pub mod live;
+pub mod open;
+pub mod orbit;
+pub mod picking;
+pub mod timeline;
+
+use std::sync::Arc;
+
+use ergoscan_core::render::{Camera, Scene, View};
+use ergoscan_core::sim::Scenario;
+
+use crate::error::AppError;
+use crate::options::{NamedBytes, OpenRequest, RunSettings, ViewOptions};
+pub use content::{
+    BeliefsContent, ChainInfo, Content, EpisodeContent, PointInfo, RegionRow,
+};
+pub use layers::{ColourBy, Layers};
+pub use live::{LiveRun, LiveUpdate};
+pub use open::MeshLoader;
+pub use orbit::{Orbit, Preset};
+pub use timeline::Timeline;
+
+/// Something the user (or a script) asks for.
+#[derive(Clone, Debug)]
+pub enum Action {
+    Open(OpenRequest),
+    /// Open a built-in scenario by name and run it live.
+    OpenBuiltin(String),
+    /// Edit the settings of the next run (the panel's fields).
+    EditRun(RunSettings),
+    /// Run the open scenario again with these settings.
+    Run(RunSettings),
+    TogglePlay,
+    /// One step forward (+1) or back (-1).
+    Step(isize),
+    Seek(usize),
+    First,
+    Last,
+    Speed(f64),
+    /// Drag of the left button: turn the orbit (pixels right, down).
+    Orbit { dx: f64, dy: f64 },
+    /// Pan by a drag (pixels) in a view `height` pixels high.
+    Pan { dx: f64, dy: f64, height: f64 },
+    /// Wheel notches (positive: closer).
+    Zoom(f64),
+    /// Pinch scale (> 1: closer).
+    Pinch(f64),
+    FrameAll,
+    Preset(Preset),
+    ResetCamera,
+    SetLayers(Layers),
+    TogglePanels,
+    ToggleHelp,
+    /// Pick what is at this pixel of the view (`None`: clear).
+    Pick(Option<[f64; 2]>),
+    Error(String),
+    DismissError,
+}
+
+/// What was picked.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Picked {
+    Point(PointInfo),
+    Region(usize),
+}
+
+/// The key that decides whether the scene's points must be rebuilt and uploaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneKey {
+    pub content: u64,
+    pub step: usize,
+    pub layers: Layers,
+}
+
+/// Everything the viewer knows.
+pub struct AppState {
+    pub content: Content,
+    /// Bumped whenever `content` is replaced or grows.
+    pub content_version: u64,
+    pub timeline: Timeline,
+    /// `None`: frame everything (the offscreen default).
+    pub orbit: Option<Orbit>,
+    pub layers: Layers,
+    pub run: RunSettings,
+    /// The settings in the panel, used by the next run.
+    pub run_draft: RunSettings,
+    pub panels: bool,
+    pub help: bool,
+    /// The last error, one line, shown until dismissed or replaced.
+    pub error: Option<String>,
+    pub picked: Option<Picked>,
+    /// The camera the last frame resolved to (from the renderer), and the framed default.
+    pub resolved: Option<Camera>,
+    pub framed: Option<Camera>,
+    /// The view of the last frame (for picking).
+    pub last_view: Option<View>,
+    pub image_height: u32,
+}
+
+impl AppState {
+    pub fn new(options: &ViewOptions) -> Self {
+        Self {
+            content: Content::Empty,
+            content_version: 0,
+            timeline: Timeline {
+                speed: options.speed,
+                ..Default::default()
+            },
+            orbit: None,
+            layers: Layers::default(),
+            run: options.run.clone(),
+            run_draft: options.run.clone(),
+            panels: !options.hide_panels,
+            help: false,
+            error: None,
+            picked: None,
+            resolved: None,
+            framed: None,
+            last_view: None,
+            image_height: options.size[1],
+        }
+    }
+
+    /// Steps on the timeline now, and whether more will come.
+    pub fn steps(&self) -> (usize, bool) {
+        match &self.content {
+            Content::Episode(e) => (e.available(), e.finished()),
+            Content::Starting { .. } => (0, false),
+            _ => (0, true),
+        }
+    }
+
+    /// The scenario of the live run shown (`None`: a recording or a belief cloud).
+    pub fn scenario(&self) -> Option<Arc<Scenario>> {
+        match &self.content {
+            Content::Episode(e) => e.scenario.clone(),
+            Content::Starting { scenario, .. } => Some(scenario.clone()),
+            _ => None,
+        }
+    }
+
+    /// Whether "Run live" can rerun what is open.
+    pub fn can_rerun(&self) -> bool {
+        self.scenario().is_some()
+    }
+
+    /// Whether a live run is still computing.
+    pub fn is_running(&self) -> bool {
+        match &self.content {
+            Content::Starting { .. } => true,
+            Content::Episode(e) => !e.finished(),
+            _ => false,
+        }
+    }
+
+    pub fn scene_key(&self) -> SceneKey {
+        SceneKey {
+            content: self.content_version,
+            step: self.timeline.step,
+            layers: self.layers.clone(),
+        }
+    }
+
+    /// The scene to draw now, with the layers applied and the camera set (`None`: nothing open).
+    pub fn scene(&self) -> Result<Option<Scene>, AppError> {
+        let mut scene = match &self.content {
+            Content::Empty | Content::Starting { .. } => return Ok(None),
+            Content::Episode(e) => {
+                if e.available() == 0 {
+                    return Ok(None);
+                }
+                let step = self.timeline.step.min(e.available() - 1);
+                let mut s = e.scene(step)?;
+                self.layers.apply(&mut s, &e.truth_points);
+                s
+            }
+            Content::Beliefs(b) => {
+                let mut s = b.scene.clone();
+                self.layers.apply(&mut s, &[]);
+                s
+            }
+        };
+        if let Some(o) = &self.orbit {
+            scene.camera = o.spec();
+        }
+        Ok(Some(scene))
+    }
+
+    /// Opens `request`; on error the state keeps what it had and shows the error.
+    pub fn open(&mut self, request: OpenRequest, mesh: MeshLoader<'_>) {
+        if let Err(e) = self.try_open(request, mesh) {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    fn try_open(&mut self, request: OpenRequest, mesh: MeshLoader<'_>) -> Result<(), AppError> {
+        match request {
+            OpenRequest::Scenario(s) => self.start_live(s, self.run.clone()),
+            OpenRequest::Episode(f) => {
+                let ep = open::open_episode(&f)?;
+                self.show_episode(ep, f.name)
+            }
+            OpenRequest::Beliefs {
+                beliefs,
+                graph,
+                regions,
+            } => {
+                let b = BeliefsContent::open(
+                    &beliefs,
+                    graph.as_ref(),
+                    regions.as_ref(),
+                    self.image_height,
+                )?;
+                self.replace(Content::Beliefs(Box::new(b)));
+                Ok(())
+            }
+            OpenRequest::File(f) => match open::open_file(&f, mesh)? {
+                open::Opened::Episode(ep) => self.show_episode(*ep, f.name),
+                open::Opened::Scenario(s) => self.start_live(s, self.run.clone()),
+                open::Opened::Beliefs(b) => self.try_open(
+                    OpenRequest::Beliefs {
+                        beliefs: b,
+                        graph: None,
+                        regions: None,
+                    },
+                    mesh,
+                ),
+            },
+        }
+    }
+
+    fn replace(&mut self, content: Content) {
+        self.content = content;
+        self.content_version += 1;
+        self.timeline.seek(0, 1);
+        self.orbit = None;
+        self.picked = None;
+        self.error = None;
+    }
+
+    fn show_episode(&mut self, episode: ergoscan_core::sim::episode::Episode, name: String) -> Result<(), AppError> {
+        let e = EpisodeContent::new(episode, name, None, None)?;
+        self.replace(Content::Episode(Box::new(e)));
+        Ok(())
+    }
+
+    /// Starts a live run of `scenario` (replacing what is open once its first step arrives).
+    pub fn start_live(&mut self, scenario: Arc<Scenario>, settings: RunSettings) -> Result<(), AppError> {
+        let live = LiveRun::start(scenario.clone(), settings.clone())?;
+        self.run = settings;
+        let source = scenario.source.clone();
+        let playing = self.timeline.playing;
+        let stop_at = self.timeline.stop_at;
+        self.replace(Content::Starting {
+            source,
+            live,
+            scenario,
+        });
+        self.timeline.playing = playing;
+        self.timeline.stop_at = stop_at;
+        Ok(())
+    }
+
+    /// Takes what the live run has produced; returns whether anything arrived.
+    pub fn poll_live(&mut self) -> bool {
+        let mut changed = false;
+        if let Content::Starting { live, .. } = &mut self.content {
+            let updates = live.poll();
+            for u in updates {
+                changed |= self.absorb(u);
+            }
+        } else if let Content::Episode(e) = &mut self.content {
+            if let Some(live) = e.live.as_mut() {
+                let updates = live.poll();
+                for u in updates {
+                    changed |= self.absorb(u);
+                }
+            }
+        }
+        if changed {
+            self.content_version += 1;
+        }
+        changed
+    }
+
+    fn absorb(&mut self, update: LiveUpdate) -> bool {
+        match update {
+            LiveUpdate::Started(episode) => {
+                let Content::Starting {
+                    source,
+                    live,
+                    scenario,
+                } = std::mem::take(&mut self.content)
+                else {
+                    return false;
+                };
+                match EpisodeContent::new(*episode, source, Some(live), Some(scenario)) {
+                    Ok(e) => self.content = Content::Episode(Box::new(e)),
+                    Err(e) => self.error = Some(e.to_string()),
+                }
+                true
+            }
+            LiveUpdate::Step(step) => {
+                if let Content::Episode(e) = &mut self.content {
+                    e.episode.steps.push(*step);
+                    true
+                } else {
+                    false
+                }
+            }
+            LiveUpdate::Finished => true,
+            LiveUpdate::Failed(message) => {
+                self.error = Some(format!("simulation: {message}"));
+                true
+            }
+        }
+    }
+
+    /// Advances the timeline by `dt` seconds; returns whether the step changed.
+    pub fn tick(&mut self, dt: f64) -> bool {
+        let (available, finished) = self.steps();
+        self.timeline.tick(dt, available, finished)
+    }
+
+    /// The orbit to change: the current one, or one through the camera last drawn.
+    fn orbit_mut(&mut self) -> Option<&mut Orbit> {
+        if self.orbit.is_none() {
+            self.orbit = self.resolved.as_ref().map(Orbit::from_camera);
+        }
+        self.orbit.as_mut()
+    }
+
+    /// Applies an action (opening files goes through [`AppState::open`], which needs a loader).
+    pub fn apply(&mut self, action: Action) {
+        let (available, finished) = self.steps();
+        match action {
+            Action::Open(request) => self.open(request, &|p| {
+                Err(format!("{p}: open the mesh with the scenario's folder"))
+            }),
+            Action::OpenBuiltin(name) => match open::builtin_scenario(&name) {
+                Some(Ok(s)) => {
+                    let settings = self.run_draft.clone();
+                    if let Err(e) = self.start_live(s, settings) {
+                        self.error = Some(e.to_string());
+                    }
+                }
+                Some(Err(e)) => self.error = Some(e.to_string()),
+                None => self.error = Some(format!("{name}: no such built-in scenario")),
+            },
+            Action::EditRun(settings) => self.run_draft = settings,
+            Action::Run(settings) => {
+                self.run_draft = settings.clone();
+                match self.scenario() {
+                    Some(s) => {
+                        if let Err(e) = self.start_live(s, settings) {
+                            self.error = Some(e.to_string());
+                        }
+                    }
+                    None => {
+                        self.error = Some(
+                            "run: open a scenario first (a recorded episode cannot be rerun)"
+                                .into(),
+                        )
+                    }
+                }
+            }
+            Action::TogglePlay => self.timeline.toggle(available, finished),
+            Action::Step(d) => self.timeline.step_by(d, available),
+            Action::Seek(s) => self.timeline.seek(s, available),
+            Action::First => self.timeline.step_by(-(self.timeline.step as isize), available),
+            Action::Last => self.timeline.seek(available.saturating_sub(1), available),
+            Action::Speed(s) => self.timeline.speed = s.clamp(0.05, 120.0),
+            Action::Orbit { dx, dy } => {
+                if let Some(o) = self.orbit_mut() {
+                    o.orbit(dx, dy);
+                }
+            }
+            Action::Pan { dx, dy, height } => {
+                if let Some(o) = self.orbit_mut() {
+                    o.pan(dx, dy, height);
+                }
+            }
+            Action::Zoom(n) => {
+                if let Some(o) = self.orbit_mut() {
+                    o.zoom_notches(n);
+                }
+            }
+            Action::Pinch(f) => {
+                if let Some(o) = self.orbit_mut() {
+                    o.zoom_factor(f);
+                }
+            }
+            Action::FrameAll | Action::ResetCamera => self.orbit = None,
+            Action::Preset(p) => {
+                let framed = self.framed.as_ref().map(Orbit::from_camera);
+                if let (Some(o), Some(f)) = (self.orbit_mut(), framed) {
+                    o.target = f.target;
+                    o.distance = f.distance;
+                    o.preset(p, f.azimuth, f.elevation);
+                }
+                if p == Preset::ThreeQuarter {
+                    self.orbit = None;
+                }
+            }
+            Action::SetLayers(l) => self.layers = l,
+            Action::TogglePanels => self.panels = !self.panels,
+            Action::ToggleHelp => self.help = !self.help,
+            Action::Pick(at) => self.picked = at.and_then(|at| self.pick(at)),
+            Action::Error(e) => self.error = Some(e),
+            Action::DismissError => self.error = None,
+        }
+    }
+
+    fn pick(&self, at: [f64; 2]) -> Option<Picked> {
+        let view = self.last_view.as_ref()?;
+        let step = self.timeline.step;
+        match &self.content {
+            Content::Episode(e) => {
+                let sc = &e.episode.header.scenario;
+                let nodes: Vec<[f64; 3]> = e
+                    .scene(step.min(e.available().saturating_sub(1)))
+                    .ok()
+                    .and_then(|s| s.graph)
+                    .map(|g| g.nodes.iter().map(|n| n.position).collect())
+                    .unwrap_or_default();
+                if self.layers.graph {
+                    if let Some(r) = picking::pick_node(view, &nodes, at, 14.0) {
+                        return Some(Picked::Region(r));
+                    }
+                }
+                picking::pick_point(view, &sc.points, at, picking::PICK_RADIUS_PX)
+                    .and_then(|i| e.point(i, step))
+                    .map(Picked::Point)
+            }
+            Content::Beliefs(b) => {
+                let points = &b.scene.points.first()?.positions;
+                picking::pick_point(view, points, at, picking::PICK_RADIUS_PX)
+                    .and_then(|i| b.point(i))
+                    .map(Picked::Point)
+            }
+            _ => None,
+        }
+    }
+
+    /// Opens a file given as bytes (a drop on the page, the Open dialog).
+    pub fn open_bytes(&mut self, file: NamedBytes, mesh: MeshLoader<'_>) {
+        self.open(OpenRequest::File(file), mesh);
+    }
+}
+
+#[cfg(test)]
+mod tests;
