@@ -31,6 +31,8 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Render beliefs, a scenario or an episode offscreen to PNG.
     Render(cmd::render::Args),
+    /// The interactive viewer: episodes, live simulations and belief clouds in a window.
+    View(cmd::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Command::SlemStudy(args) => cmd::slem_study::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Render(args) => cmd::render::run(args),
+        Command::View(args) => cmd::view::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,3 +9,4 @@ pub mod render;
 pub mod scenario_arg;
 pub mod simulate;
 pub mod slem_study;
+pub mod view;
