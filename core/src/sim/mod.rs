@@ -4,7 +4,7 @@
 //!   into a [`Scenario`] once (reference index shared by every trial), which draws each trial's truth
 //!   and priors ([`Scenario::draw_trial`]) and each visit's scan ([`Scenario::draw_scan`]).
 //! - [`policy`]: the [`Policy`] trait and `random`, `greedy`, `ergodic`, `ergodic-exact`.
-//! - [`trial`]: one trial, scored by BCE after every observation.
+//! - [`trial`]: one trial, scored by BCE after every observation; [`TrialRun`] runs it step by step.
 //! - [`study`]: many trials of several policies in parallel, summarised as the paper's tables.
 //! - [`episode`]: one trial recorded step by step (JSON lines), read back for drawing.
 //! - [`geometry`]: I-beams and boxes as rectangles, sampled by area; [`seeds`]: the RNG streams.
@@ -24,4 +24,4 @@ pub use error::{EpisodeError, ScenarioError, SimError};
 pub use policy::{Choice, ErgodicOptions, MethodName, Policy, PolicySpec, PolicyView};
 pub use scenario::{Scenario, ScenarioFile, TrialSetup};
 pub use study::{StudyConfig, StudyResult, run_study};
-pub use trial::{TrialOptions, TrialOutcome, run_trial};
+pub use trial::{StepEvent, TrialOptions, TrialOutcome, TrialRun, run_trial};

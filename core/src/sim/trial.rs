@@ -1,16 +1,23 @@
 //! One trial (SPEC 3.3): the robot starts at the scenario's start region, observes it, then makes
 //! `steps` moves chosen by a policy, observing after each. BCE is scored after every observation.
+//!
+//! [`TrialRun`] is the trial as a stepper (one observation and the policy's choice per
+//! [`TrialRun::step`]), for callers that run a trial live; [`run_trial`] is a loop over it, so both
+//! give the same numbers bit for bit.
 
 use super::backend::{
-    Detector, Scan, ScanCovariance, changed_indices, region_anomaly_probability, region_entropy,
+    Detector, Scan, ScanCovariance, UpdateReport, changed_indices, region_anomaly_probability,
+    region_entropy,
 };
 use super::error::SimError;
 use super::policy::{Choice, Policy, PolicyStats, PolicyView};
 use super::scenario::{Scenario, TrialSetup};
 use super::score::region_bce;
 use super::seeds::{Stream, label_hash, rng};
+use rand_chacha::ChaCha8Rng;
+use std::borrow::Cow;
 
-/// What happened at one step, for recorders (episodes).
+/// What happened at one step, for recorders (episodes): what [`TrialRun::step`] returns.
 pub struct StepEvent<'a> {
     /// 0 is the first observation (at the start region); step `s` follows move `s`.
     pub step: usize,
@@ -58,59 +65,181 @@ pub struct TrialOptions {
     pub bce_clamp: f64,
 }
 
-/// Runs one trial of `policy` on `setup` (drawn by [`Scenario::draw_trial`] from the same `seed`).
-/// `observer` sees every step (pass `None` in studies: it costs nothing then).
-pub fn run_trial(
-    scenario: &Scenario,
-    setup: &TrialSetup,
+/// One trial as a stepper: each [`step`](Self::step) makes one observation and, but after the last,
+/// the policy's choice of the next region. A trial has `options.steps + 1` steps; [`run_trial`] is
+/// `new`, `step` until `None`, `finish`.
+///
+/// The scenario and the setup are borrowed or owned (`&Scenario` or `Scenario`, the same for the
+/// setup; see the `From` impls of `Cow`): an owned run (`TrialRun<'static>`, with a
+/// `Box<dyn Policy>` from [`PolicySpec::build`](super::policy::PolicySpec::build)) can be kept
+/// between frames or moved to a thread (it is `Send`, as every [`Policy`] is).
+///
+/// After `step` returns an error the run is over: `step` returns `Ok(None)` from then on and
+/// [`is_done`](Self::is_done) is true ([`run_trial`] returns the error).
+pub struct TrialRun<'s> {
+    scenario: Cow<'s, Scenario>,
+    setup: Cow<'s, TrialSetup>,
     seed: u64,
-    policy: &mut dyn Policy,
+    policy: Box<dyn Policy + 's>,
+    label: String,
     options: TrialOptions,
-    mut observer: Option<&mut dyn FnMut(&StepEvent<'_>)>,
-) -> Result<TrialOutcome, SimError> {
-    let n = scenario.len();
-    let trial = setup.trial;
-    let label = policy.label();
-    let mut policy_rng = rng(seed, Stream::Policy, &[trial as u64, label_hash(&label)]);
-    let mut detector = Detector::new(
-        scenario.index.clone(),
-        scenario.initial_beliefs(setup),
-        scenario.detector,
-    )
-    .map_err(|e| SimError::Detector {
-        trial,
-        step: 0,
-        region: scenario.start,
-        message: e.to_string(),
-    })?;
-    let members = |r: usize| scenario.regions[r].members.as_slice();
-    let mut entropy: Vec<f64> = (0..n)
-        .map(|r| region_entropy(detector.beliefs(), members(r)))
-        .collect();
-    let mut probability: Vec<f64> = (0..n)
-        .map(|r| region_anomaly_probability(detector.beliefs(), members(r)))
-        .collect();
-    let (prior_bce_anomalous, prior_bce_all) =
-        region_bce(&probability, &setup.anomalous, options.bce_clamp);
-    let mut outcome = TrialOutcome {
-        trial,
-        bce_anomalous: Vec::with_capacity(options.steps + 1),
-        bce_all: Vec::with_capacity(options.steps + 1),
-        prior_bce_anomalous,
-        prior_bce_all,
-        path: Vec::with_capacity(options.steps + 1),
-        visits: vec![0; n],
-        anomalous: setup.anomalous.clone(),
-        final_probability: Vec::new(),
-        stats: PolicyStats::default(),
-    };
-    let mut touched = vec![false; n];
-    let mut current = scenario.start;
-    for step in 0..=options.steps {
-        // Observe.
-        let visit = outcome.visits[current];
-        let mut scan_rng = rng(
+    policy_rng: ChaCha8Rng,
+    detector: Detector,
+    entropy: Vec<f64>,
+    probability: Vec<f64>,
+    /// Regions whose entropy and probability the last scan made stale (all false between steps).
+    touched: Vec<bool>,
+    outcome: TrialOutcome,
+    /// The region the next observation is made at.
+    current: usize,
+    /// The next step's number (`options.steps + 1` when done).
+    next_step: usize,
+    failed: bool,
+    // The last step's scan, detector report and choice (what the step's event borrows).
+    scan: Vec<[f64; 3]>,
+    report: UpdateReport,
+    choice: Option<Choice>,
+}
+
+impl<'s> From<&'s Scenario> for Cow<'s, Scenario> {
+    fn from(s: &'s Scenario) -> Self {
+        Cow::Borrowed(s)
+    }
+}
+
+impl From<Scenario> for Cow<'_, Scenario> {
+    fn from(s: Scenario) -> Self {
+        Cow::Owned(s)
+    }
+}
+
+impl<'s> From<&'s TrialSetup> for Cow<'s, TrialSetup> {
+    fn from(s: &'s TrialSetup) -> Self {
+        Cow::Borrowed(s)
+    }
+}
+
+impl From<TrialSetup> for Cow<'_, TrialSetup> {
+    fn from(s: TrialSetup) -> Self {
+        Cow::Owned(s)
+    }
+}
+
+impl<'s> TrialRun<'s> {
+    /// Starts trial `setup.trial` of `policy` on `setup` (drawn by [`Scenario::draw_trial`] from the
+    /// same `seed`): builds the detector on the priors and scores them. No observation yet.
+    pub fn new(
+        scenario: impl Into<Cow<'s, Scenario>>,
+        setup: impl Into<Cow<'s, TrialSetup>>,
+        seed: u64,
+        policy: Box<dyn Policy + 's>,
+        options: TrialOptions,
+    ) -> Result<Self, SimError> {
+        let scenario = scenario.into();
+        let setup = setup.into();
+        let n = scenario.len();
+        let trial = setup.trial;
+        let label = policy.label();
+        let policy_rng = rng(seed, Stream::Policy, &[trial as u64, label_hash(&label)]);
+        let detector = Detector::new(
+            scenario.index.clone(),
+            scenario.initial_beliefs(&setup),
+            scenario.detector,
+        )
+        .map_err(|e| SimError::Detector {
+            trial,
+            step: 0,
+            region: scenario.start,
+            message: e.to_string(),
+        })?;
+        let members = |r: usize| scenario.regions[r].members.as_slice();
+        let entropy: Vec<f64> = (0..n)
+            .map(|r| region_entropy(detector.beliefs(), members(r)))
+            .collect();
+        let probability: Vec<f64> = (0..n)
+            .map(|r| region_anomaly_probability(detector.beliefs(), members(r)))
+            .collect();
+        let (prior_bce_anomalous, prior_bce_all) =
+            region_bce(&probability, &setup.anomalous, options.bce_clamp);
+        let outcome = TrialOutcome {
+            trial,
+            bce_anomalous: Vec::with_capacity(options.steps + 1),
+            bce_all: Vec::with_capacity(options.steps + 1),
+            prior_bce_anomalous,
+            prior_bce_all,
+            path: Vec::with_capacity(options.steps + 1),
+            visits: vec![0; n],
+            anomalous: setup.anomalous.clone(),
+            final_probability: Vec::new(),
+            stats: PolicyStats::default(),
+        };
+        let current = scenario.start;
+        Ok(Self {
+            scenario,
+            setup,
             seed,
+            policy,
+            label,
+            options,
+            policy_rng,
+            detector,
+            entropy,
+            probability,
+            touched: vec![false; n],
+            outcome,
+            current,
+            next_step: 0,
+            failed: false,
+            scan: Vec::new(),
+            report: UpdateReport {
+                updated: Vec::new(),
+                updates: 0,
+            },
+            choice: None,
+        })
+    }
+
+    /// The next step: observes the current region, scores, and (but at the last step) asks the
+    /// policy for the next region. `Ok(None)` once all `steps + 1` observations are made.
+    pub fn step(&mut self) -> Result<Option<StepEvent<'_>>, SimError> {
+        if self.is_done() {
+            return Ok(None);
+        }
+        match self.advance() {
+            Ok(()) => {}
+            Err(e) => {
+                self.failed = true;
+                return Err(e);
+            }
+        }
+        let step = self.next_step - 1;
+        Ok(Some(StepEvent {
+            step,
+            region: self.outcome.path[step],
+            scan: &self.scan,
+            changed: changed_indices(&self.report),
+            beliefs: self.detector.beliefs(),
+            region_entropy: &self.entropy,
+            region_probability: &self.probability,
+            bce_anomalous: self.outcome.bce_anomalous[step],
+            bce_all: self.outcome.bce_all[step],
+            choice: self.choice.as_ref(),
+        }))
+    }
+
+    /// One observation and choice; the event's data is left in `self`.
+    fn advance(&mut self) -> Result<(), SimError> {
+        let scenario: &Scenario = &self.scenario;
+        let setup: &TrialSetup = &self.setup;
+        let n = scenario.len();
+        let trial = setup.trial;
+        let step = self.next_step;
+        let current = self.current;
+        let members = |r: usize| scenario.regions[r].members.as_slice();
+        // Observe.
+        let visit = self.outcome.visits[current];
+        let mut scan_rng = rng(
+            self.seed,
             Stream::Scan,
             &[trial as u64, current as u64, visit as u64],
         );
@@ -119,46 +248,52 @@ pub fn run_trial(
             points,
             covariance: ScanCovariance::Shared(scenario.sensor.covariance),
         };
-        let report = detector.update(&scan).map_err(|e| SimError::Detector {
-            trial,
-            step,
-            region: current,
-            message: e.to_string(),
-        })?;
-        outcome.visits[current] += 1;
-        outcome.path.push(current);
-        let changed = changed_indices(&report);
-        for &i in changed {
-            touched[scenario.point_region[i] as usize] = true;
+        self.choice = None;
+        self.report = self
+            .detector
+            .update(&scan)
+            .map_err(|e| SimError::Detector {
+                trial,
+                step,
+                region: current,
+                message: e.to_string(),
+            })?;
+        self.scan = scan.points;
+        self.outcome.visits[current] += 1;
+        self.outcome.path.push(current);
+        for &i in changed_indices(&self.report) {
+            self.touched[scenario.point_region[i] as usize] = true;
         }
         for r in 0..n {
-            if touched[r] {
-                entropy[r] = region_entropy(detector.beliefs(), members(r));
-                probability[r] = region_anomaly_probability(detector.beliefs(), members(r));
-                touched[r] = false;
+            if self.touched[r] {
+                self.entropy[r] = region_entropy(self.detector.beliefs(), members(r));
+                self.probability[r] =
+                    region_anomaly_probability(self.detector.beliefs(), members(r));
+                self.touched[r] = false;
             }
         }
         let (bce_anomalous, bce_all) =
-            region_bce(&probability, &setup.anomalous, options.bce_clamp);
-        outcome.bce_anomalous.push(bce_anomalous);
-        outcome.bce_all.push(bce_all);
+            region_bce(&self.probability, &setup.anomalous, self.options.bce_clamp);
+        self.outcome.bce_anomalous.push(bce_anomalous);
+        self.outcome.bce_all.push(bce_all);
         // Choose the next region.
-        let choice = if step < options.steps {
+        if step < self.options.steps {
             let view = PolicyView {
                 graph: &scenario.graph,
                 current,
                 moves_made: step,
-                moves_total: options.steps,
-                region_entropy: &entropy,
-                region_probability: &probability,
-                visits: &outcome.visits,
+                moves_total: self.options.steps,
+                region_entropy: &self.entropy,
+                region_probability: &self.probability,
+                visits: &self.outcome.visits,
             };
-            let choice = policy
-                .choose(&view, &mut policy_rng)
+            let choice = self
+                .policy
+                .choose(&view, &mut self.policy_rng)
                 .map_err(|e| SimError::Policy {
                     trial,
                     step,
-                    policy: label.clone(),
+                    policy: self.label.clone(),
                     message: e.to_string(),
                 })?;
             let allowed = if choice.next == current {
@@ -173,34 +308,64 @@ pub fn run_trial(
                 return Err(SimError::IllegalMove {
                     trial,
                     step,
-                    policy: label,
+                    policy: self.label.clone(),
                     from: current,
                     to: choice.next,
                 });
             }
-            Some(choice)
-        } else {
-            None
-        };
-        if let Some(obs) = observer.as_mut() {
-            obs(&StepEvent {
-                step,
-                region: current,
-                scan: &scan.points,
-                changed,
-                beliefs: detector.beliefs(),
-                region_entropy: &entropy,
-                region_probability: &probability,
-                bce_anomalous,
-                bce_all,
-                choice: choice.as_ref(),
-            });
+            self.current = choice.next;
+            self.choice = Some(choice);
         }
-        if let Some(c) = choice {
-            current = c.next;
+        self.next_step += 1;
+        Ok(())
+    }
+
+    /// Whether every step is made (or a step failed).
+    pub fn is_done(&self) -> bool {
+        self.failed || self.next_step > self.options.steps
+    }
+
+    /// The number of the step the next [`step`](Self::step) makes (`steps + 1` when done).
+    pub fn next_step(&self) -> usize {
+        self.next_step
+    }
+
+    /// The setup of the trial.
+    pub fn setup(&self) -> &TrialSetup {
+        &self.setup
+    }
+
+    /// The trial's options.
+    pub fn options(&self) -> TrialOptions {
+        self.options
+    }
+
+    /// The outcome: after the last step, the trial's; before it, the steps made so far (the final
+    /// probabilities are those after the last step made).
+    pub fn finish(self) -> TrialOutcome {
+        let mut outcome = self.outcome;
+        outcome.final_probability = self.probability;
+        outcome.stats = self.policy.stats();
+        outcome
+    }
+}
+
+/// Runs one trial of `policy` on `setup` (drawn by [`Scenario::draw_trial`] from the same `seed`).
+/// `observer` sees every step (pass `None` in studies: it costs nothing then). A loop over
+/// [`TrialRun`].
+pub fn run_trial(
+    scenario: &Scenario,
+    setup: &TrialSetup,
+    seed: u64,
+    policy: &mut dyn Policy,
+    options: TrialOptions,
+    mut observer: Option<&mut dyn FnMut(&StepEvent<'_>)>,
+) -> Result<TrialOutcome, SimError> {
+    let mut run = TrialRun::new(scenario, setup, seed, Box::new(policy), options)?;
+    while let Some(event) = run.step()? {
+        if let Some(obs) = observer.as_mut() {
+            obs(&event);
         }
     }
-    outcome.final_probability = probability;
-    outcome.stats = policy.stats();
-    Ok(outcome)
+    Ok(run.finish())
 }

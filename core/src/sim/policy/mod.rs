@@ -104,6 +104,26 @@ pub trait Policy: Send {
     }
 }
 
+/// A borrowed policy is a policy ([`run_trial`](super::trial::run_trial) lends its policy to a
+/// [`TrialRun`](super::trial::TrialRun) this way).
+impl<P: Policy + ?Sized> Policy for &mut P {
+    fn label(&self) -> String {
+        (**self).label()
+    }
+
+    fn choose(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Choice, PolicyError> {
+        (**self).choose(view, rng)
+    }
+
+    fn stats(&self) -> PolicyStats {
+        (**self).stats()
+    }
+}
+
 /// The policies a study can run, with their parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "policy", rename_all = "kebab-case", deny_unknown_fields)]
