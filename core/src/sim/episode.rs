@@ -16,15 +16,19 @@
 //! trip is exact. [`read`] rejects another `format` or `version` with a clear error before it reads
 //! the rest. To draw step `N`, use [`Episode::beliefs_at`] (the initial beliefs with the changes of
 //! steps `0..=N` applied) or [`Episode::replay`] (every step in turn, without copying).
+//!
+//! To record live (a step per frame, or on a thread), use a [`Recorder`]: [`record`] is one run to
+//! the end, so both give the same bytes.
 
 use super::backend::DetectorParams;
 use super::error::{EpisodeError, SimError};
 use super::geometry::BoxShape;
 use super::policy::{PlanRecord, PolicySpec};
-use super::scenario::Scenario;
+use super::scenario::{Scenario, TrialSetup};
 use super::score::DEFAULT_BCE_CLAMP;
-use super::trial::{StepEvent, TrialOptions, run_trial};
+use super::trial::{StepEvent, TrialOptions, TrialOutcome, TrialRun};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::io::{BufRead, BufReader, Read, Write};
 
 /// The `format` of an episode.
@@ -178,18 +182,17 @@ impl EpisodePlan {
     }
 }
 
-/// Runs trial `trial` of `policy` on `scenario` and records it.
-pub fn record(
+/// The header of the episode of trial `setup.trial` (drawn by [`Scenario::draw_trial`] from `seed`)
+/// of `policy` on `scenario`, with `steps` moves.
+pub fn header(
     scenario: &Scenario,
+    setup: &TrialSetup,
     policy: &PolicySpec,
     seed: u64,
-    trial: usize,
     steps: usize,
-) -> Result<Episode, SimError> {
-    policy.check(scenario.len())?;
-    let setup = scenario.draw_trial(seed, trial);
+) -> EpisodeHeader {
     let model = scenario.model();
-    let header = EpisodeHeader {
+    EpisodeHeader {
         format: EPISODE_FORMAT.into(),
         version: EPISODE_VERSION,
         scenario: EpisodeScenario {
@@ -225,45 +228,127 @@ pub fn record(
         policy: policy.label(),
         policy_spec: policy.clone(),
         seed,
-        trial,
+        trial: setup.trial,
         steps,
         bce_clamp: DEFAULT_BCE_CLAMP,
-        initial_beliefs: scenario.initial_beliefs(&setup),
-    };
-    let mut out = Vec::with_capacity(steps + 1);
-    let mut observer = |e: &StepEvent<'_>| {
-        out.push(EpisodeStep {
-            step: e.step,
-            region: e.region,
-            scan: e.scan.to_vec(),
-            changed: BeliefChanges {
-                indices: e.changed.to_vec(),
-                values: e.changed.iter().map(|&i| e.beliefs[i]).collect(),
-            },
-            region_entropy: e.region_entropy.to_vec(),
-            region_probability: e.region_probability.to_vec(),
-            bce_anomalous: e.bce_anomalous,
-            bce_all: e.bce_all,
-            next: e.choice.map(|c| c.next),
-            plan: e
-                .choice
-                .and_then(|c| c.plan.as_ref())
-                .map(EpisodePlan::from_record),
-        });
-    };
-    let mut p = policy.build();
-    run_trial(
-        scenario,
-        &setup,
-        seed,
-        p.as_mut(),
-        TrialOptions {
+        initial_beliefs: scenario.initial_beliefs(setup),
+    }
+}
+
+/// The episode line of one step.
+pub fn step_record(e: &StepEvent<'_>) -> EpisodeStep {
+    EpisodeStep {
+        step: e.step,
+        region: e.region,
+        scan: e.scan.to_vec(),
+        changed: BeliefChanges {
+            indices: e.changed.to_vec(),
+            values: e.changed.iter().map(|&i| e.beliefs[i]).collect(),
+        },
+        region_entropy: e.region_entropy.to_vec(),
+        region_probability: e.region_probability.to_vec(),
+        bce_anomalous: e.bce_anomalous,
+        bce_all: e.bce_all,
+        next: e.choice.map(|c| c.next),
+        plan: e
+            .choice
+            .and_then(|c| c.plan.as_ref())
+            .map(EpisodePlan::from_record),
+    }
+}
+
+/// An episode recorded as it runs: each [`step`](Self::step) runs one step of the trial and appends
+/// its line; [`episode`](Self::episode) is the episode so far (complete once
+/// [`is_done`](Self::is_done)). [`record`] is `new`, `step` until `None`, `into_episode`, so a live
+/// episode equals the recorded one bit for bit.
+///
+/// The scenario is borrowed or owned, as for [`TrialRun`]: `Recorder<'static>` (from an owned
+/// `Scenario`, a cheap clone) can be kept between frames or moved to a thread.
+pub struct Recorder<'s> {
+    run: TrialRun<'s>,
+    episode: Episode,
+}
+
+impl<'s> Recorder<'s> {
+    /// Checks `policy` against the scenario, draws trial `trial` from `seed`, writes the header and
+    /// starts the trial (`steps` moves, the default BCE clamp). No step yet.
+    pub fn new(
+        scenario: impl Into<Cow<'s, Scenario>>,
+        policy: &PolicySpec,
+        seed: u64,
+        trial: usize,
+        steps: usize,
+    ) -> Result<Self, SimError> {
+        let scenario = scenario.into();
+        policy.check(scenario.len())?;
+        let setup = scenario.draw_trial(seed, trial);
+        let header = header(&scenario, &setup, policy, seed, steps);
+        let options = TrialOptions {
             steps,
             bce_clamp: DEFAULT_BCE_CLAMP,
-        },
-        Some(&mut observer),
-    )?;
-    Ok(Episode { header, steps: out })
+        };
+        let run = TrialRun::new(scenario, setup, seed, policy.build(), options)?;
+        Ok(Self {
+            run,
+            episode: Episode {
+                header,
+                steps: Vec::with_capacity(steps + 1),
+            },
+        })
+    }
+
+    /// Runs the next step and appends its line; `Ok(None)` once every step is recorded (or after
+    /// an error: see [`TrialRun`]).
+    pub fn step(&mut self) -> Result<Option<&EpisodeStep>, SimError> {
+        let Some(event) = self.run.step()? else {
+            return Ok(None);
+        };
+        self.episode.steps.push(step_record(&event));
+        Ok(self.episode.steps.last())
+    }
+
+    /// Whether every step is recorded (or a step failed).
+    pub fn is_done(&self) -> bool {
+        self.run.is_done()
+    }
+
+    /// The number of the step the next [`step`](Self::step) records.
+    pub fn next_step(&self) -> usize {
+        self.run.next_step()
+    }
+
+    /// The episode so far: the header and the steps recorded.
+    pub fn episode(&self) -> &Episode {
+        &self.episode
+    }
+
+    /// The trial being run.
+    pub fn run(&self) -> &TrialRun<'s> {
+        &self.run
+    }
+
+    /// The episode so far.
+    pub fn into_episode(self) -> Episode {
+        self.episode
+    }
+
+    /// The episode and the trial's outcome so far (see [`TrialRun::finish`]).
+    pub fn finish(self) -> (Episode, TrialOutcome) {
+        (self.episode, self.run.finish())
+    }
+}
+
+/// Runs trial `trial` of `policy` on `scenario` and records it (a [`Recorder`] run to the end).
+pub fn record(
+    scenario: &Scenario,
+    policy: &PolicySpec,
+    seed: u64,
+    trial: usize,
+    steps: usize,
+) -> Result<Episode, SimError> {
+    let mut recorder = Recorder::new(scenario, policy, seed, trial, steps)?;
+    while recorder.step()?.is_some() {}
+    Ok(recorder.into_episode())
 }
 
 /// Writes an episode as JSON lines.

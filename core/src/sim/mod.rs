@@ -6,7 +6,8 @@
 //! - [`policy`]: the [`Policy`] trait and `random`, `greedy`, `ergodic`, `ergodic-exact`.
 //! - [`trial`]: one trial, scored by BCE after every observation; [`TrialRun`] runs it step by step.
 //! - [`study`]: many trials of several policies in parallel, summarised as the paper's tables.
-//! - [`episode`]: one trial recorded step by step (JSON lines), read back for drawing.
+//! - [`episode`]: one trial recorded step by step (JSON lines), read back for drawing;
+//!   [`episode::Recorder`] records it live.
 //! - [`geometry`]: I-beams and boxes as rectangles, sampled by area; [`seeds`]: the RNG streams.
 
 mod backend;
