@@ -7,7 +7,9 @@ pub enum AppError {
     #[error("{file}: {reason}")]
     File { file: String, reason: String },
     /// A file whose kind the app does not know.
-    #[error("{file}: not a file the viewer opens (expected an episode .jsonl, a scenario .json, or a belief .ply)")]
+    #[error(
+        "{file}: not a file the viewer opens (expected an episode .jsonl, a scenario .json, or a belief .ply)"
+    )]
     UnknownKind { file: String },
     /// The simulation could not start or failed at a step.
     #[error("simulation: {0}")]

@@ -83,8 +83,9 @@ impl Gpu {
             .await
             .map_err(|e| AppError::Gpu(format!("{}: cannot create a device: {e}", info.name)))?;
         let caps = surface.get_capabilities(&adapter);
-        let format = surface_format(&caps)
-            .ok_or_else(|| AppError::Gpu(format!("{}: the window has no surface format", info.name)))?;
+        let format = surface_format(&caps).ok_or_else(|| {
+            AppError::Gpu(format!("{}: the window has no surface format", info.name))
+        })?;
         let present_mode = if vsync {
             wgpu::PresentMode::AutoVsync
         } else {
@@ -163,7 +164,8 @@ impl Gpu {
     }
 
     fn texture(&self, size: [u32; 2], copy: bool) -> wgpu::Texture {
-        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        let mut usage =
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         if copy {
             usage |= wgpu::TextureUsages::COPY_SRC;
         }
@@ -185,7 +187,10 @@ impl Gpu {
 
     /// The egui texture of the 3-D view at `size` (physical pixels), made or remade as needed.
     pub fn view_texture(&mut self, size: [u32; 2]) -> egui::TextureId {
-        let size = [size[0].clamp(1, self.max_dimension), size[1].clamp(1, self.max_dimension)];
+        let size = [
+            size[0].clamp(1, self.max_dimension),
+            size[1].clamp(1, self.max_dimension),
+        ];
         if let Some(t) = &self.target {
             if t.size == size {
                 return t.id;
@@ -203,9 +208,10 @@ impl Gpu {
                 );
                 old.id
             }
-            None => self
-                .egui
-                .register_native_texture(&self.device, &view, wgpu::FilterMode::Nearest),
+            None => {
+                self.egui
+                    .register_native_texture(&self.device, &view, wgpu::FilterMode::Nearest)
+            }
         };
         self.target = Some(ViewTarget {
             texture,
@@ -223,7 +229,9 @@ impl Gpu {
         };
         let (size, view) = (t.size, t.view.clone());
         if upload {
-            self.scene.upload(scene).map_err(|e| AppError::Gpu(e.to_string()))?;
+            self.scene
+                .upload(scene)
+                .map_err(|e| AppError::Gpu(e.to_string()))?;
         }
         let info = self
             .scene
@@ -231,7 +239,9 @@ impl Gpu {
             .map_err(|e| AppError::Gpu(e.to_string()))?;
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ergoscan view") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ergoscan view"),
+            });
         self.scene.encode(&mut encoder, &view, &info);
         self.queue.submit([encoder.finish()]);
         Ok(info)
@@ -240,7 +250,10 @@ impl Gpu {
     /// Renders `scene` at `size` into a texture of its own and starts reading it back; the pixels
     /// come from [`Gpu::take_screenshot`] once the GPU is done. The scene must be uploaded already.
     pub fn start_screenshot(&mut self, scene: &Scene, size: [u32; 2]) -> Result<(), AppError> {
-        let size = [size[0].clamp(1, self.max_dimension), size[1].clamp(1, self.max_dimension)];
+        let size = [
+            size[0].clamp(1, self.max_dimension),
+            size[1].clamp(1, self.max_dimension),
+        ];
         let fits = self.shot_target.as_ref().is_some_and(|(_, s)| *s == size);
         if !fits {
             self.shot_target = Some((self.texture(size, true), size));
@@ -262,7 +275,9 @@ impl Gpu {
         });
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ergoscan screenshot") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ergoscan screenshot"),
+            });
         self.scene.encode(&mut encoder, &view, &info);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -338,7 +353,8 @@ impl Gpu {
     {
         for (id, deltas) in set {
             for delta in deltas.iter() {
-                self.egui.update_texture(&self.device, &self.queue, *id, delta);
+                self.egui
+                    .update_texture(&self.device, &self.queue, *id, delta);
             }
         }
     }
@@ -356,7 +372,8 @@ impl Gpu {
         let set = std::mem::take(&mut textures.set);
         let free = std::mem::take(&mut textures.free);
         let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
                 self.surface.configure(&self.device, &self.config);
                 self.apply_textures(&set);
@@ -380,10 +397,12 @@ impl Gpu {
         };
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("ergoscan egui") });
-        let extra = self
-            .egui
-            .update_buffers(&self.device, &self.queue, &mut encoder, primitives, &screen);
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ergoscan egui"),
+            });
+        let extra =
+            self.egui
+                .update_buffers(&self.device, &self.queue, &mut encoder, primitives, &screen);
         let view = frame.texture.create_view(&Default::default());
         {
             let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

@@ -255,7 +255,9 @@ impl App {
 
     #[cfg(target_arch = "wasm32")]
     fn open_path(&mut self, path: &str) {
-        self.state.error = Some(format!("{path}: the page opens files dropped on it or picked"));
+        self.state.error = Some(format!(
+            "{path}: the page opens files dropped on it or picked"
+        ));
     }
 
     fn handle_ui(&mut self, out: ui::UiOutput, event_loop: &ActiveEventLoop) {
@@ -317,10 +319,21 @@ impl App {
         let Some(scene) = self.scene.as_mut() else {
             return;
         };
-        scene.camera = self.state.orbit.as_ref().map(|o| o.spec()).unwrap_or_default();
-        let moving = self.last_move.is_some_and(|t| t.elapsed().as_secs_f64() < SETTLE_S)
+        scene.camera = self
+            .state
+            .orbit
+            .as_ref()
+            .map(|o| o.spec())
+            .unwrap_or_default();
+        let moving = self
+            .last_move
+            .is_some_and(|t| t.elapsed().as_secs_f64() < SETTLE_S)
             || self.script.bench_left.is_some_and(|n| n > 0);
-        let budget = if moving { self.options.point_budget } else { None };
+        let budget = if moving {
+            self.options.point_budget
+        } else {
+            None
+        };
         let signature = (key, scene.camera, size, budget.is_some());
         let bench = self.script.bench_left.is_some();
         if self.drawn.as_ref() == Some(&signature) && !bench {
@@ -358,7 +371,9 @@ impl App {
         }
         self.run_script_before();
         self.status.frame_ms = self.clock.median_ms();
-        let Some(egui_state) = self.egui_state.as_mut() else { return };
+        let Some(egui_state) = self.egui_state.as_mut() else {
+            return;
+        };
         let raw = egui_state.take_egui_input(&window);
         if std::env::var_os("ERGOSCAN_DEBUG_INPUT").is_some() && !raw.events.is_empty() {
             eprintln!("egui events: {:?}", raw.events);
@@ -483,7 +498,9 @@ impl App {
             self.pending_screenshot = Some(path);
             return;
         }
-        if self.pending_screenshot.is_some() || self.gpu.as_ref().is_some_and(Gpu::screenshot_pending) {
+        if self.pending_screenshot.is_some()
+            || self.gpu.as_ref().is_some_and(Gpu::screenshot_pending)
+        {
             return;
         }
         if self.script.exit {
@@ -534,7 +551,10 @@ impl App {
         }
         let wait = !cfg!(target_arch = "wasm32");
         if let Some(result) = gpu.take_screenshot(wait) {
-            let path = self.shot_path.take().unwrap_or_else(default_screenshot_name);
+            let path = self
+                .shot_path
+                .take()
+                .unwrap_or_else(default_screenshot_name);
             match result.and_then(|img| self.save_png(&img, &path)) {
                 Ok(()) => {}
                 Err(e) => {
@@ -581,7 +601,9 @@ fn default_screenshot_name() -> String {
 
 /// Reads the mesh a scenario file names, relative to the scenario's folder.
 #[cfg(not(target_arch = "wasm32"))]
-fn native_mesh_loader(base: Option<std::path::PathBuf>) -> impl Fn(&str) -> Result<Vec<u8>, String> {
+fn native_mesh_loader(
+    base: Option<std::path::PathBuf>,
+) -> impl Fn(&str) -> Result<Vec<u8>, String> {
     move |p: &str| {
         let path = match &base {
             Some(b) => b.join(p),
@@ -592,7 +614,9 @@ fn native_mesh_loader(base: Option<std::path::PathBuf>) -> impl Fn(&str) -> Resu
 }
 
 #[cfg(target_arch = "wasm32")]
-fn native_mesh_loader(_base: Option<std::path::PathBuf>) -> impl Fn(&str) -> Result<Vec<u8>, String> {
+fn native_mesh_loader(
+    _base: Option<std::path::PathBuf>,
+) -> impl Fn(&str) -> Result<Vec<u8>, String> {
     |p: &str| Err(format!("{p}: drop the mesh together with the scenario"))
 }
 

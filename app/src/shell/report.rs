@@ -73,7 +73,10 @@ impl Report {
             playing: state.timeline.playing,
             path,
             bce_all,
-            framed: state.framed.as_ref().map(|c| OrbitReport::from(&Orbit::from_camera(c))),
+            framed: state
+                .framed
+                .as_ref()
+                .map(|c| OrbitReport::from(&Orbit::from_camera(c))),
             orbit: state.orbit.as_ref().map(OrbitReport::from),
             layers: format!("{:?}", state.layers),
             panels: state.panels,
@@ -95,9 +98,15 @@ impl Report {
 pub fn write_atomic(path: &str, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     let p = std::path::Path::new(path);
-    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     {
         let mut f = std::fs::File::create(&tmp)?;

@@ -155,7 +155,12 @@ mod tests {
                     vec![0.5, 1.0],
                     PointSize::World(0.1),
                 ),
-                PointLayer::solid("latest scan", vec![[0.0; 3]], SCAN_GREY, PointSize::World(0.08)),
+                PointLayer::solid(
+                    "latest scan",
+                    vec![[0.0; 3]],
+                    SCAN_GREY,
+                    PointSize::World(0.08),
+                ),
             ],
             graph: Some(GraphLayer {
                 planned: vec![0, 1],

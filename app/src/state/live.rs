@@ -63,8 +63,13 @@ fn run_trial(
     steps: usize,
     mut send: impl FnMut(LiveUpdate) -> bool,
 ) {
-    match ergoscan_core::sim::episode::record(scenario, policy, settings.seed, settings.trial, steps)
-    {
+    match ergoscan_core::sim::episode::record(
+        scenario,
+        policy,
+        settings.seed,
+        settings.trial,
+        steps,
+    ) {
         Ok(mut episode) => {
             let steps = std::mem::take(&mut episode.steps);
             if !send(LiveUpdate::Started(Box::new(episode))) {

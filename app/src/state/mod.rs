@@ -16,9 +16,7 @@ use ergoscan_core::sim::Scenario;
 
 use crate::error::AppError;
 use crate::options::{NamedBytes, OpenRequest, RunSettings, ViewOptions};
-pub use content::{
-    BeliefsContent, ChainInfo, Content, EpisodeContent, PointInfo, RegionRow,
-};
+pub use content::{BeliefsContent, ChainInfo, Content, EpisodeContent, PointInfo, RegionRow};
 pub use layers::{ColourBy, Layers};
 pub use live::{LiveRun, LiveUpdate};
 pub use open::MeshLoader;
@@ -43,9 +41,16 @@ pub enum Action {
     Last,
     Speed(f64),
     /// Drag of the left button: turn the orbit (pixels right, down).
-    Orbit { dx: f64, dy: f64 },
+    Orbit {
+        dx: f64,
+        dy: f64,
+    },
     /// Pan by a drag (pixels) in a view `height` pixels high.
-    Pan { dx: f64, dy: f64, height: f64 },
+    Pan {
+        dx: f64,
+        dy: f64,
+        height: f64,
+    },
     /// Wheel notches (positive: closer).
     Zoom(f64),
     /// Pinch scale (> 1: closer).
@@ -243,14 +248,22 @@ impl AppState {
         self.error = None;
     }
 
-    fn show_episode(&mut self, episode: ergoscan_core::sim::episode::Episode, name: String) -> Result<(), AppError> {
+    fn show_episode(
+        &mut self,
+        episode: ergoscan_core::sim::episode::Episode,
+        name: String,
+    ) -> Result<(), AppError> {
         let e = EpisodeContent::new(episode, name, None, None)?;
         self.replace(Content::Episode(Box::new(e)));
         Ok(())
     }
 
     /// Starts a live run of `scenario` (replacing what is open once its first step arrives).
-    pub fn start_live(&mut self, scenario: Arc<Scenario>, settings: RunSettings) -> Result<(), AppError> {
+    pub fn start_live(
+        &mut self,
+        scenario: Arc<Scenario>,
+        settings: RunSettings,
+    ) -> Result<(), AppError> {
         let live = LiveRun::start(scenario.clone(), settings.clone())?;
         self.run = settings;
         let source = scenario.source.clone();
@@ -372,7 +385,9 @@ impl AppState {
             Action::TogglePlay => self.timeline.toggle(available, finished),
             Action::Step(d) => self.timeline.step_by(d, available),
             Action::Seek(s) => self.timeline.seek(s, available),
-            Action::First => self.timeline.step_by(-(self.timeline.step as isize), available),
+            Action::First => self
+                .timeline
+                .step_by(-(self.timeline.step as isize), available),
             Action::Last => self.timeline.seek(available.saturating_sub(1), available),
             Action::Speed(s) => self.timeline.speed = s.clamp(0.05, 120.0),
             Action::Orbit { dx, dy } => {

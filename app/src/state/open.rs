@@ -94,7 +94,10 @@ pub fn build_scenario(
     let model = match &sf.structure {
         StructureSpec::Mesh { path, points, seed } => {
             let bytes = mesh(path).map_err(|e| {
-                AppError::file(source, format!("structure.path: cannot read the mesh {path}: {e}"))
+                AppError::file(
+                    source,
+                    format!("structure.path: cannot read the mesh {path}: {e}"),
+                )
             })?;
             let format = MeshFormat::detect(path, &bytes).map_err(|e| AppError::file(path, e))?;
             let m = read_mesh(&bytes, path, format).map_err(|e| AppError::file(path, e))?;
@@ -144,9 +147,15 @@ mod tests {
     fn bad_files_give_one_line_naming_the_file() {
         let none: MeshLoader<'_> = &|_| Err("no files here".into());
         for (name, bytes) in [
-            ("bad.jsonl", &b"{\"format\":\"ergoscan-episode\",\"version\":99}\n"[..]),
+            (
+                "bad.jsonl",
+                &b"{\"format\":\"ergoscan-episode\",\"version\":99}\n"[..],
+            ),
             ("bad.json", &b"{\"format\": 3}"[..]),
-            ("bad.ply", &b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n"[..]),
+            (
+                "bad.ply",
+                &b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n"[..],
+            ),
             ("notes.txt", &b"hello"[..]),
         ] {
             let e = match open_file(&named(name, bytes), none) {
@@ -155,7 +164,10 @@ mod tests {
             };
             assert!(e.starts_with(name), "{e}");
             assert!(!e.contains('\n'), "{e}");
-            assert!(!e.contains(&format!("{name}: {name}")), "name said twice: {e}");
+            assert!(
+                !e.contains(&format!("{name}: {name}")),
+                "name said twice: {e}"
+            );
         }
     }
 

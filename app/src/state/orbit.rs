@@ -34,7 +34,12 @@ pub enum Preset {
 }
 
 impl Preset {
-    pub const ALL: [Preset; 4] = [Preset::ThreeQuarter, Preset::Front, Preset::Side, Preset::Top];
+    pub const ALL: [Preset; 4] = [
+        Preset::ThreeQuarter,
+        Preset::Front,
+        Preset::Side,
+        Preset::Top,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -189,7 +194,11 @@ mod tests {
         assert_relative_eq!(o.eye()[1], -10.0, epsilon = 1e-9);
         o.orbit(0.0, 90.0); // 45° up
         assert_relative_eq!(o.elevation, std::f64::consts::FRAC_PI_4, epsilon = 1e-12);
-        assert_relative_eq!(o.eye()[2], 10.0 * std::f64::consts::FRAC_1_SQRT_2, epsilon = 1e-9);
+        assert_relative_eq!(
+            o.eye()[2],
+            10.0 * std::f64::consts::FRAC_1_SQRT_2,
+            epsilon = 1e-9
+        );
         o.orbit(0.0, 10_000.0);
         assert_eq!(o.elevation, MAX_ELEVATION);
     }
@@ -213,7 +222,11 @@ mod tests {
         let mut o = Orbit::from_camera(&camera());
         let h = 500.0;
         let s = o.units_per_pixel(h);
-        assert_relative_eq!(s, 2.0 * 10.0 * 20f64.to_radians().tan() / h, epsilon = 1e-12);
+        assert_relative_eq!(
+            s,
+            2.0 * 10.0 * 20f64.to_radians().tan() / h,
+            epsilon = 1e-12
+        );
         o.pan(100.0, 0.0, h);
         // The scene follows the cursor to the right: the target moves left.
         assert_relative_eq!(o.target[0], -100.0 * s, epsilon = 1e-12);

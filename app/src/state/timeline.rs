@@ -62,8 +62,7 @@ impl Timeline {
             } else {
                 // At the newest step: wait for the next one, or stop at the end.
                 self.phase = 0.0;
-                if (finished && self.step >= last) || self.stop_at.is_some_and(|s| self.step >= s)
-                {
+                if (finished && self.step >= last) || self.stop_at.is_some_and(|s| self.step >= s) {
                     self.stop();
                 }
                 break;

@@ -7,7 +7,12 @@ use ergoscan_core::sim::scenario::BUILTIN_NAMES;
 use super::UiOutput;
 use crate::state::{Action, AppState, ColourBy, Preset};
 
-const METHODS: [MethodName; 4] = [MethodName::Mh, MethodName::Fmrmc, MethodName::Ub, MethodName::Mub];
+const METHODS: [MethodName; 4] = [
+    MethodName::Mh,
+    MethodName::Fmrmc,
+    MethodName::Ub,
+    MethodName::Mub,
+];
 
 pub fn panel(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     egui::Panel::left("controls")
@@ -33,7 +38,11 @@ fn open_section(ui: &mut egui::Ui, out: &mut UiOutput) {
             out.open_dialog = true;
         }
         for name in BUILTIN_NAMES {
-            if ui.button(name).on_hover_text("built-in scenario: run it live").clicked() {
+            if ui
+                .button(name)
+                .on_hover_text("built-in scenario: run it live")
+                .clicked()
+            {
                 out.actions.push(Action::OpenBuiltin(name.to_string()));
             }
         }
@@ -104,7 +113,11 @@ fn layers_section(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     ui.checkbox(&mut l.legend, "legend");
     ui.checkbox(&mut l.title, "title");
     ui.checkbox(&mut l.dark, "dark background");
-    ui.add(egui::Slider::new(&mut l.point_scale, 0.125..=8.0).logarithmic(true).text("point size"));
+    ui.add(
+        egui::Slider::new(&mut l.point_scale, 0.125..=8.0)
+            .logarithmic(true)
+            .text("point size"),
+    );
     ui.add(egui::Slider::new(&mut l.edl, 0.0..=3.0).text("eye-dome light"));
     if l != state.layers {
         out.actions.push(Action::SetLayers(l));

@@ -51,37 +51,43 @@ impl FileBrowser {
                     }
                 });
                 ui.label(dir.display().to_string());
-                egui::ScrollArea::vertical().max_height(280.0).show(ui, |ui| {
-                    if let Some(parent) = dir.parent() {
-                        if ui.selectable_label(false, "[up] ..").clicked() {
-                            go = Some(parent.to_path_buf());
-                        }
-                    }
-                    let mut entries: Vec<(bool, String)> = std::fs::read_dir(&dir)
-                        .map(|rd| {
-                            rd.flatten()
-                                .filter_map(|e| {
-                                    let name = e.file_name().to_string_lossy().into_owned();
-                                    let is_dir = e.file_type().ok()?.is_dir();
-                                    (!name.starts_with('.') && (is_dir || is_openable(&name)))
-                                        .then_some((is_dir, name))
-                                })
-                                .collect()
-                        })
-                        .unwrap_or_default();
-                    entries.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-                    for (is_dir, name) in entries {
-                        let label = if is_dir { format!("[dir] {name}") } else { name.clone() };
-                        if ui.selectable_label(false, label).clicked() {
-                            let p = dir.join(&name);
-                            if is_dir {
-                                go = Some(p);
-                            } else {
-                                out.open_path = Some(p.display().to_string());
+                egui::ScrollArea::vertical()
+                    .max_height(280.0)
+                    .show(ui, |ui| {
+                        if let Some(parent) = dir.parent() {
+                            if ui.selectable_label(false, "[up] ..").clicked() {
+                                go = Some(parent.to_path_buf());
                             }
                         }
-                    }
-                });
+                        let mut entries: Vec<(bool, String)> = std::fs::read_dir(&dir)
+                            .map(|rd| {
+                                rd.flatten()
+                                    .filter_map(|e| {
+                                        let name = e.file_name().to_string_lossy().into_owned();
+                                        let is_dir = e.file_type().ok()?.is_dir();
+                                        (!name.starts_with('.') && (is_dir || is_openable(&name)))
+                                            .then_some((is_dir, name))
+                                    })
+                                    .collect()
+                            })
+                            .unwrap_or_default();
+                        entries.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+                        for (is_dir, name) in entries {
+                            let label = if is_dir {
+                                format!("[dir] {name}")
+                            } else {
+                                name.clone()
+                            };
+                            if ui.selectable_label(false, label).clicked() {
+                                let p = dir.join(&name);
+                                if is_dir {
+                                    go = Some(p);
+                                } else {
+                                    out.open_path = Some(p.display().to_string());
+                                }
+                            }
+                        }
+                    });
             });
         if let Some(d) = go {
             self.dir = Some(d);

@@ -26,7 +26,10 @@ pub fn panel(ui: &mut egui::Ui, state: &AppState, _out: &mut UiOutput) {
                         ui.heading("Belief cloud");
                         ui.label(format!("{} points", super::group(b.beliefs.len() as u64)));
                         let above = b.beliefs.iter().filter(|&&p| p > 0.5).count();
-                        ui.label(format!("{} with P(anomaly) > 0.5", super::group(above as u64)));
+                        ui.label(format!(
+                            "{} with P(anomaly) > 0.5",
+                            super::group(above as u64)
+                        ));
                     }
                     _ => {}
                 }
@@ -70,12 +73,7 @@ fn picked(ui: &mut egui::Ui, state: &AppState) {
     }
 }
 
-fn regions(
-    ui: &mut egui::Ui,
-    state: &AppState,
-    e: &crate::state::EpisodeContent,
-    step: usize,
-) {
+fn regions(ui: &mut egui::Ui, state: &AppState, e: &crate::state::EpisodeContent, step: usize) {
     ui.heading("Regions");
     let rows = e.region_rows(step);
     let current = e.episode.steps.get(step).map(|s| s.region);
@@ -123,7 +121,10 @@ fn chain(ui: &mut egui::Ui, e: &crate::state::EpisodeContent, step: usize) {
     };
     ui.label(format!("policy {}", c.policy));
     if let Some(s) = c.slem {
-        ui.label(format!("SLEM {s:.4}{}", if c.replanned { " (replanned)" } else { "" }));
+        ui.label(format!(
+            "SLEM {s:.4}{}",
+            if c.replanned { " (replanned)" } else { "" }
+        ));
     }
     if !c.sequence.is_empty() {
         let seq: Vec<String> = c.sequence.iter().map(usize::to_string).collect();

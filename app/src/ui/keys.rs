@@ -47,7 +47,11 @@ pub fn handle(ctx: &egui::Context, state: &AppState, out: &mut UiOutput) {
     use egui::Key;
     let pressed = |k: Key| ctx.input(|i| i.key_pressed(k));
     let typed = |c: &str| {
-        ctx.input(|i| i.events.iter().any(|e| matches!(e, egui::Event::Text(t) if t == c)))
+        ctx.input(|i| {
+            i.events
+                .iter()
+                .any(|e| matches!(e, egui::Event::Text(t) if t == c))
+        })
     };
     let a = &mut out.actions;
     if pressed(Key::Space) {
@@ -94,7 +98,10 @@ pub fn handle(ctx: &egui::Context, state: &AppState, out: &mut UiOutput) {
     let mut layers = state.layers.clone();
     let before = layers.clone();
     if pressed(Key::B) {
-        let i = ColourBy::ALL.iter().position(|&c| c == layers.colour_by).unwrap_or(0);
+        let i = ColourBy::ALL
+            .iter()
+            .position(|&c| c == layers.colour_by)
+            .unwrap_or(0);
         layers.colour_by = ColourBy::ALL[(i + 1) % ColourBy::ALL.len()];
     }
     if pressed(Key::T) {

@@ -91,7 +91,11 @@ fn status_line(ui: &mut egui::Ui, state: &AppState, s: &FrameStatus) {
             ui.label(format!("{:.1} ms", s.frame_ms));
             ui.separator();
             let pts = if s.subsampled {
-                format!("{} of {} points (moving)", group(s.points_drawn), group(s.points_total))
+                format!(
+                    "{} of {} points (moving)",
+                    group(s.points_drawn),
+                    group(s.points_total)
+                )
             } else {
                 format!("{} points", group(s.points_drawn))
             };
@@ -145,7 +149,12 @@ fn error_banner(ctx: &egui::Context, error: &str, out: &mut UiOutput) {
 }
 
 /// The 3-D view: the renderer's texture filling what the panels leave, and the mouse on it.
-fn view_area(ui: &mut egui::Ui, state: &AppState, view: Option<egui::TextureId>, out: &mut UiOutput) {
+fn view_area(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    view: Option<egui::TextureId>,
+    out: &mut UiOutput,
+) {
     let rect = ui.available_rect_before_wrap();
     out.view_rect = Some(rect);
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
@@ -207,7 +216,12 @@ fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out:
             let mut zoom = 1.0f64;
             for e in &i.events {
                 match e {
-                    egui::Event::MouseWheel { unit, delta, modifiers, .. } if !modifiers.ctrl => {
+                    egui::Event::MouseWheel {
+                        unit,
+                        delta,
+                        modifiers,
+                        ..
+                    } if !modifiers.ctrl => {
                         notches += match unit {
                             egui::MouseWheelUnit::Line => delta.y as f64,
                             egui::MouseWheelUnit::Point => delta.y as f64 / 50.0,
@@ -235,7 +249,10 @@ fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out:
     } else if response.clicked() {
         let at = response.interact_pointer_pos().map(|p| {
             let ppp = ui.ctx().pixels_per_point() as f64;
-            [((p.x - rect.min.x) as f64) * ppp, ((p.y - rect.min.y) as f64) * ppp]
+            [
+                ((p.x - rect.min.x) as f64) * ppp,
+                ((p.y - rect.min.y) as f64) * ppp,
+            ]
         });
         out.actions.push(Action::Pick(at));
     }

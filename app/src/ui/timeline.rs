@@ -24,8 +24,16 @@ pub fn panel(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
                 if ui.button("<").on_hover_text("step back (←)").clicked() {
                     out.actions.push(Action::Step(-1));
                 }
-                let play = if state.timeline.playing { "pause" } else { "play" };
-                if ui.button(play).on_hover_text("play / pause (Space)").clicked() {
+                let play = if state.timeline.playing {
+                    "pause"
+                } else {
+                    "play"
+                };
+                if ui
+                    .button(play)
+                    .on_hover_text("play / pause (Space)")
+                    .clicked()
+                {
                     out.actions.push(Action::TogglePlay);
                 }
                 if ui.button(">").on_hover_text("step forward (→)").clicked() {
@@ -50,7 +58,10 @@ pub fn panel(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
                 let total = if finished {
                     last.to_string()
                 } else {
-                    format!("{last} (of {}, running)", e.live.as_ref().map_or(last, |l| l.steps))
+                    format!(
+                        "{last} (of {}, running)",
+                        e.live.as_ref().map_or(last, |l| l.steps)
+                    )
                 };
                 ui.label(format!("step {step} / {total}"));
                 ui.spacing_mut().slider_width = (ui.available_width() - 20.0).max(80.0);
@@ -120,7 +131,10 @@ fn bce_plot(
         }
     };
     line(
-        all.iter().enumerate().map(|(s, &v)| egui::pos2(x_of(s), y_of(v))).collect(),
+        all.iter()
+            .enumerate()
+            .map(|(s, &v)| egui::pos2(x_of(s), y_of(v)))
+            .collect(),
         BCE_ALL,
     );
     line(
@@ -153,7 +167,8 @@ fn bce_plot(
     if response.clicked() || response.dragged() {
         if let Some(p) = response.interact_pointer_pos() {
             let f = ((p.x - inner.left()) / inner.width()).clamp(0.0, 1.0);
-            out.actions.push(Action::Seek((f * steps as f32).round() as usize));
+            out.actions
+                .push(Action::Seek((f * steps as f32).round() as usize));
         }
     }
 }
