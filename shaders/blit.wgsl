@@ -1,8 +1,38 @@
 // Copies the points image (drawn with one sample per pixel) into the multisampled overlay pass:
 // one full-screen triangle, each pixel fetched from the same place (textureLoad: no sampler, no
-// filtering, so the colours arrive unchanged).
+// filtering, so the colours arrive unchanged), with eye-dome lighting (EDL) on the way.
+//
+// EDL (Boucheny's, as Potree and CloudCompare draw it): a pixel is darkened by how much nearer to
+// the eye its neighbours are, in log2 of the distance, so a flange in front of a web, a step, or
+// the far side of a silhouette gets a dark line, and surfaces turned away from the eye a soft shade:
+//
+//   response = sum over the N neighbours of max(0, log2 z(pixel) - log2 z(neighbour)) / N
+//   shade    = exp(-strength * 300 * response)
+//
+// log2 differences are ratios of distances, so the same strength works for scenes in mm and in m.
+//
+// Depth: the points pass's own depth buffer (Depth32Float, `depth` below), read with textureLoad
+// as an unfilterable-float `texture_2d<f32>`. That is WebGL2-safe where the alternatives are not:
+// naga's GLSL backend cannot `textureLoad` a `texture_depth_2d` (it becomes a `sampler2DShadow`),
+// but a depth texture read through a plain `sampler2D` with texelFetch is core GLSL ES 3.00; a
+// float colour attachment for the distance (R32Float, R16Float) needs EXT_color_buffer_float, and
+// packing it into a second RGBA8 attachment would cost every splat fragment another write. The
+// stored value is the standard [0, 1] perspective depth d = k/(k-1) (1 - n/z) with k = far/near,
+// so z/n = k / (k - d (k - 1)); with the near and far planes the camera picks (k of a few to a
+// few thousand) Depth32Float resolves it to well under the differences EDL responds to.
+// Background pixels (depth 1, the clear value) keep their colour unless a neighbour is a point:
+// then they are darkened by exp(-outline * strength * such neighbours), the dark rim around an
+// object (weaker than Potree's full black, which rings every lone splat of a sparse cloud).
+
+struct Edl {
+    // x: strength (0: off, plain copy); y: neighbour radius in pixels; z: k = far / near;
+    // w: outline, the darkening exponent of a background pixel per neighbouring point pixel.
+    params: vec4<f32>,
+};
 
 @group(0) @binding(0) var points_image: texture_2d<f32>;
+@group(0) @binding(1) var depth_image: texture_2d<f32>;
+@group(0) @binding(2) var<uniform> edl: Edl;
 
 @vertex
 fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
@@ -11,7 +41,44 @@ fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
+// log2 of the distance over the near plane's, from a stored depth below 1.
+fn log_depth(d: f32) -> f32 {
+    let k = edl.params.z;
+    return log2(k) - log2(max(k - d * (k - 1.0), 1e-30));
+}
+
+const NEIGHBOURS: u32 = 8u;
+
 @fragment
 fn fs_main(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(points_image, vec2<i32>(pixel.xy), 0);
+    let p = vec2<i32>(pixel.xy);
+    let colour = textureLoad(points_image, p, 0);
+    let strength = edl.params.x;
+    if (strength <= 0.0) {
+        return colour;
+    }
+    let last = vec2<i32>(textureDimensions(depth_image)) - vec2<i32>(1, 1);
+    let d = textureLoad(depth_image, p, 0).r;
+    let background = d >= 1.0;
+    let here = log_depth(min(d, 0.99999));
+    let r = edl.params.y;
+    var sum = 0.0;
+    var points = 0.0;
+    for (var i = 0u; i < NEIGHBOURS; i = i + 1u) {
+        let angle = f32(i) * 0.7853982;
+        let offset = vec2<i32>(round(vec2<f32>(cos(angle), sin(angle)) * r));
+        let q = clamp(p + offset, vec2<i32>(0, 0), last);
+        let dn = textureLoad(depth_image, q, 0).r;
+        if (dn < 1.0) {
+            points = points + 1.0;
+            sum = sum + max(0.0, here - log_depth(dn));
+        }
+    }
+    var shade = 1.0;
+    if (background) {
+        shade = exp(-edl.params.w * strength * points);
+    } else {
+        shade = exp(-strength * 300.0 * sum / f32(NEIGHBOURS));
+    }
+    return vec4<f32>(colour.rgb * shade, colour.a);
 }

@@ -12,7 +12,7 @@ use render_support::render;
 
 const BG: [u8; 4] = [246, 246, 244, 255];
 
-/// Looking along +y from (0, -10, 0) at the origin, 90° field of view, no legend.
+/// Looking along +y from (0, -10, 0) at the origin, 90° field of view, no legend, no EDL.
 fn scene(layers: Vec<PointLayer>) -> Scene {
     let mut s = Scene {
         points: layers,
@@ -25,6 +25,8 @@ fn scene(layers: Vec<PointLayer>) -> Scene {
         ..Default::default()
     };
     s.style.legend = false;
+    // Exact colours and splat outlines: no eye-dome lighting (its own tests turn it on).
+    s.style.edl = 0.0;
     s
 }
 
@@ -194,4 +196,183 @@ fn bad_sizes_and_scenes_are_errors_not_panics() {
 fn an_empty_scene_is_background() {
     let img = render(&scene(Vec::new()), 32, 16);
     assert_eq!(count(&img, BG), 32 * 16);
+}
+
+/// A square of points `half` across in x and z (spacing `step`), at `y`, in one solid colour;
+/// `x0..x1` limits it in x.
+fn wall(y: f64, x0: f64, x1: f64, half: f64, step: f64, colour: [u8; 4]) -> PointLayer {
+    let mut positions = Vec::new();
+    let mut x = x0;
+    while x <= x1 + 1e-9 {
+        let mut z = -half;
+        while z <= half + 1e-9 {
+            positions.push([x, y, z]);
+            z += step;
+        }
+        x += step;
+    }
+    PointLayer::solid("wall", positions, colour, PointSize::Pixels(2.0))
+}
+
+fn with_edl(mut s: Scene, edl: f32) -> Scene {
+    s.style.edl = edl;
+    s
+}
+
+/// Eye-dome lighting on a step (a near wall on the left, a far one on the right, both facing the
+/// camera): a dark line where the far wall meets the near one, the walls themselves untouched (a
+/// plane facing the eye has no depth differences), a darker rim on the background around them,
+/// and nothing at all with EDL off.
+#[test]
+fn edl_draws_a_dark_line_at_a_step_and_leaves_flat_walls_alone() {
+    let grey = [200, 200, 200, 255];
+    // Distances 4 and 8: the near wall spans pixels 25..50, the far one 50..76.
+    let layers = vec![
+        wall(-6.0, -2.0, 0.0, 2.0, 0.02, grey),
+        wall(-2.0, 0.0, 4.0, 2.0, 0.02, grey),
+    ];
+    let on = render(&with_edl(scene(layers.clone()), 1.0), 101, 101);
+    let off = render(&with_edl(scene(layers), 0.0), 101, 101);
+    let row = 50;
+    let lum = |img: &image::RgbaImage, x: u32| img.get_pixel(x, row).0[0] as i32;
+    // Off: every wall pixel of the row is the walls' grey, the rest background.
+    for x in 0..101 {
+        let p = off.get_pixel(x, row).0;
+        assert!(p == grey || p == BG, "EDL off changed pixel {x}: {p:?}");
+    }
+    // On: somewhere in the middle, where the far wall starts, a line much darker than the wall.
+    let (darkest, at) = (40..61).map(|x| (lum(&on, x), x)).min().unwrap();
+    assert!(
+        darkest < 100,
+        "darkest pixel at the step: {darkest} at x = {at}"
+    );
+    assert_eq!(lum(&off, at), 200, "the step is on the walls");
+    // The walls away from the step and from their outer edges are untouched.
+    for x in [30, 40, 56, 65, 70] {
+        assert_eq!(on.get_pixel(x, row).0, grey, "wall pixel {x}");
+    }
+    // The background just outside the near wall's left edge is darker than the background.
+    let edge = (0..50).find(|&x| off.get_pixel(x, row).0 == grey).unwrap();
+    assert!(edge > 5, "{edge}");
+    let rim = on.get_pixel(edge - 1, row).0;
+    assert!(rim[0] < BG[0] - 10, "no outline at the left edge: {rim:?}");
+    assert_eq!(on.get_pixel(edge - 4, row).0, BG, "the outline is thin");
+}
+
+/// The shader's shading is [`edl_shade`]'s: at a small step (distances 10 and 10.15, walls facing
+/// the eye), the first pixel of the far wall has three nearer neighbours of eight.
+#[test]
+fn edl_shading_matches_the_formula() {
+    use ergoscan_core::render::edl_shade;
+    let grey = [200, 200, 200, 255];
+    let (near, far) = (0.0, 0.15);
+    for strength in [0.5f32, 1.0, 2.0] {
+        // Pixels 30..50 and 50..70.
+        let layers = vec![
+            wall(near, -4.0, 0.0, 1.0, 0.02, grey),
+            wall(far, 0.0, 4.0, 1.0, 0.02, grey),
+        ];
+        let img = render(&with_edl(scene(layers), strength), 101, 101);
+        let (darkest, _) = (45..56)
+            .map(|x| (img.get_pixel(x, 50).0[0] as f32, x))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap();
+        let (n, f) = (
+            (10.0f32 + near as f32).log2(),
+            (10.0f32 + far as f32).log2(),
+        );
+        let mut neighbours = [Some(f); 8];
+        neighbours[3] = Some(n);
+        neighbours[4] = Some(n);
+        neighbours[5] = Some(n);
+        let expected = 200.0 * edl_shade(strength, Some(f), &neighbours);
+        assert!(
+            (darkest - expected).abs() <= 4.0,
+            "strength {strength}: {darkest} drawn, {expected} from the formula"
+        );
+    }
+}
+
+fn big_scene(points: usize) -> Scene {
+    // A wall of `points` points facing the camera, and a small layer of 1000 in front of it.
+    let side = (points as f64).sqrt().ceil() as usize;
+    let mut positions = Vec::with_capacity(points);
+    for i in 0..points {
+        let (a, b) = ((i % side) as f64, (i / side) as f64);
+        positions.push([
+            -4.0 + 8.0 * a / side as f64,
+            -6.0,
+            -4.0 + 8.0 * b / side as f64,
+        ]);
+    }
+    let wall = PointLayer::beliefs(
+        "wall",
+        positions,
+        (0..points).map(|i| (i % 7) as f64 / 6.0).collect(),
+        PointSize::Pixels(1.0),
+    );
+    let small = PointLayer::solid(
+        "small",
+        (0..1000)
+            .map(|i| [-1.0 + i as f64 * 0.002, -8.0, 0.0])
+            .collect(),
+        [255, 0, 0, 255],
+        PointSize::Pixels(2.0),
+    );
+    scene(vec![wall, small])
+}
+
+#[test]
+fn a_point_budget_draws_that_many_points_the_same_ones_every_upload() {
+    let mut r = pollster::block_on(OffscreenRenderer::new(OffscreenOptions {
+        sample_count: 1,
+        backends: None,
+    }))
+    .unwrap();
+    let s = big_scene(150_000);
+    let frame = |r: &mut OffscreenRenderer| {
+        pollster::block_on(r.render_uploaded(&s, 160, 120))
+            .unwrap()
+            .0
+    };
+    pollster::block_on(r.upload(&s)).unwrap();
+    assert_eq!(r.renderer().points_uploaded(), 151_000);
+    assert_eq!(r.renderer().points_drawn(), 0);
+    let full = frame(&mut r);
+    assert_eq!(
+        r.renderer().points_drawn(),
+        151_000,
+        "no budget: everything"
+    );
+    r.renderer().set_point_budget(Some(1_000_000));
+    frame(&mut r);
+    assert_eq!(r.renderer().points_drawn(), 151_000, "under the budget");
+    for budget in [40_000u64, 75_001, 150_999] {
+        r.renderer().set_point_budget(Some(budget));
+        frame(&mut r);
+        assert_eq!(r.renderer().points_drawn(), budget);
+    }
+    r.renderer().set_point_budget(Some(40_000));
+    let a = frame(&mut r);
+    assert!(a != full, "the budget changed nothing");
+    // Uploaded again (a new scene object, the same points): the same subsample, the same pixels.
+    pollster::block_on(r.upload(&s.clone())).unwrap();
+    let b = frame(&mut r);
+    assert!(a == b, "the subsample differs between uploads");
+    // The subsample is spread over the whole wall and the splats grow: it stays closed.
+    let covered = |img: &image::RgbaImage| img.pixels().filter(|p| p.0 != BG).count() as f64;
+    assert!(
+        covered(&a) > 0.97 * covered(&full),
+        "{} of {} pixels covered",
+        covered(&a),
+        covered(&full)
+    );
+    // The small layer is drawn whole.
+    assert_eq!(count(&a, [255, 0, 0, 255]), count(&full, [255, 0, 0, 255]));
+    // Back to no budget: the full picture again.
+    r.renderer().set_point_budget(None);
+    assert!(frame(&mut r) == full);
+    assert_eq!(r.renderer().points_drawn(), 151_000);
+    let bounds = r.renderer().points_bounds().unwrap();
+    assert_eq!((bounds.0[1], bounds.1[1]), (-8.0, -6.0));
 }

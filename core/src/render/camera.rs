@@ -248,6 +248,11 @@ impl View {
         self.near
     }
 
+    /// The far clipping distance.
+    pub fn far(&self) -> f64 {
+        self.far
+    }
+
     /// A camera-space point (in front of the near plane) to pixels of the image.
     pub fn camera_to_pixel(&self, c: [f64; 3]) -> [f64; 2] {
         let z = c[2].max(self.near * 1e-3);

@@ -44,7 +44,10 @@ pub use colormap::{Rgba8, viridis};
 pub use error::RenderError;
 pub use offscreen::{OffscreenOptions, OffscreenRenderer};
 pub use png::encode_png;
-pub use renderer::{BLIT_WGSL, FrameInfo, OVERLAY_WGSL, POINTS_WGSL, Renderer};
+pub use renderer::{
+    BLIT_WGSL, FrameInfo, OVERLAY_WGSL, POINTS_WGSL, Renderer, budget_counts, edl_shade,
+    stable_order,
+};
 pub use scene::{
     CameraSpec, GraphEdge, GraphLayer, GraphNode, PointColour, PointLayer, PointSize, SCAN_GREY,
     Scene, Style,

@@ -32,6 +32,22 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The format of the intermediate points image.
 pub const POINTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
+/// Layers with more points than this are uploaded in a fixed pseudo-random order ([`stable_order`]),
+/// so that any prefix of them is a uniform subsample (what a point budget draws); smaller layers keep
+/// their order.
+pub const SHUFFLE_MIN_POINTS: usize = 100_000;
+
+/// The most a subsampled layer's splats grow (`sqrt(points / drawn)`, capped here) to keep its
+/// surfaces closed.
+pub const MAX_SPLAT_GROWTH: f32 = 3.0;
+
+/// Eye-dome lighting: the neighbours' distance in pixels at UI scale 1 (times the UI scale).
+pub const EDL_RADIUS_PX: f32 = 1.0;
+
+/// Eye-dome lighting: a background pixel next to the points is darkened by
+/// `exp(-EDL_OUTLINE * strength * neighbours that are points)` (of 8), the objects' outline.
+pub const EDL_OUTLINE: f32 = 0.12;
+
 /// The WGSL sources, as compiled into the crate (also what the shader validation test checks).
 pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
 pub const OVERLAY_WGSL: &str = include_str!("../../../shaders/overlay.wgsl");
@@ -57,6 +73,7 @@ struct FrameUniform {
     eye: [f32; 4],
     light: [f32; 4],
     viewport: [f32; 4],
+    depth: [f32; 4],
     colormap: [[f32; 4]; 256],
 }
 
@@ -69,6 +86,12 @@ struct LayerUniform {
 
 struct GpuLayer {
     chunks: Vec<(wgpu::Buffer, u32)>,
+    /// Points in the layer (the sum of the chunks').
+    len: u64,
+    /// Uploaded in [`stable_order`] (more than [`SHUFFLE_MIN_POINTS`]): prefixes are subsamples.
+    shuffled: bool,
+    /// What [`Renderer::prepare`] last wrote, before the budget's splat growth.
+    params: Option<LayerUniform>,
     uniform: wgpu::Buffer,
     group: wgpu::BindGroup,
     size: PointSize,
@@ -106,6 +129,7 @@ pub struct Renderer {
     overlay_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
     blit_layout: wgpu::BindGroupLayout,
+    edl_buffer: wgpu::Buffer,
     targets: Option<Targets>,
     layer_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
@@ -117,6 +141,8 @@ pub struct Renderer {
     points_bounds: Option<([f64; 3], [f64; 3])>,
     overlay_buffer: Option<wgpu::Buffer>,
     overlay_len: u32,
+    point_budget: Option<u64>,
+    points_drawn: u64,
 }
 
 fn uniform_layout(
@@ -137,6 +163,20 @@ fn uniform_layout(
             count: None,
         }],
     })
+}
+
+/// A fragment-stage 2-D texture read with `textureLoad` (no sampler, no filtering).
+fn image_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
 }
 
 fn uniform_group(
@@ -271,16 +311,21 @@ impl Renderer {
         });
         let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ergoscan points image"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
+            entries: &[
+                image_entry(0),
+                // The depth buffer as an unfilterable float texture (see blit.wgsl for why).
+                image_entry(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+            ],
         });
         let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ergoscan blit"),
@@ -327,6 +372,12 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let screen_group = uniform_group(device, &screen_layout, &screen_buffer);
+        let edl_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("ergoscan edl uniform"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
 
         Self {
             device: device.clone(),
@@ -337,6 +388,7 @@ impl Renderer {
             overlay_pipeline,
             blit_pipeline,
             blit_layout,
+            edl_buffer,
             targets: None,
             layer_layout,
             frame_buffer,
@@ -348,6 +400,8 @@ impl Renderer {
             points_bounds: None,
             overlay_buffer: None,
             overlay_len: 0,
+            point_budget: None,
+            points_drawn: 0,
         }
     }
 
@@ -359,6 +413,57 @@ impl Renderer {
     /// Samples per pixel of the overlay pass (the points are drawn with one).
     pub fn sample_count(&self) -> u32 {
         self.sample_count
+    }
+
+    /// Draw at most `budget` points per frame (`None`: all). Over the budget, each layer draws a
+    /// prefix proportional to its size; layers of more than [`SHUFFLE_MIN_POINTS`] points are
+    /// stored in a fixed pseudo-random order, so their prefix is a uniform subsample, the same set
+    /// every frame and every upload, and their splats grow by `sqrt(points / drawn)` (at most
+    /// [`MAX_SPLAT_GROWTH`]) to keep surfaces closed. Smaller layers are drawn whole while the
+    /// budget allows (see [`budget_counts`]). Takes effect at the next [`Renderer::encode`].
+    pub fn set_point_budget(&mut self, budget: Option<u64>) {
+        if self.point_budget != budget {
+            self.point_budget = budget;
+            self.write_layer_uniforms();
+        }
+    }
+
+    /// The point budget set with [`Renderer::set_point_budget`].
+    pub fn point_budget(&self) -> Option<u64> {
+        self.point_budget
+    }
+
+    /// Points the last [`Renderer::encode`] drew (0 before the first).
+    pub fn points_drawn(&self) -> u64 {
+        self.points_drawn
+    }
+
+    /// Points of every layer of the last [`Renderer::upload`].
+    pub fn points_uploaded(&self) -> u64 {
+        self.layers.iter().map(|l| l.len).sum()
+    }
+
+    /// The axis-aligned bounds of the uploaded points (`None`: no points), in scene units.
+    pub fn points_bounds(&self) -> Option<([f64; 3], [f64; 3])> {
+        self.points_bounds
+    }
+
+    /// How many points of each uploaded layer a frame draws under the current budget.
+    fn draw_counts(&self) -> Vec<u64> {
+        let layers: Vec<(u64, bool)> = self.layers.iter().map(|l| (l.len, l.shuffled)).collect();
+        budget_counts(&layers, self.point_budget)
+    }
+
+    /// Writes each layer's uniform from what [`Renderer::prepare`] decided, with the splats of
+    /// subsampled layers grown for the budget.
+    fn write_layer_uniforms(&self) {
+        let counts = self.draw_counts();
+        for (layer, &drawn) in self.layers.iter().zip(&counts) {
+            let Some(mut u) = layer.params else { continue };
+            u.params[0] *= splat_growth(layer.len, drawn);
+            self.queue
+                .write_buffer(&layer.uniform, 0, bytemuck::bytes_of(&u));
+        }
     }
 
     /// Validates `scene` and uploads its point layers (replacing the previous ones).
@@ -394,10 +499,16 @@ impl Renderer {
             PointColour::Belief(b) => Some(b.as_slice()),
             PointColour::Solid(_) => None,
         };
-        let instances: Vec<PointInstance> = layer
-            .positions
-            .iter()
-            .enumerate()
+        let n = layer.positions.len();
+        let shuffled = n > SHUFFLE_MIN_POINTS;
+        let order: Vec<usize> = if shuffled {
+            stable_order(n)
+        } else {
+            (0..n).collect()
+        };
+        let instances: Vec<PointInstance> = order
+            .into_iter()
+            .map(|i| (i, &layer.positions[i]))
             .map(|(i, p)| PointInstance {
                 position: [
                     (p[0] - o[0]) as f32,
@@ -437,6 +548,9 @@ impl Renderer {
         let group = uniform_group(&self.device, &self.layer_layout, &uniform);
         GpuLayer {
             chunks,
+            len: n as u64,
+            shuffled,
+            params: None,
             uniform,
             group,
             size: layer.size,
@@ -495,11 +609,15 @@ impl Renderer {
                 view.focal_y() as f32,
                 0.0,
             ],
+            depth: {
+                let (n, f) = (view.near(), view.far());
+                [(f / (f - n)) as f32, (-n * f / (f - n)) as f32, 0.0, 0.0]
+            },
             colormap: viridis_uniform(),
         };
         self.queue
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
-        for layer in &self.layers {
+        for layer in &mut self.layers {
             let (radius, world) = match layer.size {
                 PointSize::Pixels(r) => (r, 0.0),
                 PointSize::World(r) => (r, 1.0),
@@ -508,13 +626,20 @@ impl Renderer {
                 PointColour::Solid(c) => ([c[0], c[1], c[2], 255].map(|v| v as f32 / 255.0), 1.0),
                 PointColour::Belief(_) => ([0.0; 4], 0.0),
             };
-            let u = LayerUniform {
+            layer.params = Some(LayerUniform {
                 solid,
                 params: [radius, world, mode, scene.style.shading],
-            };
-            self.queue
-                .write_buffer(&layer.uniform, 0, bytemuck::bytes_of(&u));
+            });
         }
+        self.write_layer_uniforms();
+        let edl = [
+            scene.style.edl,
+            EDL_RADIUS_PX * layout.ui_scale as f32,
+            (view.far() / view.near()) as f32,
+            EDL_OUTLINE,
+        ];
+        self.queue
+            .write_buffer(&self.edl_buffer, 0, bytemuck::bytes_of(&edl));
         self.queue.write_buffer(
             &self.screen_buffer,
             0,
@@ -614,8 +739,14 @@ impl Renderer {
             att | wgpu::TextureUsages::TEXTURE_BINDING,
         );
         let points_view = points.create_view(&Default::default());
-        let depth_view =
-            texture("ergoscan depth", DEPTH_FORMAT, 1, att).create_view(&Default::default());
+        // Sampled by the blit pass for eye-dome lighting.
+        let depth_view = texture(
+            "ergoscan depth",
+            DEPTH_FORMAT,
+            1,
+            att | wgpu::TextureUsages::TEXTURE_BINDING,
+        )
+        .create_view(&Default::default());
         let msaa_view = (self.sample_count > 1).then(|| {
             texture("ergoscan overlay msaa", self.format, self.sample_count, att)
                 .create_view(&Default::default())
@@ -623,10 +754,20 @@ impl Renderer {
         let blit_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ergoscan points image"),
             layout: &self.blit_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&points_view),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&points_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&depth_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: self.edl_buffer.as_entire_binding(),
+                },
+            ],
         });
         self.targets = Some(Targets {
             width,
@@ -648,6 +789,8 @@ impl Renderer {
         info: &FrameInfo,
     ) {
         self.ensure_targets(info.width, info.height);
+        let counts = self.draw_counts();
+        self.points_drawn = 0;
         let Some(t) = &self.targets else { return };
         let bg = info.background;
         let clear = wgpu::Color {
@@ -672,7 +815,8 @@ impl Renderer {
                     view: &t.depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
+                        // Kept: the blit pass reads it for eye-dome lighting.
+                        store: wgpu::StoreOp::Store,
                     }),
                     stencil_ops: None,
                 }),
@@ -685,11 +829,18 @@ impl Renderer {
                 pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
                 pass.set_pipeline(&self.points_pipeline);
                 pass.set_bind_group(0, &self.frame_group, &[]);
-                for layer in &self.layers {
+                for (layer, &drawn) in self.layers.iter().zip(&counts) {
                     pass.set_bind_group(1, &layer.group, &[]);
+                    let mut left = drawn;
                     for (buffer, count) in &layer.chunks {
+                        let n = left.min(*count as u64) as u32;
+                        if n == 0 {
+                            break;
+                        }
                         pass.set_vertex_buffer(0, buffer.slice(..));
-                        pass.draw(0..3, 0..*count);
+                        pass.draw(0..3, 0..n);
+                        left -= n as u64;
+                        self.points_drawn += n as u64;
                     }
                 }
             }
@@ -745,6 +896,100 @@ fn legend_of(g: &super::scene::GraphLayer) -> GraphLegend {
     }
 }
 
+/// How many points of each layer (`(points, shuffled)`) a frame draws under `budget`, summing to
+/// `min(budget, total)` exactly (largest remainders round):
+///
+/// - no budget, or everything fits: every layer whole;
+/// - else, when the layers kept in their order (not shuffled: a prefix of them would be a biased
+///   part of the picture) fit in the budget, they are drawn whole and the shuffled layers share
+///   the rest in proportion to their sizes;
+/// - else (a budget below the small layers' total) every layer gets its proportional prefix.
+pub fn budget_counts(layers: &[(u64, bool)], budget: Option<u64>) -> Vec<u64> {
+    let total: u64 = layers.iter().map(|l| l.0).sum();
+    let full: Vec<u64> = layers.iter().map(|l| l.0).collect();
+    let Some(budget) = budget.filter(|&b| b < total) else {
+        return full;
+    };
+    let fixed: u64 = layers.iter().filter(|l| !l.1).map(|l| l.0).sum();
+    let any_shuffled = layers.iter().any(|l| l.1 && l.0 > 0);
+    let (share, pool, shared): (Vec<bool>, u64, u64) = if any_shuffled && fixed < budget {
+        (
+            layers.iter().map(|l| l.1).collect(),
+            budget - fixed,
+            total - fixed,
+        )
+    } else {
+        (vec![true; layers.len()], budget, total)
+    };
+    let mut counts = full;
+    let mut remainders = Vec::new();
+    let mut given = 0u64;
+    for (i, l) in layers.iter().enumerate() {
+        if !share[i] {
+            continue;
+        }
+        let exact = l.0 as u128 * pool as u128;
+        counts[i] = (exact / shared as u128) as u64;
+        given += counts[i];
+        remainders.push((exact % shared as u128, i));
+    }
+    // Largest remainder first, ties to the earlier layer.
+    remainders.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    for &(_, i) in remainders.iter().take((pool - given) as usize) {
+        counts[i] += 1;
+    }
+    counts
+}
+
+/// The splat radius factor of a layer of `len` points drawing `drawn`: `sqrt(len / drawn)`, at
+/// most [`MAX_SPLAT_GROWTH`] (1 when whole or not drawn at all).
+pub fn splat_growth(len: u64, drawn: u64) -> f32 {
+    if drawn == 0 || drawn >= len {
+        return 1.0;
+    }
+    ((len as f64 / drawn as f64).sqrt() as f32).min(MAX_SPLAT_GROWTH)
+}
+
+/// The fixed pseudo-random order of a big layer's points: a Fisher-Yates shuffle of `0..n` driven
+/// by SplitMix64 from a constant seed, so the same `n` always gives the same order (on any machine,
+/// with any number of threads), and every prefix is a uniform random subsample.
+pub fn stable_order(n: usize) -> Vec<usize> {
+    let mut state: u64 = 0x5eed_e960_5ca1_2026;
+    let mut next = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        // Lemire's multiply-shift: uniform enough in 0..=i for a picture (bias < 2^-40).
+        let j = ((next() as u128 * (i as u128 + 1)) >> 64) as usize;
+        order.swap(i, j);
+    }
+    order
+}
+
+/// Eye-dome lighting as the blit shader computes it, for one pixel: `depth` and `neighbours` are
+/// `log2` distances (`None`: background). A point pixel gets
+/// `exp(-strength * 300 * sum(max(0, depth - neighbour)) / 8)` over its 8 neighbours (background
+/// ones count 0), a background pixel `exp(-EDL_OUTLINE * strength * point neighbours)`; 1 when
+/// `strength` is 0.
+pub fn edl_shade(strength: f32, depth: Option<f32>, neighbours: &[Option<f32>; 8]) -> f32 {
+    if strength <= 0.0 {
+        return 1.0;
+    }
+    let points = neighbours.iter().flatten().count() as f32;
+    match depth {
+        None => (-EDL_OUTLINE * strength * points).exp(),
+        Some(d) => {
+            let sum: f32 = neighbours.iter().flatten().map(|n| (d - n).max(0.0)).sum();
+            (-strength * 300.0 * sum / 8.0).exp()
+        }
+    }
+}
+
 /// A normal as three bytes: each unit component mapped from `[-1, 1]` to `0..=255` (`[128; 3]`,
 /// which reads back as almost zero, for a missing or degenerate normal: no shading).
 fn encode_normal(n: [f64; 3]) -> [u8; 3] {
@@ -776,6 +1021,108 @@ mod tests {
         // The frame uniform fits a WebGL2 uniform block (16 KiB).
         assert!(std::mem::size_of::<FrameUniform>() <= 16 << 10);
         assert_eq!(std::mem::size_of::<FrameUniform>() % 16, 0);
+    }
+
+    #[test]
+    fn budgets_split_in_proportion_and_sum_exactly() {
+        let layers = [(300_000, true), (1_000, false), (150_000, true), (0, true)];
+        assert_eq!(
+            budget_counts(&layers, None),
+            vec![300_000, 1_000, 150_000, 0]
+        );
+        assert_eq!(
+            budget_counts(&layers, Some(451_000)),
+            vec![300_000, 1_000, 150_000, 0]
+        );
+        // The small layer whole, the big ones 2:1 of the rest.
+        assert_eq!(
+            budget_counts(&layers, Some(91_000)),
+            vec![60_000, 1_000, 30_000, 0]
+        );
+        for budget in [1u64, 2, 999, 1_001, 1_002, 12_345, 450_999] {
+            let c = budget_counts(&layers, Some(budget));
+            assert_eq!(c.iter().sum::<u64>(), budget, "{budget}: {c:?}");
+            for (k, l) in c.iter().zip(&layers) {
+                assert!(*k <= l.0);
+            }
+            if budget > 1_000 {
+                assert_eq!(c[1], 1_000, "{budget}: the small layer is whole");
+                // In proportion, to within one point.
+                assert!((c[0] as i64 - 2 * c[2] as i64).abs() <= 2, "{c:?}");
+            }
+        }
+        // Only small layers over the budget: each its share.
+        assert_eq!(
+            budget_counts(&[(100, false), (300, false)], Some(100)),
+            vec![25, 75]
+        );
+        assert_eq!(budget_counts(&[], Some(10)), Vec::<u64>::new());
+        assert_eq!(budget_counts(&[(5, true)], Some(0)), vec![0]);
+    }
+
+    #[test]
+    fn the_stable_order_is_a_fixed_permutation_whose_prefixes_spread() {
+        let a = stable_order(200_000);
+        assert_eq!(a, stable_order(200_000), "the same every time");
+        let mut sorted = a.clone();
+        sorted.sort_unstable();
+        assert!(
+            sorted.iter().enumerate().all(|(i, &v)| i == v),
+            "a permutation"
+        );
+        assert_ne!(&a[..10], &sorted[..10], "shuffled");
+        // A 10 % prefix puts about 10 % of its points in each tenth of the input order.
+        let prefix = &a[..20_000];
+        for tenth in 0..10 {
+            let n = prefix.iter().filter(|&&i| i / 20_000 == tenth).count();
+            assert!((1_800..2_200).contains(&n), "tenth {tenth}: {n}");
+        }
+        assert_eq!(stable_order(0), Vec::<usize>::new());
+        assert_eq!(stable_order(1), vec![0]);
+    }
+
+    #[test]
+    fn splats_grow_with_the_square_root_of_the_thinning_and_at_most_thrice() {
+        assert_eq!(splat_growth(100, 100), 1.0);
+        assert_eq!(splat_growth(100, 0), 1.0);
+        assert!((splat_growth(400, 100) - 2.0).abs() < 1e-6);
+        assert_eq!(splat_growth(1_000_000, 10), MAX_SPLAT_GROWTH);
+    }
+
+    #[test]
+    fn edl_shading_follows_the_formula() {
+        let flat = [Some(3.0f32); 8];
+        assert_eq!(edl_shade(1.0, Some(3.0), &flat), 1.0, "a flat patch");
+        assert_eq!(edl_shade(0.0, Some(5.0), &flat), 1.0, "off");
+        assert_eq!(edl_shade(0.0, None, &flat), 1.0, "off");
+        // Nearer neighbours darken, farther ones do not.
+        let mut n = [Some(3.0f32); 8];
+        n[0] = Some(2.99);
+        n[1] = Some(3.5);
+        let s = edl_shade(1.0, Some(3.0), &n);
+        assert!((s - (-300.0f32 * 0.01 / 8.0).exp()).abs() < 1e-4, "{s}");
+        assert!(edl_shade(2.0, Some(3.0), &n) < s, "stronger is darker");
+        // A background neighbour adds nothing to a point pixel.
+        n[2] = None;
+        assert!((edl_shade(1.0, Some(3.0), &n) - s).abs() < 1e-6);
+        // A background pixel is darkened by its point neighbours: the outline.
+        let mut b = [None; 8];
+        assert_eq!(edl_shade(1.0, None, &b), 1.0, "plain background");
+        b[0] = Some(1.0);
+        b[1] = Some(9.0);
+        let rim = edl_shade(1.0, None, &b);
+        assert!((rim - (-2.0 * EDL_OUTLINE).exp()).abs() < 1e-6, "{rim}");
+        // Scale-free: the same ratio of distances in mm and in m shades the same.
+        let (mm, m) = (4000.0f32, 4.0f32);
+        let mut a = [Some(mm.log2()); 8];
+        let mut c = [Some(m.log2()); 8];
+        a[4] = Some((mm * 0.99).log2());
+        c[4] = Some((m * 0.99).log2());
+        let (sa, sc) = (
+            edl_shade(1.0, Some(mm.log2()), &a),
+            edl_shade(1.0, Some(m.log2()), &c),
+        );
+        assert!((sa - sc).abs() < 1e-3, "{sa} {sc}");
     }
 
     #[test]

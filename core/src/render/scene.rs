@@ -121,6 +121,10 @@ pub struct Style {
     pub edge_labels: bool,
     /// Strength of the normal shading, 0 (flat colours) to 1.
     pub shading: f32,
+    /// Strength of the eye-dome lighting (0: off): pixels whose neighbours are nearer to the eye
+    /// are darkened, so steps, edges and silhouettes show as dark lines and surfaces read as
+    /// shapes (see `shaders/blit.wgsl`). 1 is the usual look, 2-3 strong.
+    pub edl: f32,
 }
 
 impl Default for Style {
@@ -131,6 +135,7 @@ impl Default for Style {
             ui_scale: None,
             edge_labels: false,
             shading: 0.7,
+            edl: 1.0,
         }
     }
 }
@@ -419,6 +424,12 @@ impl Scene {
             return Err(RenderError::Style(format!(
                 "shading {} is not in [0, 1]",
                 self.style.shading
+            )));
+        }
+        if !(self.style.edl.is_finite() && self.style.edl >= 0.0) {
+            return Err(RenderError::Style(format!(
+                "eye-dome lighting strength {} is not a non-negative number",
+                self.style.edl
             )));
         }
         Ok(())
