@@ -255,3 +255,32 @@ fn bad_scenarios_are_one_line_and_exit_2() {
         r.stderr
     );
 }
+
+#[test]
+fn edl_strength_changes_the_picture_and_zero_turns_it_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for (edl, out) in [
+        (None, "default.png"),
+        (Some("1"), "one.png"),
+        (Some("0"), "off.png"),
+    ] {
+        let mut args = vec!["--scenario", "paper-tank", "--out", out];
+        if let Some(e) = edl {
+            args.extend_from_slice(&["--edl", e]);
+        }
+        let r = render(d, &args);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+    }
+    let read = |f: &str| std::fs::read(d.join(f)).unwrap();
+    // On by default at strength 1; 0 is another picture.
+    assert!(read("default.png") == read("one.png"));
+    assert!(read("default.png") != read("off.png"));
+    // Refused by the argument parser (exit 2, its usage message names the flag), no PNG.
+    for bad in ["--edl=-1", "--edl=nan", "--edl=strong"] {
+        let r = render(d, &["--scenario", "paper-tank", bad, "--out", "bad.png"]);
+        assert_eq!(r.code, Some(2), "{bad}: {}", r.stderr);
+        assert!(r.stderr.contains("--edl"), "{bad}: {}", r.stderr);
+        assert!(!d.join("bad.png").exists());
+    }
+}

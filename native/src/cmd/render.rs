@@ -110,9 +110,22 @@ struct Options {
     /// Write each edge's probability next to its arrow.
     #[arg(long)]
     edge_labels: bool,
+    /// Eye-dome lighting strength: darkens pixels whose neighbours are nearer, so edges, steps and
+    /// silhouettes show as dark lines (0 turns it off; 2-3 is strong) [default: 1].
+    #[arg(long, value_name = "STRENGTH", value_parser = parse_edl)]
+    edl: Option<f32>,
     /// The PNG to write.
     #[arg(long, short, value_name = "FILE.png")]
     out: PathBuf,
+}
+
+fn parse_edl(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "the eye-dome lighting strength must be a number >= 0 (0: off), got '{s}'"
+        )),
+    }
 }
 
 fn parse_samples(s: &str) -> Result<u32, String> {
@@ -319,6 +332,9 @@ pub fn run(args: Args) -> Result<(), CliError> {
     scene.camera = camera_spec(&args)?;
     scene.style.legend = !args.no_legend;
     scene.style.edge_labels = args.edge_labels;
+    if let Some(edl) = args.edl {
+        scene.style.edl = edl;
+    }
     if let Some(t) = &args.title {
         scene.title = (!t.is_empty()).then(|| t.clone());
     }
@@ -545,6 +561,17 @@ mod tests {
         assert_eq!(parse_point_size("12.5").unwrap(), PointSize::World(12.5));
         assert!(parse_point_size("-1").is_err());
         assert!(parse_point_size("big").is_err());
+    }
+
+    #[test]
+    fn edl_strengths_parse() {
+        assert_eq!(parse_edl("0").unwrap(), 0.0);
+        assert_eq!(parse_edl(" 2.5").unwrap(), 2.5);
+        assert!(parse_edl("-1").is_err());
+        assert!(parse_edl("inf").is_err());
+        assert!(parse_edl("on").is_err());
+        let a = parse(&["--scenario", "paper-tank", "--edl", "0", "-o", "x.png"]).unwrap();
+        assert_eq!(a.edl, Some(0.0));
     }
 
     #[test]
