@@ -41,7 +41,7 @@ pub struct BeliefInputs<'a> {
     pub current: Option<&'a str>,
     /// The planned sequence (indices or names); its first element is the robot's region.
     pub plan: &'a [String],
-    /// Splat radius; `None`: [`default_pixel_radius`].
+    /// Splat radius; `None`: from the points' spacing (see `default_belief_size`).
     pub point_size: Option<PointSize>,
     /// The image height the scene is meant for (sets the default point size).
     pub image_height: u32,
@@ -61,6 +61,27 @@ pub fn default_pixel_radius(n: usize, h: u32) -> f32 {
     (1.5 * base * density).max(1.0)
 }
 
+/// The default splat of a belief cloud: [`super::simulation::SPLAT_PER_SPACING`] of its median
+/// spacing in scene units (closed surfaces, as eye-dome lighting needs them), or
+/// [`default_pixel_radius`] when the spacing is not known (one point, all coincident).
+fn default_belief_size(cloud: &crate::io::BeliefCloud, image_height: u32) -> PointSize {
+    let n = cloud.points.len();
+    // Only the spacing is asked of the index: missing normals can be anything.
+    let normals = if cloud.normals.len() == n {
+        cloud.normals.clone()
+    } else {
+        vec![[0.0, 0.0, 1.0]; n]
+    };
+    let index = crate::detector::ReferenceIndex::new(crate::detector::ReferenceModel {
+        points: cloud.points.clone(),
+        normals,
+    });
+    match index.map(|i| super::simulation::reference_point_size(&i)) {
+        Ok(size @ PointSize::World(_)) => size,
+        _ => PointSize::Pixels(default_pixel_radius(n, image_height)),
+    }
+}
+
 /// The scene of a belief PLY and its optional graph, regions, chain and plan.
 pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
     let name = inputs.beliefs.name;
@@ -71,12 +92,9 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
             reason: "the belief PLY has no points".into(),
         });
     }
-    let size = inputs.point_size.unwrap_or_else(|| {
-        PointSize::Pixels(default_pixel_radius(
-            cloud.points.len(),
-            inputs.image_height,
-        ))
-    });
+    let size = inputs
+        .point_size
+        .unwrap_or_else(|| default_belief_size(&cloud, inputs.image_height));
     let mut scene = Scene {
         points: vec![adapters::belief_layer("beliefs", &cloud, size)],
         ..Default::default()
@@ -313,7 +331,8 @@ mod tests {
         scene.validate().unwrap();
         assert_eq!(scene.title.as_deref(), Some("b.ply"));
         assert_eq!(scene.points[0].positions.len(), 4);
-        assert_eq!(scene.points[0].size, PointSize::Pixels(3.0));
+        // 2.2 median spacings (10).
+        assert_eq!(scene.points[0].size, PointSize::World(22.0));
         let g = scene.graph.unwrap();
         assert_eq!(g.nodes[0].label, "a");
         // Region "a" (points 0, 1, 2) has the belief 0.5: entropy ln 2; "b" (point 3) has 0.

@@ -29,9 +29,11 @@ use crate::detector::{ReferenceIndex, ReferenceModel};
 use crate::sim::Scenario;
 use crate::sim::episode::Episode;
 
-/// Splat radius as a multiple of the median distance between neighbouring reference points: the
-/// dots stay apart (the structure's shape shows) but a surface reads as one.
-pub const SPLAT_PER_SPACING: f64 = 0.65;
+/// Splat radius as a multiple of the median distance between neighbouring reference points: large
+/// enough that randomly sampled surfaces close (at 2.2 a disc covers ~4 of its neighbours' spacings
+/// squared, about 97 % of the surface), so the eye-dome lighting sees one surface per face and
+/// draws its edges, not a dark speck wherever a point far behind shows through a gap.
+pub const SPLAT_PER_SPACING: f64 = 2.2;
 /// The scan's splats are this much smaller than the reference points' (they lie on top).
 pub const SCAN_SPLAT_RATIO: f32 = 0.8;
 /// Reference points sampled for the spacing estimate (evenly through the list).
@@ -342,11 +344,11 @@ mod tests {
         let h = crate::detector::point_entropy(setup.priors[2]);
         assert!((g.nodes[2].entropy.unwrap() - h).abs() < 1e-12);
         assert!(scene.title.as_deref().unwrap().contains("trial 0, seed 1"));
-        // About the old fixture's 16-unit splats (0.3 of the mean spacing of 500 points on a beam).
+        // 2.2 spacings of 500 points on a beam: splats that close its faces.
         let PointSize::World(r) = layer.size else {
             panic!("world-sized splats expected")
         };
-        assert!((10.0..25.0).contains(&r), "{r}");
+        assert!((34.0..85.0).contains(&r), "{r}");
     }
 
     #[test]
