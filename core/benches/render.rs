@@ -3,7 +3,8 @@
 //! encoding, with a renderer already created (device and pipelines reused between frames).
 //! Target on lavapipe (2-core x86_64): median ≤ 1.5 s. Creating the renderer is measured apart.
 //!
-//! `cargo bench -p ergoscan-core --features render --bench render`
+//! `cargo bench -p ergoscan-core --features render --bench render` (`-- 1280x720` for the viewer-sized
+//! frames with and without a point budget alone).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ergoscan_core::render::{
@@ -113,6 +114,28 @@ fn bench(c: &mut Criterion) {
     group.bench_function("frame_1M_points_1920x1080_without_upload_or_png", |b| {
         b.iter(|| {
             black_box(pollster::block_on(renderer.render_uploaded(&scene, WIDTH, HEIGHT)).unwrap())
+        })
+    });
+    // An interactive viewer's frame: 1280x720, the points already uploaded, with eye-dome
+    // lighting (the default), all the million points or a budget of 200 000 (a stable subsample
+    // with grown splats). Drawing and readback, no PNG.
+    for (name, budget) in [
+        ("frame_1M_points_1280x720_edl_no_budget", None),
+        ("frame_1M_points_1280x720_edl_budget_200k", Some(200_000)),
+    ] {
+        renderer.renderer().set_point_budget(budget);
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(pollster::block_on(renderer.render_uploaded(&scene, 1280, 720)).unwrap())
+            })
+        });
+    }
+    let mut no_edl = scene.clone();
+    no_edl.style.edl = 0.0;
+    renderer.renderer().set_point_budget(None);
+    group.bench_function("frame_1M_points_1280x720_no_edl_no_budget", |b| {
+        b.iter(|| {
+            black_box(pollster::block_on(renderer.render_uploaded(&no_edl, 1280, 720)).unwrap())
         })
     });
     let image = pollster::block_on(renderer.render(&scene, WIDTH, HEIGHT)).unwrap();

@@ -14,7 +14,13 @@
 //! Two passes: the points go into an image of their own with one sample per pixel and a depth
 //! buffer (splats are cut round by `discard`, which works per pixel, so more samples would cost
 //! twice the time and smooth nothing); the second pass, multisampled when asked, copies that image
-//! and draws the overlay over it, so arrows, discs and text get antialiased edges.
+//! with eye-dome lighting read from the first pass's depth buffer (`Style::edl`, see
+//! `shaders/blit.wgsl`) and draws the overlay over it, so arrows, discs and text get antialiased
+//! edges (and no EDL outline: the overlay is not in the depth buffer).
+//!
+//! For interactive frames, [`Renderer::set_point_budget`] caps the points drawn: big layers are
+//! stored in a fixed pseudo-random order ([`stable_order`]) so each frame draws a prefix, a stable
+//! uniform subsample, with grown splats.
 
 use wgpu::util::DeviceExt;
 
