@@ -41,10 +41,10 @@ fn vs_main(@builtin(vertex_index) index: u32) -> @builtin(position) vec4<f32> {
     return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
 }
 
-// log2 of the distance over the near plane's, from a stored depth below 1.
-fn log_depth(d: f32) -> f32 {
+// The distance over the near plane's, from a stored depth below 1.
+fn distance(d: f32) -> f32 {
     let k = edl.params.z;
-    return log2(k) - log2(max(k - d * (k - 1.0), 1e-30));
+    return k / max(k - d * (k - 1.0), 1e-30);
 }
 
 const NEIGHBOURS: u32 = 8u;
@@ -60,9 +60,12 @@ fn fs_main(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
     let last = vec2<i32>(textureDimensions(depth_image)) - vec2<i32>(1, 1);
     let d = textureLoad(depth_image, p, 0).r;
     let background = d >= 1.0;
-    let here = log_depth(min(d, 0.99999));
+    let here = distance(min(d, 0.99999));
     let r = edl.params.y;
-    var sum = 0.0;
+    // sum of max(0, log2 here - log2 z_n) = log2 of the product of max(1, here / z_n): one log2
+    // per pixel instead of one per neighbour (each ratio is at most k = far / near <= 1e4, so the
+    // product of eight stays far inside f32).
+    var product = 1.0;
     var points = 0.0;
     for (var i = 0u; i < NEIGHBOURS; i = i + 1u) {
         let angle = f32(i) * 0.7853982;
@@ -71,14 +74,14 @@ fn fs_main(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
         let dn = textureLoad(depth_image, q, 0).r;
         if (dn < 1.0) {
             points = points + 1.0;
-            sum = sum + max(0.0, here - log_depth(dn));
+            product = product * max(1.0, here / distance(dn));
         }
     }
     var shade = 1.0;
     if (background) {
         shade = exp(-edl.params.w * strength * points);
     } else {
-        shade = exp(-strength * 300.0 * sum / f32(NEIGHBOURS));
+        shade = exp(-strength * 300.0 * log2(product) / f32(NEIGHBOURS));
     }
     return vec4<f32>(colour.rgb * shade, colour.a);
 }
