@@ -9,6 +9,11 @@
 //   response = sum over the N neighbours of max(0, log2 z(pixel) - log2 z(neighbour)) / N
 //   shade    = exp(-strength * 300 * response)
 //
+// with one change: the neighbours are taken in opposite pairs and a pair responds to the second
+// difference of log2 z (see fs_main), so a face seen at a slant is not darkened as a whole (plain
+// EDL dims every face turned from the eye by up to a third, and the colours here carry beliefs);
+// steps and silhouettes respond as in plain EDL, concave creases too.
+//
 // log2 differences are ratios of distances, so the same strength works for scenes in mm and in m.
 //
 // Depth: the points pass's own depth buffer (Depth32Float, `depth` below), read with textureLoad
@@ -62,19 +67,29 @@ fn fs_main(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
     let background = d >= 1.0;
     let here = distance(min(d, 0.99999));
     let r = edl.params.y;
-    // sum of max(0, log2 here - log2 z_n) = log2 of the product of max(1, here / z_n): one log2
-    // per pixel instead of one per neighbour (each ratio is at most k = far / near <= 1e4, so the
-    // product of eight stays far inside f32).
+    // The neighbours in opposite pairs (a, b): a pair adds max(0, 2 log2 z - log2 z_a - log2 z_b),
+    // the second difference, so a plain slope (a face turned away from the eye, whose depth is
+    // linear across the pixel) stays its colour and only steps, creases and silhouettes darken; at
+    // a step, where one of the pair is level with the pixel, it is the plain difference of the
+    // other. A pair with a background member adds that of the other alone. The sum is the log2
+    // of a product of distance ratios: one log2 per pixel (each factor is at most k^2 with
+    // k = far / near <= 1e4, so the product of four stays inside f32).
     var product = 1.0;
     var points = 0.0;
-    for (var i = 0u; i < NEIGHBOURS; i = i + 1u) {
+    for (var i = 0u; i < NEIGHBOURS / 2u; i = i + 1u) {
         let angle = f32(i) * 0.7853982;
         let offset = vec2<i32>(round(vec2<f32>(cos(angle), sin(angle)) * r));
-        let q = clamp(p + offset, vec2<i32>(0, 0), last);
-        let dn = textureLoad(depth_image, q, 0).r;
-        if (dn < 1.0) {
+        let da = textureLoad(depth_image, clamp(p + offset, vec2<i32>(0, 0), last), 0).r;
+        let db = textureLoad(depth_image, clamp(p - offset, vec2<i32>(0, 0), last), 0).r;
+        if (da < 1.0 && db < 1.0) {
+            points = points + 2.0;
+            product = product * max(1.0, here * here / (distance(da) * distance(db)));
+        } else if (da < 1.0) {
             points = points + 1.0;
-            product = product * max(1.0, here / distance(dn));
+            product = product * max(1.0, here / distance(da));
+        } else if (db < 1.0) {
+            points = points + 1.0;
+            product = product * max(1.0, here / distance(db));
         }
     }
     var shade = 1.0;

@@ -978,10 +978,11 @@ pub fn stable_order(n: usize) -> Vec<usize> {
 }
 
 /// Eye-dome lighting as the blit shader computes it, for one pixel: `depth` and `neighbours` are
-/// `log2` distances (`None`: background). A point pixel gets
-/// `exp(-strength * 300 * sum(max(0, depth - neighbour)) / 8)` over its 8 neighbours (background
-/// ones count 0), a background pixel `exp(-EDL_OUTLINE * strength * point neighbours)`; 1 when
-/// `strength` is 0.
+/// `log2` distances (`None`: background), neighbour `i` at `i × 45°`, so `i` and `i + 4` are
+/// opposite. A point pixel gets `exp(-strength * 300 * sum / 8)` where each opposite pair adds
+/// `max(0, 2 depth - a - b)` (the second difference: a plain slope adds 0), or `max(0, depth - a)`
+/// when `b` is background (and nothing when both are); a background pixel gets
+/// `exp(-EDL_OUTLINE * strength * point neighbours)`; 1 when `strength` is 0.
 pub fn edl_shade(strength: f32, depth: Option<f32>, neighbours: &[Option<f32>; 8]) -> f32 {
     if strength <= 0.0 {
         return 1.0;
@@ -990,7 +991,13 @@ pub fn edl_shade(strength: f32, depth: Option<f32>, neighbours: &[Option<f32>; 8
     match depth {
         None => (-EDL_OUTLINE * strength * points).exp(),
         Some(d) => {
-            let sum: f32 = neighbours.iter().flatten().map(|n| (d - n).max(0.0)).sum();
+            let sum: f32 = (0..4)
+                .map(|i| match (neighbours[i], neighbours[i + 4]) {
+                    (Some(a), Some(b)) => (2.0 * d - a - b).max(0.0),
+                    (Some(a), None) | (None, Some(a)) => (d - a).max(0.0),
+                    (None, None) => 0.0,
+                })
+                .sum();
             (-strength * 300.0 * sum / 8.0).exp()
         }
     }
@@ -1108,6 +1115,14 @@ mod tests {
         let s = edl_shade(1.0, Some(3.0), &n);
         assert!((s - (-300.0f32 * 0.01 / 8.0).exp()).abs() < 1e-4, "{s}");
         assert!(edl_shade(2.0, Some(3.0), &n) < s, "stronger is darker");
+        // A slope (log2 distance linear across the pixel) is not darkened; a crease is.
+        let slope: [Option<f32>; 8] = std::array::from_fn(|i| {
+            Some(3.0 + 0.01 * (i as f32 * std::f32::consts::FRAC_PI_4).cos())
+        });
+        assert!((edl_shade(1.0, Some(3.0), &slope) - 1.0).abs() < 1e-5);
+        let crease: [Option<f32>; 8] =
+            std::array::from_fn(|i| slope[i].map(|v| 2.0 * 3.0 - v - 0.01));
+        assert!(edl_shade(1.0, Some(3.0), &crease) < 0.5);
         // A background neighbour adds nothing to a point pixel.
         n[2] = None;
         assert!((edl_shade(1.0, Some(3.0), &n) - s).abs() < 1e-6);
