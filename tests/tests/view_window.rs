@@ -88,9 +88,12 @@ impl Display {
         child.wait_with_output().expect("output")
     }
 
+    /// Runs xdotool (at most 30 s: `search --sync` waits for a window that may never come).
     fn xdotool(&self, args: &[&str]) -> String {
         let out = self
-            .command(Path::new("xdotool"))
+            .command(Path::new("timeout"))
+            .arg("30")
+            .arg("xdotool")
             .args(args)
             .output()
             .expect("xdotool (scripts/setup --test installs it)");
@@ -287,10 +290,15 @@ fn drag_wheel_and_keys_move_the_camera_as_documented() {
         .spawn()
         .expect("run ergoscan view");
     let wid = x.xdotool(&["search", "--sync", "--name", "ergoscan"]);
-    let wid = wid.lines().next().expect("the window").to_string();
+    let Some(wid) = wid.lines().next().map(str::to_string) else {
+        let _ = app.kill();
+        let out = app.wait_with_output().unwrap();
+        panic!("no window: {}", String::from_utf8_lossy(&out.stderr));
+    };
     std::thread::sleep(Duration::from_millis(1500));
     x.xdotool(&["windowfocus", "--sync", &wid]);
-    // The 3-D view lies between the panels: (500, 300) is inside it.
+    // The 3-D view lies between the panels (at most 320 and 420 points wide): x from 420 to 700
+    // is inside it, before and after the drag.
     x.xdotool(&["mousemove", "--window", &wid, "500", "300"]);
     std::thread::sleep(Duration::from_millis(300));
     x.xdotool(&["mousedown", "1"]);

@@ -12,7 +12,7 @@ pub const VIEW_SAMPLES: u32 = 4;
 
 /// The 3-D view's texture and its egui handle.
 struct ViewTarget {
-    texture: wgpu::Texture,
+    _texture: wgpu::Texture,
     view: wgpu::TextureView,
     id: egui::TextureId,
     size: [u32; 2],
@@ -214,7 +214,7 @@ impl Gpu {
             }
         };
         self.target = Some(ViewTarget {
-            texture,
+            _texture: texture,
             view,
             id,
             size,

@@ -55,6 +55,7 @@ const SETTLE_S: f64 = 0.2;
 pub struct App {
     options: ViewOptions,
     state: AppState,
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
     proxy: EventLoopProxy<UserEvent>,
     window: Option<Arc<Window>>,
     gpu: Option<Gpu>,

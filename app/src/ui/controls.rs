@@ -18,6 +18,7 @@ pub fn panel(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     egui::Panel::left("controls")
         .resizable(true)
         .default_size(230.0)
+        .max_size(320.0)
         .show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 open_section(ui, out);

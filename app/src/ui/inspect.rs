@@ -10,6 +10,7 @@ pub fn panel(ui: &mut egui::Ui, state: &AppState, _out: &mut UiOutput) {
     egui::Panel::right("inspect")
         .resizable(true)
         .default_size(330.0)
+        .max_size(420.0)
         .show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 picked(ui, state);
@@ -136,24 +137,28 @@ fn chain(ui: &mut egui::Ui, e: &crate::state::EpisodeContent, step: usize) {
         }
         Some(p) if p.len() <= MAX_MATRIX => {
             ui.small("P[i][j]: from column j to row i");
-            egui::Grid::new("chain").striped(true).show(ui, |ui| {
-                ui.label("");
-                for j in 0..p.len() {
-                    ui.strong(j.to_string());
-                }
-                ui.end_row();
-                for (i, row) in p.iter().enumerate() {
-                    ui.strong(i.to_string());
-                    for v in row {
-                        if *v == 0.0 {
-                            ui.weak("·");
-                        } else {
-                            ui.monospace(format!("{v:.2}"));
+            egui::ScrollArea::horizontal()
+                .id_salt("chain scroll")
+                .show(ui, |ui| {
+                    egui::Grid::new("chain").striped(true).show(ui, |ui| {
+                        ui.label("");
+                        for j in 0..p.len() {
+                            ui.strong(j.to_string());
                         }
-                    }
-                    ui.end_row();
-                }
-            });
+                        ui.end_row();
+                        for (i, row) in p.iter().enumerate() {
+                            ui.strong(i.to_string());
+                            for v in row {
+                                if *v == 0.0 {
+                                    ui.weak("·");
+                                } else {
+                                    ui.monospace(format!("{v:.2}"));
+                                }
+                            }
+                            ui.end_row();
+                        }
+                    });
+                });
         }
         Some(p) => {
             ui.label(format!("{0}×{0} chain (too large to list)", p.len()));

@@ -210,7 +210,15 @@ fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out:
     if response.dragged() {
         out.camera_moving = true;
     }
-    if response.contains_pointer() {
+    // The pointer over the view (egui's own hover test can stay false for a while after a drag).
+    let over = ui
+        .input(|i| i.pointer.hover_pos())
+        .is_some_and(|p| rect.contains(p))
+        && ui
+            .ctx()
+            .layer_id_at(ui.input(|i| i.pointer.hover_pos()).unwrap_or_default())
+            == Some(ui.layer_id());
+    if over {
         let (notches, zoom, touch) = ui.input(|i| {
             let mut notches = 0.0f64;
             let mut zoom = 1.0f64;
