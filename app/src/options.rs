@@ -78,6 +78,8 @@ pub struct ViewOptions {
     pub hide_panels: bool,
     /// Scripted: write what the window shows to this PNG once the step is reached.
     pub screenshot: Option<String>,
+    /// Scripted: write the whole window, panels included, to this PNG once the step is reached.
+    pub window_screenshot: Option<String>,
     /// Scripted: the screenshot's size (default: the view's size in the window).
     pub screenshot_size: Option<[u32; 2]>,
     /// Scripted: exit after the screenshot (or once the step is reached).
@@ -112,6 +114,7 @@ impl Default for ViewOptions {
             size: [1280, 800],
             hide_panels: false,
             screenshot: None,
+            window_screenshot: None,
             screenshot_size: None,
             exit: false,
             bench_frames: None,

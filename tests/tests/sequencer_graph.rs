@@ -1,18 +1,18 @@
-//! Region graphs: the README's example file, built-ins through the JSON format, random graphs.
+//! Region graphs: the format document's example file, built-ins through the JSON format, random graphs.
 
 use ergoscan_core::sequencer::{GraphError, RegionGraph};
 use std::path::Path;
 
 #[test]
 fn readme_example_is_the_directed_tank_grid() {
-    let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md");
-    let text = std::fs::read_to_string(&readme).expect("README.md");
+    let readme = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/FORMATS.md");
+    let text = std::fs::read_to_string(&readme).expect("docs/FORMATS.md");
     let section = text
-        .find("### Region graph (JSON)")
+        .find("## Region graph (JSON)")
         .expect("the graph format section");
     let start = text[section..].find("```json").expect("a json block") + section + "```json".len();
     let end = text[start..].find("```").expect("end of block") + start;
-    let graph = RegionGraph::from_json(&text[start..end]).expect("the README example parses");
+    let graph = RegionGraph::from_json(&text[start..end]).expect("the documented example parses");
     assert_eq!(graph.edges(), RegionGraph::tank_grid(true).edges());
 }
 

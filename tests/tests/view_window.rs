@@ -377,14 +377,27 @@ fn a_bad_dropped_file_leaves_the_app_running_with_its_error() {
             "2",
             "--size",
             "900x600",
-            "--screenshot",
-            "after.png",
+            "--window-screenshot",
+            "window.png",
             "--exit",
             "--report",
             "report.json",
         ],
     );
     ok(&out, "view --drop bad.ply");
+    // The window, panels and the error banner included (its dark red fill, 120 20 20).
+    let window = image::open(dir.path().join("window.png"))
+        .expect("window screenshot")
+        .to_rgba8();
+    assert_eq!(window.dimensions(), (900, 600));
+    let red = window
+        .pixels()
+        .filter(|p| p.0[..3] == [120, 20, 20])
+        .count();
+    assert!(
+        red > 2000,
+        "no error banner in the window: {red} banner pixels"
+    );
     let r = report(&dir.path().join("report.json"));
     let e = r["error"].as_str().expect("the error is shown");
     assert!(e.starts_with("bad.ply"), "{e}");

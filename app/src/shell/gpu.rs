@@ -20,6 +20,8 @@ struct ViewTarget {
 
 /// A pending read of a texture back to memory.
 struct Readback {
+    /// The pixels are B, G, R, A (a window surface's format) and must be swapped.
+    bgra: bool,
     buffer: wgpu::Buffer,
     size: [u32; 2],
     padded_row: u32,
@@ -266,6 +268,25 @@ impl Gpu {
             .scene
             .prepare(scene, size[0], size[1])
             .map_err(|e| AppError::Gpu(e.to_string()))?;
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ergoscan screenshot"),
+            });
+        self.scene.encode(&mut encoder, &view, &info);
+        let texture = texture.clone();
+        self.read_back(encoder, &texture, size, false);
+        Ok(())
+    }
+
+    /// Copies `texture` into a buffer after `encoder`'s work, submits, and starts mapping it.
+    fn read_back(
+        &mut self,
+        mut encoder: wgpu::CommandEncoder,
+        texture: &wgpu::Texture,
+        size: [u32; 2],
+        bgra: bool,
+    ) {
         let padded_row = padded_bytes_per_row(size[0]);
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("ergoscan screenshot"),
@@ -273,12 +294,6 @@ impl Gpu {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("ergoscan screenshot"),
-            });
-        self.scene.encode(&mut encoder, &view, &info);
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture,
@@ -309,12 +324,12 @@ impl Gpu {
             }
         });
         self.readback = Some(Readback {
+            bgra,
             buffer,
             size,
             padded_row,
             ready,
         });
-        Ok(())
     }
 
     /// Whether a screenshot is being read back.
@@ -340,11 +355,49 @@ impl Gpu {
                     Err(e) => return Some(Err(AppError::Gpu(format!("screenshot: {e}")))),
                 };
                 r.buffer.unmap();
-                let pixels = unpad_rows(&data, r.size[0], r.size[1], r.padded_row);
+                let mut pixels = unpad_rows(&data, r.size[0], r.size[1], r.padded_row);
+                if r.bgra {
+                    for p in pixels.chunks_exact_mut(4) {
+                        p.swap(0, 2);
+                    }
+                }
                 image::RgbaImage::from_raw(r.size[0], r.size[1], pixels)
                     .ok_or_else(|| AppError::Gpu("screenshot: wrong pixel count".into()))
             }
         })
+    }
+
+    fn egui_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        primitives: &[egui::ClippedPrimitive],
+        screen: &egui_wgpu::ScreenDescriptor,
+        clear: [f32; 3],
+    ) {
+        let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ergoscan egui"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: clear[0] as f64,
+                        g: clear[1] as f64,
+                        b: clear[2] as f64,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        let mut pass = pass.forget_lifetime();
+        self.egui.render(&mut pass, primitives, screen);
     }
 
     fn apply_textures<'a, D>(&mut self, set: impl IntoIterator<Item = (&'a egui::TextureId, &'a D)>)
@@ -367,6 +420,7 @@ impl Gpu {
         mut textures: egui::TexturesDelta,
         pixels_per_point: f32,
         clear: [f32; 3],
+        capture: bool,
     ) -> bool {
         // Every delta is applied on every path (egui panics on dropping unapplied ones).
         let set = std::mem::take(&mut textures.set);
@@ -404,34 +458,40 @@ impl Gpu {
             self.egui
                 .update_buffers(&self.device, &self.queue, &mut encoder, primitives, &screen);
         let view = frame.texture.create_view(&Default::default());
-        {
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("ergoscan egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: clear[0] as f64,
-                            g: clear[1] as f64,
-                            b: clear[2] as f64,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            let mut pass = pass.forget_lifetime();
-            self.egui.render(&mut pass, primitives, &screen);
-        }
+        self.egui_pass(&mut encoder, &view, primitives, &screen, clear);
         self.queue
             .submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
         self.queue.present(frame);
+        if capture {
+            // The whole window, panels included: egui painted again into a texture read back.
+            let size = [self.config.width, self.config.height];
+            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("ergoscan window capture"),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: self.config.format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("ergoscan window capture"),
+                });
+            self.egui_pass(&mut encoder, &view, primitives, &screen, clear);
+            let bgra = matches!(
+                self.config.format,
+                wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+            );
+            self.read_back(encoder, &texture, size, bgra);
+        }
         for id in &free {
             self.egui.free_texture(id);
         }

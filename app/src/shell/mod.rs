@@ -50,6 +50,9 @@ pub struct Outcome {
 
 /// Seconds after the last camera move that frames still draw with the point budget.
 const SETTLE_S: f64 = 0.2;
+/// The 3-D view's resolution while the camera moves, as a fraction of the window's (dynamic
+/// resolution: a CPU rasteriser's cost follows the pixels; full resolution returns at rest).
+pub const MOVING_RESOLUTION: f64 = 0.5;
 
 /// The application.
 pub struct App {
@@ -75,6 +78,8 @@ pub struct App {
     repaint: bool,
     pending_screenshot: Option<String>,
     shot_path: Option<String>,
+    /// A screenshot of the whole window (panels included) to take with the next paint.
+    pending_window_shot: Option<String>,
     outcome: Outcome,
     first_frame: Option<Instant>,
     started: Instant,
@@ -119,6 +124,7 @@ impl App {
             repaint: true,
             pending_screenshot: None,
             shot_path: None,
+            pending_window_shot: None,
             outcome: Outcome::default(),
             first_frame: None,
             started: Instant::now(),
@@ -265,7 +271,12 @@ impl App {
         if std::env::var_os("ERGOSCAN_DEBUG_INPUT").is_some() && !out.actions.is_empty() {
             eprintln!("actions: {:?}", out.actions);
         }
-        for a in out.actions {
+        let drawn = self.drawn.as_ref().map(|d| d.2);
+        for mut a in out.actions {
+            if let (Action::Pick(Some(at)), Some(d)) = (&mut a, drawn) {
+                at[0] *= d[0] as f64 / self.view_px[0].max(1) as f64;
+                at[1] *= d[1] as f64 / self.view_px[1].max(1) as f64;
+            }
             let camera = matches!(
                 a,
                 Action::Orbit { .. } | Action::Pan { .. } | Action::Zoom(_) | Action::Pinch(_)
@@ -397,14 +408,35 @@ impl App {
                 (rect.height() * ppp).round().max(1.0) as u32,
             ];
         }
+        let scale = if self.moving() {
+            MOVING_RESOLUTION
+        } else {
+            1.0
+        };
+        let px = self
+            .view_px
+            .map(|v| ((v as f64 * scale).round() as u32).max(1));
         if let Some(gpu) = self.gpu.as_mut() {
-            self.view_id = Some(gpu.view_texture(self.view_px));
+            self.view_id = Some(gpu.view_texture(px));
         }
-        self.draw_view(self.view_px);
+        self.draw_view(px);
         let primitives = self.egui_ctx.tessellate(full.shapes, ppp);
         let clear = ui::clear_colour(&self.state);
+        let capture = self.pending_window_shot.take();
         if let Some(gpu) = self.gpu.as_mut() {
-            gpu.paint(&primitives, full.textures_delta, ppp, clear);
+            let busy = gpu.screenshot_pending();
+            gpu.paint(
+                &primitives,
+                full.textures_delta,
+                ppp,
+                clear,
+                capture.is_some() && !busy,
+            );
+            if capture.is_some() && !busy {
+                self.shot_path = capture;
+            } else if capture.is_some() {
+                self.pending_window_shot = capture;
+            }
         }
         if self.first_frame.is_none() && self.scene.is_some() {
             self.first_frame = Some(Instant::now());
@@ -500,8 +532,16 @@ impl App {
             return;
         }
         if self.pending_screenshot.is_some()
+            || self.shot_path.is_some()
             || self.gpu.as_ref().is_some_and(Gpu::screenshot_pending)
         {
+            return;
+        }
+        if let Some(path) = self.script.window_shot.take() {
+            self.pending_window_shot = Some(path);
+            return;
+        }
+        if self.pending_window_shot.is_some() {
             return;
         }
         if self.script.exit {

@@ -11,6 +11,8 @@ pub struct Script {
     /// Files still to drop.
     pub drops: Vec<String>,
     pub screenshot: Option<String>,
+    /// A screenshot of the whole window, panels included.
+    pub window_shot: Option<String>,
     pub exit: bool,
     /// The step the script waits for.
     pub target: Option<usize>,
@@ -31,6 +33,7 @@ impl Script {
         Self {
             drops: o.drop_after.clone(),
             screenshot: o.screenshot.clone(),
+            window_shot: o.window_screenshot.clone(),
             exit: o.exit,
             target: o.steps,
             bench_left: o.bench_frames,
@@ -43,6 +46,7 @@ impl Script {
     pub fn active(&self) -> bool {
         !self.done
             && (self.screenshot.is_some()
+                || self.window_shot.is_some()
                 || self.exit
                 || !self.drops.is_empty()
                 || self.bench_left.is_some())

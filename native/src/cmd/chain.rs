@@ -46,7 +46,7 @@ impl SolverArg {
 /// Flags shared by `chain` and `plan`: the graph and the target.
 #[derive(clap::Args, Debug)]
 pub struct GraphTarget {
-    /// Region graph: a JSON file (see README, "Region graph"), or `builtin:tank-grid` /
+    /// Region graph: a JSON file (see docs/FORMATS.md, "Region graph"), or `builtin:tank-grid` /
     /// `builtin:tank-grid-directed` (SPEC 3.1).
     #[arg(long, value_name = "G.json")]
     pub graph: String,

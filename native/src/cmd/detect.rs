@@ -64,7 +64,7 @@ pub struct Flags {
 
     /// Scans, folded in the order given: point clouds in the model's frame (.ply ASCII/binary,
     /// .pcd ascii/binary/binary_compressed) or scan manifests (.json: points in a sensor frame with
-    /// a pose and pose covariance; see the README). Repeat the flag or list several files.
+    /// a pose and pose covariance; see docs/FORMATS.md). Repeat the flag or list several files.
     #[arg(long, value_name = "FILE", num_args = 1.., required = true)]
     scan: Vec<PathBuf>,
 

@@ -67,6 +67,9 @@ struct Options {
     /// `ergoscan render` of the same state and size).
     #[arg(long, value_name = "FILE.png")]
     screenshot: Option<PathBuf>,
+    /// Write the whole window, panels included, as a PNG once the step is reached.
+    #[arg(long, value_name = "FILE.png")]
+    window_screenshot: Option<PathBuf>,
     /// The screenshot's size [default: the view's size in the window].
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     screenshot_size: Option<[u32; 2]>,
@@ -173,9 +176,14 @@ fn display_missing() -> bool {
 
 pub fn run(args: Args) -> Result<(), CliError> {
     let o = *args.options;
-    if o.exit && o.screenshot.is_none() && o.steps.is_none() && o.bench_frames.is_none() {
+    if o.exit
+        && o.screenshot.is_none()
+        && o.window_screenshot.is_none()
+        && o.steps.is_none()
+        && o.bench_frames.is_none()
+    {
         return Err(CliError::new(
-            "--exit: give what to do first (--screenshot FILE, --steps N or --bench-frames N)",
+            "--exit: give what to do first (--screenshot FILE, --window-screenshot FILE, --steps N or --bench-frames N)",
         ));
     }
     if o.speed.is_nan() || o.speed <= 0.0 {
@@ -203,6 +211,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         size: o.size,
         hide_panels: o.hide_panels,
         screenshot: o.screenshot.as_ref().map(|p| p.display().to_string()),
+        window_screenshot: o
+            .window_screenshot
+            .as_ref()
+            .map(|p| p.display().to_string()),
         screenshot_size: o.screenshot_size,
         exit: o.exit,
         bench_frames: o.bench_frames,
