@@ -177,3 +177,17 @@ pub fn help_window(ctx: &egui::Context, out: &mut UiOutput) {
         out.actions.push(Action::ToggleHelp);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{KEYS, MOUSE};
+
+    #[test]
+    fn the_readme_lists_every_binding_as_the_help_window_does() {
+        let readme = include_str!("../../../README.md");
+        for (k, what) in MOUSE.iter().chain(KEYS) {
+            let row = format!("| {} | {what} |", k.replace('|', "\\|"));
+            assert!(readme.contains(&row), "README lacks the row {row:?}");
+        }
+    }
+}
