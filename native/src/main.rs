@@ -1,6 +1,7 @@
 //! `ergoscan`: the command line of ergoscan. A thin layer over `ergoscan-core`: it parses flags,
 //! reads and writes files, and turns every error into one clear line on stderr and exit code 2.
 
+mod blas;
 mod cmd;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +37,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    blas::ensure_safe_kernels();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Detect(args) => cmd::detect::run(args),

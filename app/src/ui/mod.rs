@@ -134,6 +134,7 @@ pub fn group(n: u64) -> String {
 fn error_banner(ctx: &egui::Context, error: &str, out: &mut UiOutput) {
     egui::Area::new(egui::Id::unique("ergoscan error banner"))
         .anchor(egui::Align2::CENTER_TOP, [0.0, 8.0])
+        .fade_in(false)
         .show(ctx, |ui| {
             egui::Frame::popup(ui.style())
                 .fill(egui::Color32::from_rgb(120, 20, 20))
