@@ -351,6 +351,21 @@ impl Renderer {
         }
     }
 
+    /// STUB (replaced by render-edl)
+    pub fn set_point_budget(&mut self, _budget: Option<u64>) {}
+    /// STUB
+    pub fn points_drawn(&self) -> u64 {
+        self.layers
+            .iter()
+            .flat_map(|l| l.chunks.iter())
+            .map(|c| c.1 as u64)
+            .sum()
+    }
+    /// STUB
+    pub fn points_uploaded(&self) -> u64 {
+        self.points_drawn()
+    }
+
     /// The colour format this renderer draws.
     pub fn format(&self) -> wgpu::TextureFormat {
         self.format

@@ -121,6 +121,8 @@ pub struct Style {
     pub edge_labels: bool,
     /// Strength of the normal shading, 0 (flat colours) to 1.
     pub shading: f32,
+    /// STUB (replaced by render-edl)
+    pub edl: f32,
 }
 
 impl Default for Style {
@@ -131,6 +133,7 @@ impl Default for Style {
             ui_scale: None,
             edge_labels: false,
             shading: 0.7,
+            edl: 1.0,
         }
     }
 }
