@@ -1,11 +1,11 @@
 //! The live simulation: one trial of one policy, run step by step off the frame loop (a worker
 //! thread natively; on the web, where there are no threads, a step between frames), its steps
-//! arriving as [`EpisodeStep`]s. It is the same code as `ergoscan simulate --record`
+//! arriving as [`EpisodeStep`]s from an [`ergoscan_core::sim::episode::Recorder`]. It is the same code as `ergoscan simulate --record`
 //! (`ergoscan_core::sim::episode`), so the trajectory and scores are the recorded episode's.
 
 use std::sync::Arc;
 
-use ergoscan_core::sim::episode::{Episode, EpisodeStep};
+use ergoscan_core::sim::episode::{Episode, EpisodeStep, Recorder};
 use ergoscan_core::sim::{ErgodicOptions, PolicySpec, Scenario};
 
 use crate::error::AppError;
@@ -50,12 +50,51 @@ pub struct LiveRun {
 #[cfg(not(target_arch = "wasm32"))]
 type Inner = std::sync::mpsc::Receiver<LiveUpdate>;
 
+/// On the web: the recorder itself, run one step per poll (between frames).
 #[cfg(target_arch = "wasm32")]
 struct Inner {
-    pending: std::collections::VecDeque<LiveUpdate>,
+    recorder: Option<Recorder<'static>>,
+    started: bool,
 }
 
-/// Runs the whole trial, handing out each update as it comes.
+/// Starts recording trial `settings.trial` (the header, no step yet).
+fn recorder(
+    scenario: &Scenario,
+    policy: &PolicySpec,
+    settings: &RunSettings,
+    steps: usize,
+) -> Result<Recorder<'static>, String> {
+    Recorder::new(
+        scenario.clone(),
+        policy,
+        settings.seed,
+        settings.trial,
+        steps,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// The header of the recorder's episode, with no steps (a live run's first update).
+fn started(recorder: &Recorder<'_>) -> LiveUpdate {
+    let e = recorder.episode();
+    LiveUpdate::Started(Box::new(Episode {
+        header: e.header.clone(),
+        steps: Vec::new(),
+    }))
+}
+
+/// Runs the recorder's next step: the update it gives (`None`: every step is done).
+fn next_update(recorder: &mut Recorder<'_>) -> Option<LiveUpdate> {
+    match recorder.step() {
+        Ok(Some(step)) => Some(LiveUpdate::Step(Box::new(step.clone()))),
+        Ok(None) => None,
+        Err(e) => Some(LiveUpdate::Failed(e.to_string())),
+    }
+}
+
+/// Runs the whole trial (natively, on the worker thread), handing out each update as it comes:
+/// the header, then each step as soon as it is computed.
+#[cfg(not(target_arch = "wasm32"))]
 fn run_trial(
     scenario: &Scenario,
     policy: &PolicySpec,
@@ -63,29 +102,23 @@ fn run_trial(
     steps: usize,
     mut send: impl FnMut(LiveUpdate) -> bool,
 ) {
-    match ergoscan_core::sim::episode::record(
-        scenario,
-        policy,
-        settings.seed,
-        settings.trial,
-        steps,
-    ) {
-        Ok(mut episode) => {
-            let steps = std::mem::take(&mut episode.steps);
-            if !send(LiveUpdate::Started(Box::new(episode))) {
-                return;
-            }
-            for s in steps {
-                if !send(LiveUpdate::Step(Box::new(s))) {
-                    return;
-                }
-            }
-            send(LiveUpdate::Finished);
-        }
+    let mut r = match recorder(scenario, policy, settings, steps) {
+        Ok(r) => r,
         Err(e) => {
-            send(LiveUpdate::Failed(e.to_string()));
+            send(LiveUpdate::Failed(e));
+            return;
+        }
+    };
+    if !send(started(&r)) {
+        return;
+    }
+    while let Some(u) = next_update(&mut r) {
+        let failed = matches!(u, LiveUpdate::Failed(_));
+        if !send(u) || failed {
+            return;
         }
     }
+    send(LiveUpdate::Finished);
 }
 
 impl LiveRun {
@@ -109,13 +142,11 @@ impl LiveRun {
             rx
         };
         #[cfg(target_arch = "wasm32")]
-        let inner = {
-            let mut pending = std::collections::VecDeque::new();
-            run_trial(&scenario, &policy, &settings, steps, |u| {
-                pending.push_back(u);
-                true
-            });
-            Inner { pending }
+        let inner = Inner {
+            recorder: Some(
+                recorder(&scenario, &policy, &settings, steps).map_err(AppError::Simulation)?,
+            ),
+            started: false,
         };
         Ok(Self {
             settings,
@@ -137,9 +168,26 @@ impl LiveRun {
         while let Ok(u) = self.inner.try_recv() {
             out.push(u);
         }
+        // One step per poll: a frame waits for one step of the trial at most.
         #[cfg(target_arch = "wasm32")]
-        if let Some(u) = self.inner.pending.pop_front() {
-            out.push(u);
+        if let Some(r) = self.inner.recorder.as_mut() {
+            if !self.inner.started {
+                self.inner.started = true;
+                out.push(started(r));
+            } else {
+                match next_update(r) {
+                    Some(u) => {
+                        if matches!(u, LiveUpdate::Failed(_)) {
+                            self.inner.recorder = None;
+                        }
+                        out.push(u);
+                    }
+                    None => {
+                        self.inner.recorder = None;
+                        out.push(LiveUpdate::Finished);
+                    }
+                }
+            }
         }
         if out
             .iter()
