@@ -17,6 +17,7 @@ pub mod options;
 pub mod shell;
 pub mod state;
 pub mod ui;
+pub mod url;
 
 pub use error::AppError;
 pub use options::{OpenRequest, ViewOptions};

@@ -100,6 +100,8 @@ pub struct ViewOptions {
     pub canvas_id: String,
     /// Present with vsync (off for benchmarks).
     pub vsync: bool,
+    /// An error to show from the start (a bad key in the web page's URL).
+    pub initial_error: Option<String>,
 }
 
 impl Default for ViewOptions {
@@ -122,6 +124,7 @@ impl Default for ViewOptions {
             backend: None,
             canvas_id: "ergoscan".into(),
             vsync: true,
+            initial_error: None,
         }
     }
 }

@@ -12,6 +12,8 @@ pub const VIEW_SAMPLES: u32 = 4;
 
 /// The 3-D view's texture and its egui handle.
 struct ViewTarget {
+    /// Owned with its view (the view alone would keep it too; this says whose it is).
+    #[allow(dead_code)]
     texture: wgpu::Texture,
     view: wgpu::TextureView,
     id: egui::TextureId,

@@ -37,6 +37,8 @@ pub enum UserEvent {
     Gpu(Result<Gpu, AppError>),
     /// A file arrived as bytes (the web page's drop or file picker).
     Open(NamedBytes),
+    /// Something the page could not do (a file it could not read).
+    Error(String),
 }
 
 /// How a run of the window ended.
@@ -55,6 +57,8 @@ const SETTLE_S: f64 = 0.2;
 pub struct App {
     options: ViewOptions,
     state: AppState,
+    /// Sends the web GPU's asynchronous start back (unused natively, where the GPU starts at once).
+    #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
     proxy: EventLoopProxy<UserEvent>,
     window: Option<Arc<Window>>,
     gpu: Option<Gpu>,
@@ -74,6 +78,9 @@ pub struct App {
     repaint: bool,
     pending_screenshot: Option<String>,
     shot_path: Option<String>,
+    /// Whether the screenshot being taken is the script's (on the web it goes to the page's
+    /// `data-screenshot` attribute instead of a download).
+    shot_scripted: bool,
     outcome: Outcome,
     first_frame: Option<Instant>,
     started: Instant,
@@ -88,6 +95,9 @@ impl App {
         if let Some(request) = options.open.clone() {
             state.open(request, &native_mesh_loader(None));
         }
+        if let Some(e) = &options.initial_error {
+            state.error = Some(e.clone());
+        }
         state.timeline.playing = options.play;
         if let Some(n) = options.steps {
             if options.play {
@@ -97,7 +107,7 @@ impl App {
         let script = Script::new(&options);
         Self {
             #[cfg(target_arch = "wasm32")]
-            page: web::Page::new(&options.canvas_id),
+            page: web::Page::new(&options.canvas_id, proxy.clone()),
             options,
             state,
             proxy,
@@ -118,6 +128,7 @@ impl App {
             repaint: true,
             pending_screenshot: None,
             shot_path: None,
+            shot_scripted: false,
             outcome: Outcome::default(),
             first_frame: None,
             started: Instant::now(),
@@ -288,6 +299,7 @@ impl App {
         }
         if out.screenshot {
             self.pending_screenshot = Some(default_screenshot_name());
+            self.shot_scripted = false;
         }
         if out.quit {
             event_loop.exit();
@@ -414,7 +426,8 @@ impl App {
             window.set_title(&format!("ergoscan — {src}"));
         }
         #[cfg(target_arch = "wasm32")]
-        self.page.report(&self.state, self.scene.is_some());
+        self.page
+            .report(&self.state, &self.status, self.scene.is_some() && self.first_frame.is_some());
         let egui_wants = full
             .viewport_output
             .get(&egui::ViewportId::ROOT)
@@ -496,6 +509,7 @@ impl App {
         }
         if let Some(path) = self.script.screenshot.take() {
             self.pending_screenshot = Some(path);
+            self.shot_scripted = true;
             return;
         }
         if self.pending_screenshot.is_some()
@@ -585,7 +599,11 @@ impl App {
         }
         #[cfg(target_arch = "wasm32")]
         {
-            self.page.download(path, &png);
+            if self.shot_scripted {
+                self.page.show_screenshot(&png);
+            } else {
+                self.page.download(path, &png, "image/png");
+            }
             Ok(())
         }
     }
@@ -636,6 +654,10 @@ impl ApplicationHandler<UserEvent> for App {
             UserEvent::Gpu(Err(e)) => self.fail(e, event_loop),
             UserEvent::Open(file) => {
                 self.state.open_bytes(file, &native_mesh_loader(None));
+                self.request_redraw();
+            }
+            UserEvent::Error(e) => {
+                self.state.error = Some(e);
                 self.request_redraw();
             }
         }

@@ -10,6 +10,7 @@ pub struct FileBrowser {
     pub open: bool,
     #[cfg(not(target_arch = "wasm32"))]
     dir: Option<std::path::PathBuf>,
+    #[cfg(not(target_arch = "wasm32"))]
     path: String,
 }
 
