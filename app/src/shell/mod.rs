@@ -438,6 +438,7 @@ impl App {
             || self.moving()
             || self.script.active()
             || self.pending_screenshot.is_some()
+            || self.gpu.as_ref().is_some_and(Gpu::screenshot_pending)
         {
             self.repaint = true;
         }
