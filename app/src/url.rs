@@ -338,7 +338,10 @@ mod tests {
         assert_eq!(query_of(&state, "?backend=webgl2"), "?backend=webgl2");
         state.open(options.open.clone().unwrap(), &|_| Err("none".into()));
         state.timeline.step = 2;
-        let q = query_of(&state, "?seed=3&steps=4&backend=webgl2&panels=0&screenshot=1");
+        let q = query_of(
+            &state,
+            "?seed=3&steps=4&backend=webgl2&panels=0&screenshot=1",
+        );
         assert_eq!(
             q,
             "?scenario=paper-tank&policy=ergodic&method=mub&seed=3&trial=0&steps=4&step=2&backend=webgl2&panels=0"

@@ -193,10 +193,10 @@ impl Gpu {
             size[0].clamp(1, self.max_dimension),
             size[1].clamp(1, self.max_dimension),
         ];
-        if let Some(t) = &self.target {
-            if t.size == size {
-                return t.id;
-            }
+        if let Some(t) = &self.target
+            && t.size == size
+        {
+            return t.id;
         }
         let texture = self.texture(size, false);
         let view = texture.create_view(&Default::default());

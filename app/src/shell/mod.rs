@@ -34,7 +34,7 @@ pub use web::{WebHandle, start_web};
 /// Events the app sends itself.
 pub enum UserEvent {
     /// The GPU is set up (or failed), asynchronously on the web.
-    Gpu(Result<Gpu, AppError>),
+    Gpu(Result<Box<Gpu>, AppError>),
     /// A file arrived as bytes (the web page's drop or file picker).
     Open(NamedBytes),
     /// Something the page could not do (a file it could not read).
@@ -99,10 +99,10 @@ impl App {
             state.error = Some(e.clone());
         }
         state.timeline.playing = options.play;
-        if let Some(n) = options.steps {
-            if options.play {
-                state.timeline.stop_at = Some(n);
-            }
+        if let Some(n) = options.steps
+            && options.play
+        {
+            state.timeline.stop_at = Some(n);
         }
         let script = Script::new(&options);
         Self {
@@ -212,7 +212,9 @@ impl App {
             wasm_bindgen_futures::spawn_local(async move {
                 let instance = wgpu::util::new_instance_with_webgpu_detection(descriptor).await;
                 let result = match instance.create_surface(window.clone()) {
-                    Ok(surface) => Gpu::new(&instance, surface, size, vsync).await,
+                    Ok(surface) => Gpu::new(&instance, surface, size, vsync)
+                        .await
+                        .map(Box::new),
                     Err(e) => Err(AppError::Gpu(format!("cannot draw on the canvas: {e}"))),
                 };
                 let _ = proxy.send_event(UserEvent::Gpu(result));
@@ -426,8 +428,11 @@ impl App {
             window.set_title(&format!("ergoscan — {src}"));
         }
         #[cfg(target_arch = "wasm32")]
-        self.page
-            .report(&self.state, &self.status, self.scene.is_some() && self.first_frame.is_some());
+        self.page.report(
+            &self.state,
+            &self.status,
+            self.scene.is_some() && self.first_frame.is_some(),
+        );
         let egui_wants = full
             .viewport_output
             .get(&egui::ViewportId::ROOT)
@@ -446,21 +451,22 @@ impl App {
 
     fn run_script_before(&mut self) {
         // Seek to the target step of a scripted run that does not play.
-        if let Some(t) = self.script.target {
-            if !self.options.play {
-                let (available, _) = self.state.steps();
-                if available > 0 && self.state.timeline.step != t {
-                    self.state.timeline.seek(t, available);
-                }
+        if let Some(t) = self.script.target
+            && !self.options.play
+        {
+            let (available, _) = self.state.steps();
+            if available > 0 && self.state.timeline.step != t {
+                self.state.timeline.seek(t, available);
             }
         }
-        if let Some(n) = self.script.bench_left {
-            if n > 0 && self.scene.is_some() {
-                self.state.apply(Action::Orbit {
-                    dx: 720.0 / self.script.bench_total.max(1) as f64,
-                    dy: 0.0,
-                });
-            }
+        if let Some(n) = self.script.bench_left
+            && n > 0
+            && self.scene.is_some()
+        {
+            self.state.apply(Action::Orbit {
+                dx: 720.0 / self.script.bench_total.max(1) as f64,
+                dy: 0.0,
+            });
         }
     }
 
@@ -651,7 +657,7 @@ impl ApplicationHandler<UserEvent> for App {
 
     fn user_event(&mut self, event_loop: &ActiveEventLoop, event: UserEvent) {
         match event {
-            UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(gpu),
+            UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(*gpu),
             UserEvent::Gpu(Err(e)) => self.fail(e, event_loop),
             UserEvent::Open(file) => {
                 self.state.open_bytes(file, &native_mesh_loader(None));

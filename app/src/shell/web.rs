@@ -92,7 +92,9 @@ impl Page {
         if let Some(doc) = doc {
             page.input = Self::file_input(&doc, &proxy);
             // Files dropped anywhere on the page (the canvas fills it).
-            listen(&doc, "dragover", |e: web_sys::DragEvent| e.prevent_default());
+            listen(&doc, "dragover", |e: web_sys::DragEvent| {
+                e.prevent_default()
+            });
             let p = proxy.clone();
             listen(&doc, "drop", move |e: web_sys::DragEvent| {
                 e.prevent_default();

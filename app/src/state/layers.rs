@@ -125,10 +125,10 @@ impl Layers {
         }
         if !self.graph {
             scene.graph = None;
-        } else if !self.route {
-            if let Some(g) = &mut scene.graph {
-                g.planned.clear();
-            }
+        } else if !self.route
+            && let Some(g) = &mut scene.graph
+        {
+            g.planned.clear();
         }
         scene.style.legend = self.legend;
         if !self.title {

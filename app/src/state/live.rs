@@ -53,7 +53,7 @@ type Inner = std::sync::mpsc::Receiver<LiveUpdate>;
 /// On the web: the recorder itself, run one step per poll (between frames).
 #[cfg(target_arch = "wasm32")]
 struct Inner {
-    recorder: Option<Recorder<'static>>,
+    recorder: Option<Box<Recorder<'static>>>,
     started: bool,
 }
 
@@ -143,9 +143,9 @@ impl LiveRun {
         };
         #[cfg(target_arch = "wasm32")]
         let inner = Inner {
-            recorder: Some(
+            recorder: Some(Box::new(
                 recorder(&scenario, &policy, &settings, steps).map_err(AppError::Simulation)?,
-            ),
+            )),
             started: false,
         };
         Ok(Self {

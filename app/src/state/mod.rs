@@ -287,12 +287,12 @@ impl AppState {
             for u in updates {
                 changed |= self.absorb(u);
             }
-        } else if let Content::Episode(e) = &mut self.content {
-            if let Some(live) = e.live.as_mut() {
-                let updates = live.poll();
-                for u in updates {
-                    changed |= self.absorb(u);
-                }
+        } else if let Content::Episode(e) = &mut self.content
+            && let Some(live) = e.live.as_mut()
+        {
+            let updates = live.poll();
+            for u in updates {
+                changed |= self.absorb(u);
             }
         }
         if changed {
@@ -443,10 +443,10 @@ impl AppState {
                     .and_then(|s| s.graph)
                     .map(|g| g.nodes.iter().map(|n| n.position).collect())
                     .unwrap_or_default();
-                if self.layers.graph {
-                    if let Some(r) = picking::pick_node(view, &nodes, at, 14.0) {
-                        return Some(Picked::Region(r));
-                    }
+                if self.layers.graph
+                    && let Some(r) = picking::pick_node(view, &nodes, at, 14.0)
+                {
+                    return Some(Picked::Region(r));
                 }
                 picking::pick_point(view, &sc.points, at, picking::PICK_RADIUS_PX)
                     .and_then(|i| e.point(i, step))

@@ -174,8 +174,8 @@ mod tests {
         };
         let o = Orbit::from_camera(&c);
         let e = o.eye();
-        for k in 0..3 {
-            assert_relative_eq!(e[k], c.eye[k], epsilon = 1e-12);
+        for (a, b) in e.iter().zip(c.eye) {
+            assert_relative_eq!(*a, b, epsilon = 1e-12);
         }
         assert_relative_eq!(o.distance, (4.0f64 + 25.0 + 16.0).sqrt(), epsilon = 1e-12);
     }

@@ -55,10 +55,10 @@ impl FileBrowser {
                 egui::ScrollArea::vertical()
                     .max_height(280.0)
                     .show(ui, |ui| {
-                        if let Some(parent) = dir.parent() {
-                            if ui.selectable_label(false, "[up] ..").clicked() {
-                                go = Some(parent.to_path_buf());
-                            }
+                        if let Some(parent) = dir.parent()
+                            && ui.selectable_label(false, "[up] ..").clicked()
+                        {
+                            go = Some(parent.to_path_buf());
                         }
                         let mut entries: Vec<(bool, String)> = std::fs::read_dir(&dir)
                             .map(|rd| {

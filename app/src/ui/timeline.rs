@@ -164,11 +164,11 @@ fn bce_plot(
         font,
         BCE_ANOMALOUS,
     );
-    if response.clicked() || response.dragged() {
-        if let Some(p) = response.interact_pointer_pos() {
-            let f = ((p.x - inner.left()) / inner.width()).clamp(0.0, 1.0);
-            out.actions
-                .push(Action::Seek((f * steps as f32).round() as usize));
-        }
+    if (response.clicked() || response.dragged())
+        && let Some(p) = response.interact_pointer_pos()
+    {
+        let f = ((p.x - inner.left()) / inner.width()).clamp(0.0, 1.0);
+        out.actions
+            .push(Action::Seek((f * steps as f32).round() as usize));
     }
 }
