@@ -1,0 +1,269 @@
+//! The web page in headless Chromium: `scripts/web` builds it into `out/web/` (a no-op when it is
+//! up to date), a small static server of this test serves it on 127.0.0.1, and
+//! `tests/web/drive.js` drives Debian's `chromium` over the DevTools protocol (npm's
+//! `chrome-remote-interface`; `scripts/setup --test` installs both). One browser, two page loads:
+//! WebGPU (SwiftShader's Vulkan) and WebGL2 (`?backend=webgl2`, SwiftShader's GL). For each:
+//!
+//! - the page starts with no console error or exception and reports its backend;
+//! - `?scenario=paper-tank&play=1&steps=5&panels=0` plays the live run to step 5;
+//! - its screenshot (`?screenshot=1`: the app's own, as a data URL on the canvas) equals
+//!   `ergoscan render --episode` of `ergoscan simulate --record` with the same settings at step 5,
+//!   within the golden tolerance;
+//! - a bad file dropped on the page shows its error in `data-error`, and the page keeps going:
+//!   a good file opened after it (through `window.ergoscan.open`) shows.
+//!
+//! SwiftShader is slow (a frame can take a second), so this is one test with few frames.
+
+#[path = "render_support/mod.rs"]
+mod render_support;
+
+use std::io::{BufRead, BufReader, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use ergoscan_tests::run_ergoscan;
+
+/// This checkout (the test's own, not the shared library's: build folders may be shared).
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The screenshot's size (small: SwiftShader draws it).
+const SHOT: [u32; 2] = [480, 320];
+
+fn mime(path: &Path) -> &'static str {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") => "text/javascript",
+        Some("wasm") => "application/wasm",
+        Some("png") => "image/png",
+        _ => "application/octet-stream",
+    }
+}
+
+fn serve_one(mut stream: TcpStream, root: &Path) {
+    let _ = stream.set_read_timeout(Some(Duration::from_secs(10)));
+    let mut reader = BufReader::new(match stream.try_clone() {
+        Ok(s) => s,
+        Err(_) => return,
+    });
+    let mut line = String::new();
+    if reader.read_line(&mut line).is_err() {
+        return;
+    }
+    // Skip the headers.
+    let mut header = String::new();
+    while reader.read_line(&mut header).is_ok_and(|n| n > 2) {
+        header.clear();
+    }
+    let target = line.split_whitespace().nth(1).unwrap_or("/");
+    let target = target.split(['?', '#']).next().unwrap_or("/");
+    let rel = target.trim_start_matches('/');
+    let rel = if rel.is_empty() { "index.html" } else { rel };
+    let file = root.join(rel);
+    let ok = !rel.contains("..") && file.is_file();
+    let (status, body, kind) = if ok {
+        (
+            "200 OK",
+            std::fs::read(&file).unwrap_or_default(),
+            mime(&file),
+        )
+    } else {
+        ("404 Not Found", b"not found".to_vec(), "text/plain")
+    };
+    let head = format!(
+        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    let _ = stream.write_all(head.as_bytes());
+    let _ = stream.write_all(&body);
+}
+
+/// Serves `root` on 127.0.0.1 (a thread per connection) for the rest of the test process.
+fn serve(root: PathBuf) -> String {
+    let listener = TcpListener::bind("127.0.0.1:0").expect("bind 127.0.0.1");
+    let addr = listener.local_addr().expect("address");
+    std::thread::spawn(move || {
+        for stream in listener.incoming().flatten() {
+            let root = root.clone();
+            std::thread::spawn(move || serve_one(stream, &root));
+        }
+    });
+    format!("http://{addr}/index.html")
+}
+
+fn base64(bytes: &[u8]) -> String {
+    const ABC: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            chunk.get(1).copied().unwrap_or(0),
+            chunk.get(2).copied().unwrap_or(0),
+        ];
+        let n = ((b[0] as u32) << 16) | ((b[1] as u32) << 8) | (b[2] as u32);
+        for (k, shift) in [18, 12, 6, 0].into_iter().enumerate() {
+            out.push(if k <= chunk.len() {
+                ABC[((n >> shift) & 63) as usize] as char
+            } else {
+                '='
+            });
+        }
+    }
+    out
+}
+
+/// Builds the page with `scripts/web` (quiet; a no-op when nothing changed).
+fn build_page() -> PathBuf {
+    let root = repo_root();
+    let status = Command::new(root.join("scripts/web"))
+        .current_dir(&root)
+        .status()
+        .expect("run scripts/web");
+    assert!(status.success(), "scripts/web failed");
+    let out = root.join("out/web");
+    assert!(out.join("ergoscan_web_bg.wasm").is_file());
+    out
+}
+
+#[test]
+fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
+    let root = repo_root();
+    let driver = root.join("tests/web/drive.js");
+    assert!(
+        root.join("tests/web/node_modules/chrome-remote-interface")
+            .is_dir(),
+        "npm's chrome-remote-interface is missing: `scripts/setup --test` installs it (npm ci in tests/web)"
+    );
+    let page = build_page();
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_ergoscan(
+        dir.path(),
+        &[
+            "simulate",
+            "--quiet",
+            "--scenario",
+            "paper-tank",
+            "--policy",
+            "ergodic",
+            "--seed",
+            "1",
+            "--trial",
+            "0",
+            "--steps",
+            "5",
+            "--record",
+            "ep.jsonl",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let r = run_ergoscan(
+        dir.path(),
+        &[
+            "render",
+            "--episode",
+            "ep.jsonl",
+            "--step",
+            "5",
+            "--width",
+            &SHOT[0].to_string(),
+            "--height",
+            &SHOT[1].to_string(),
+            "--out",
+            "render.png",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let bad = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n";
+    let good = std::fs::read(dir.path().join("ep.jsonl")).unwrap();
+
+    let base = serve(page);
+    let query = format!(
+        "?scenario=paper-tank&policy=ergodic&seed=1&trial=0&play=1&steps=5&speed=30&panels=0&screenshot=1&shot={}x{}",
+        SHOT[0], SHOT[1]
+    );
+    let config = serde_json::json!({
+        "chromium": "chromium",
+        "base": base,
+        "out": dir.path(),
+        "timeout_ms": 90_000,
+        "runs": [
+            { "name": "webgpu", "query": query },
+            { "name": "webgl2", "query": format!("{query}&backend=webgl2") },
+        ],
+        "bad": { "name": "bad.ply", "base64": base64(bad) },
+        "good": { "name": "ep.jsonl", "base64": base64(&good) },
+    });
+    let config_path = dir.path().join("config.json");
+    std::fs::write(&config_path, config.to_string()).unwrap();
+    let out = Command::new("node")
+        .arg(&driver)
+        .arg(&config_path)
+        .output()
+        .expect("node (scripts/setup --test installs nodejs)");
+    assert!(
+        out.status.success(),
+        "drive.js failed (is `chromium` installed? scripts/setup --test):\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let result: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("result.json")).unwrap()).unwrap();
+    let expected = image::open(dir.path().join("render.png"))
+        .expect("render.png")
+        .to_rgba8();
+    let keep = std::env::var_os("ERGOSCAN_WEB_SHOTS").map(PathBuf::from);
+    for (run, backend) in result["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(["WebGPU", "WebGL2"])
+    {
+        let name = run["name"].as_str().unwrap();
+        if let Some(k) = &keep {
+            std::fs::create_dir_all(k).unwrap();
+            for f in [format!("{name}.png"), format!("{name}.page.png")] {
+                let _ = std::fs::copy(dir.path().join(&f), k.join(&f));
+            }
+        }
+        assert!(run["failure"].is_null(), "{name}: {run}");
+        let ready = &run["at_ready"];
+        assert_eq!(ready["backend"], backend, "{name}: {run}");
+        let shot = &run["at_shot"];
+        assert_eq!(shot["step"], "5", "{name}: {run}");
+        assert_eq!(shot["ready"], "1", "{name}: {run}");
+        assert_eq!(shot["error"], "", "{name}: {run}");
+        assert!(
+            shot["href"].as_str().unwrap().contains("step=5"),
+            "{name}: the URL follows the view: {run}"
+        );
+        let actual = image::open(dir.path().join(format!("{name}.png")))
+            .expect("the page's screenshot")
+            .to_rgba8();
+        assert_eq!(actual.dimensions(), (SHOT[0], SHOT[1]), "{name}");
+        let c = render_support::compare(&actual, &expected);
+        assert!(
+            c.differing <= render_support::MAX_DIFFERING,
+            "{name}: the page's frame differs from `ergoscan render` on {:.3} % of pixels (worst ΔE {:.1})",
+            100.0 * c.differing,
+            c.worst
+        );
+        let e = run["after_bad"]["error"].as_str().unwrap();
+        assert!(e.starts_with("bad.ply") && !e.contains('\n'), "{name}: {e}");
+        assert_eq!(run["after_good"]["error"], "", "{name}: {run}");
+        eprintln!(
+            "{name}: first frame {} ms after navigation (wall {} ms to data-ready, {} ms to the screenshot), median frame {} ms, {} frames",
+            ready["first-frame-ms"].as_str().unwrap_or("?"),
+            run["ready_wall_ms"],
+            run["shot_wall_ms"],
+            shot["frame-ms"].as_str().unwrap_or("?"),
+            shot["frames"].as_str().unwrap_or("?"),
+        );
+    }
+    let errors = result["errors"].as_array().unwrap();
+    assert!(
+        errors.is_empty(),
+        "console errors or exceptions: {errors:#?}"
+    );
+}

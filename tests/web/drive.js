@@ -1,0 +1,148 @@
+// Drives headless Chromium over the DevTools protocol for tests/tests/web_page.rs.
+//
+//   node drive.js CONFIG.json
+//
+// CONFIG: { chromium, base, out, timeout_ms, runs: [{ name, query }], bad: { name, base64 },
+//           good: { name, base64 } }
+// For each run: load BASE/QUERY, poll the canvas's data-* attributes until the scripted screenshot
+// is there (data-screenshot), write it to OUT/NAME.png and a capture of the whole page to
+// OUT/NAME.page.png; then drop the bad file on the canvas (a synthetic drop event), wait for its
+// error, open the good file through window.ergoscan.open, and wait for it to show. Writes
+// OUT/result.json with what it saw (attributes, timings, console errors and exceptions); the Rust
+// test asserts on it. Exits non-zero only when it could not drive the browser at all.
+"use strict";
+
+const { spawn } = require("child_process");
+const fs = require("fs");
+const os = require("os");
+const path = require("path");
+const CDP = require("chrome-remote-interface");
+
+const config = JSON.parse(fs.readFileSync(process.argv[2], "utf8"));
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+function launch() {
+  const profile = fs.mkdtempSync(path.join(os.tmpdir(), "ergoscan-chromium-"));
+  const args = [
+    "--headless=new", "--no-sandbox", "--enable-unsafe-webgpu", "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader", "--enable-features=Vulkan", "--use-vulkan=swiftshader",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--no-first-run", "--remote-debugging-port=0", `--user-data-dir=${profile}`,
+    "--window-size=800,600", "about:blank",
+  ];
+  const child = spawn(config.chromium, args, { stdio: ["ignore", "ignore", "pipe"] });
+  return new Promise((resolve, reject) => {
+    let err = "";
+    const timer = setTimeout(() => reject(new Error(`chromium did not start: ${err}`)), 30000);
+    child.stderr.on("data", (d) => {
+      err += d;
+      const m = /DevTools listening on ws:\/\/[^:]+:(\d+)\//.exec(err);
+      if (m) {
+        clearTimeout(timer);
+        resolve({ child, port: Number(m[1]), profile });
+      }
+    });
+    child.on("exit", (code) => reject(new Error(`chromium exited (${code}): ${err}`)));
+  });
+}
+
+async function main() {
+  const { child, port, profile } = await launch();
+  const result = { runs: [], errors: [], warnings: [] };
+  let client;
+  try {
+    client = await CDP({ port });
+    const { Runtime, Log, Page } = client;
+    Runtime.consoleAPICalled(({ type, args }) => {
+      const text = args.map((a) => a.value ?? a.description ?? "").join(" ");
+      if (type === "error" || type === "assert") result.errors.push(`console.${type}: ${text}`);
+      else if (type === "warning") result.warnings.push(text);
+    });
+    Runtime.exceptionThrown(({ exceptionDetails: d }) => {
+      result.errors.push(`exception: ${d.exception?.description ?? d.text}`);
+    });
+    Log.entryAdded(({ entry }) => {
+      if (entry.level === "error") result.errors.push(`log: ${entry.text} ${entry.url ?? ""}`);
+      else if (entry.level === "warning") result.warnings.push(entry.text);
+    });
+    await Promise.all([Runtime.enable(), Log.enable(), Page.enable()]);
+
+    const attrs = async () => {
+      const { result: r } = await Runtime.evaluate({
+        expression: `(() => { const c = document.getElementById("ergoscan"); if (!c) return null;
+          const o = {}; for (const a of c.attributes) if (a.name.startsWith("data-"))
+          o[a.name.slice(5)] = a.name === "data-screenshot" ? a.value.length : a.value;
+          o.href = location.href; return o; })()`,
+        returnByValue: true,
+      });
+      return r.value || {};
+    };
+    const until = async (what, ok, timeout = config.timeout_ms) => {
+      const start = Date.now();
+      for (;;) {
+        const a = await attrs();
+        if (ok(a)) return a;
+        if (Date.now() - start > timeout) throw new Error(`timed out waiting for ${what}: ${JSON.stringify(a)}`);
+        await sleep(100);
+      }
+    };
+
+    for (const run of config.runs) {
+      const r = { name: run.name };
+      result.runs.push(r);
+      try {
+        const t0 = Date.now();
+        await Page.navigate({ url: config.base + run.query });
+        await Page.loadEventFired();
+        const ready = await until("data-ready=1", (a) => a.ready === "1" || (a.error && a.ready !== "1" && a.frames === undefined));
+        r.ready_wall_ms = Date.now() - t0;
+        r.at_ready = ready;
+        if (ready.ready !== "1") throw new Error(`the page did not start: ${ready.error}`);
+        const shot = await until("data-screenshot", (a) => a.screenshot > 0);
+        r.shot_wall_ms = Date.now() - t0;
+        r.at_shot = shot;
+        const { result: png } = await Runtime.evaluate({
+          expression: `document.getElementById("ergoscan").getAttribute("data-screenshot")`,
+          returnByValue: true,
+        });
+        const b64 = png.value.replace(/^data:image\/png;base64,/, "");
+        fs.writeFileSync(path.join(config.out, `${run.name}.png`), Buffer.from(b64, "base64"));
+        const page = await Page.captureScreenshot({ format: "png" });
+        fs.writeFileSync(path.join(config.out, `${run.name}.page.png`), Buffer.from(page.data, "base64"));
+
+        // A bad file dropped on the canvas: its error shows, the page keeps going.
+        await Runtime.evaluate({
+          expression: `(() => { const bytes = Uint8Array.from(atob(${JSON.stringify(config.bad.base64)}), (c) => c.charCodeAt(0));
+            const dt = new DataTransfer(); dt.items.add(new File([bytes], ${JSON.stringify(config.bad.name)}));
+            document.getElementById("ergoscan").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true })); })()`,
+        });
+        r.after_bad = await until("data-error after the bad drop", (a) => a.error);
+        // Then a good file through the page's hook: it opens (the app still runs).
+        await Runtime.evaluate({
+          expression: `window.ergoscan.open(${JSON.stringify(config.good.name)},
+            Uint8Array.from(atob(${JSON.stringify(config.good.base64)}), (c) => c.charCodeAt(0)))`,
+        });
+        r.after_good = await until("the good file to open",
+          (a) => a.error === "" && Number(a.frames) > Number(r.after_bad.frames) && a.ready === "1");
+      } catch (e) {
+        r.failure = String(e.message || e);
+      }
+    }
+  } finally {
+    if (client) await client.close().catch(() => {});
+    fs.writeFileSync(path.join(config.out, "result.json"), JSON.stringify(result, null, 1));
+    const exited = new Promise((r) => child.once("exit", r));
+    child.kill("SIGKILL");
+    await exited;
+    try {
+      fs.rmSync(profile, { recursive: true, force: true, maxRetries: 5 });
+    } catch (_) {
+      // A profile left in the temporary folder is harmless.
+    }
+  }
+}
+
+main().catch((e) => {
+  console.error(`drive.js: ${e.stack || e}`);
+  process.exit(1);
+});
