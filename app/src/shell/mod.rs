@@ -34,9 +34,11 @@ pub use web::{WebHandle, start_web};
 /// Events the app sends itself.
 pub enum UserEvent {
     /// The GPU is set up (or failed), asynchronously on the web.
-    Gpu(Result<Gpu, AppError>),
+    Gpu(Result<Box<Gpu>, AppError>),
     /// A file arrived as bytes (the web page's drop or file picker).
     Open(NamedBytes),
+    /// Something the page could not do (a file it could not read).
+    Error(String),
 }
 
 /// How a run of the window ended.
@@ -58,6 +60,7 @@ pub const MOVING_RESOLUTION: f64 = 0.5;
 pub struct App {
     options: ViewOptions,
     state: AppState,
+    /// Sends the web GPU's asynchronous start back (unused natively, where the GPU starts at once).
     #[cfg_attr(not(target_arch = "wasm32"), allow(dead_code))]
     proxy: EventLoopProxy<UserEvent>,
     window: Option<Arc<Window>>,
@@ -80,6 +83,9 @@ pub struct App {
     shot_path: Option<String>,
     /// A screenshot of the whole window (panels included) to take with the next paint.
     pending_window_shot: Option<String>,
+    /// Whether the screenshot being taken is the script's (on the web it goes to the page's
+    /// `data-screenshot` attribute instead of a download).
+    shot_scripted: bool,
     outcome: Outcome,
     first_frame: Option<Instant>,
     started: Instant,
@@ -94,16 +100,19 @@ impl App {
         if let Some(request) = options.open.clone() {
             state.open(request, &native_mesh_loader(None));
         }
+        if let Some(e) = &options.initial_error {
+            state.error = Some(e.clone());
+        }
         state.timeline.playing = options.play;
-        if let Some(n) = options.steps {
-            if options.play {
-                state.timeline.stop_at = Some(n);
-            }
+        if let Some(n) = options.steps
+            && options.play
+        {
+            state.timeline.stop_at = Some(n);
         }
         let script = Script::new(&options);
         Self {
             #[cfg(target_arch = "wasm32")]
-            page: web::Page::new(&options.canvas_id),
+            page: web::Page::new(&options.canvas_id, proxy.clone()),
             options,
             state,
             proxy,
@@ -125,6 +134,7 @@ impl App {
             pending_screenshot: None,
             shot_path: None,
             pending_window_shot: None,
+            shot_scripted: false,
             outcome: Outcome::default(),
             first_frame: None,
             started: Instant::now(),
@@ -208,7 +218,9 @@ impl App {
             wasm_bindgen_futures::spawn_local(async move {
                 let instance = wgpu::util::new_instance_with_webgpu_detection(descriptor).await;
                 let result = match instance.create_surface(window.clone()) {
-                    Ok(surface) => Gpu::new(&instance, surface, size, vsync).await,
+                    Ok(surface) => Gpu::new(&instance, surface, size, vsync)
+                        .await
+                        .map(Box::new),
                     Err(e) => Err(AppError::Gpu(format!("cannot draw on the canvas: {e}"))),
                 };
                 let _ = proxy.send_event(UserEvent::Gpu(result));
@@ -300,6 +312,7 @@ impl App {
         }
         if out.screenshot {
             self.pending_screenshot = Some(default_screenshot_name());
+            self.shot_scripted = false;
         }
         if out.quit {
             event_loop.exit();
@@ -447,7 +460,11 @@ impl App {
             window.set_title(&format!("ergoscan — {src}"));
         }
         #[cfg(target_arch = "wasm32")]
-        self.page.report(&self.state, self.scene.is_some());
+        self.page.report(
+            &self.state,
+            &self.status,
+            self.scene.is_some() && self.first_frame.is_some(),
+        );
         let egui_wants = full
             .viewport_output
             .get(&egui::ViewportId::ROOT)
@@ -458,6 +475,7 @@ impl App {
             || self.moving()
             || self.script.active()
             || self.pending_screenshot.is_some()
+            || self.gpu.as_ref().is_some_and(Gpu::screenshot_pending)
         {
             self.repaint = true;
         }
@@ -465,21 +483,22 @@ impl App {
 
     fn run_script_before(&mut self) {
         // Seek to the target step of a scripted run that does not play.
-        if let Some(t) = self.script.target {
-            if !self.options.play {
-                let (available, _) = self.state.steps();
-                if available > 0 && self.state.timeline.step != t {
-                    self.state.timeline.seek(t, available);
-                }
+        if let Some(t) = self.script.target
+            && !self.options.play
+        {
+            let (available, _) = self.state.steps();
+            if available > 0 && self.state.timeline.step != t {
+                self.state.timeline.seek(t, available);
             }
         }
-        if let Some(n) = self.script.bench_left {
-            if n > 0 && self.scene.is_some() {
-                self.state.apply(Action::Orbit {
-                    dx: 720.0 / self.script.bench_total.max(1) as f64,
-                    dy: 0.0,
-                });
-            }
+        if let Some(n) = self.script.bench_left
+            && n > 0
+            && self.scene.is_some()
+        {
+            self.state.apply(Action::Orbit {
+                dx: 720.0 / self.script.bench_total.max(1) as f64,
+                dy: 0.0,
+            });
         }
     }
 
@@ -529,6 +548,7 @@ impl App {
         }
         if let Some(path) = self.script.screenshot.take() {
             self.pending_screenshot = Some(path);
+            self.shot_scripted = true;
             return;
         }
         if self.pending_screenshot.is_some()
@@ -626,7 +646,11 @@ impl App {
         }
         #[cfg(target_arch = "wasm32")]
         {
-            self.page.download(path, &png);
+            if self.shot_scripted {
+                self.page.show_screenshot(&png);
+            } else {
+                self.page.download(path, &png, "image/png");
+            }
             Ok(())
         }
     }
@@ -673,10 +697,14 @@ impl ApplicationHandler<UserEvent> for App {
 
     fn user_event(&mut self, event_loop: &ActiveEventLoop, event: UserEvent) {
         match event {
-            UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(gpu),
+            UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(*gpu),
             UserEvent::Gpu(Err(e)) => self.fail(e, event_loop),
             UserEvent::Open(file) => {
                 self.state.open_bytes(file, &native_mesh_loader(None));
+                self.request_redraw();
+            }
+            UserEvent::Error(e) => {
+                self.state.error = Some(e);
                 self.request_redraw();
             }
         }
