@@ -92,6 +92,8 @@ pub struct ViewOptions {
     pub point_budget: Option<u64>,
     /// Playback speed in steps per second.
     pub speed: f64,
+    /// Eye-dome lighting strength at start (`None`: the default).
+    pub edl: Option<f32>,
     /// Files to open as if dropped on the window once the first content shows (scripted tests of
     /// drag and drop: a bad one must leave the app running with its error).
     pub drop_after: Vec<String>,
@@ -123,6 +125,7 @@ impl Default for ViewOptions {
             report: None,
             point_budget: Some(DEFAULT_POINT_BUDGET),
             speed: 2.0,
+            edl: None,
             drop_after: Vec::new(),
             backend: None,
             canvas_id: "ergoscan".into(),

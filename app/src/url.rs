@@ -10,6 +10,7 @@
 //! - `play=1|0`: play (default: on unless `step` is given);
 //! - `speed=S`: steps per second; `panels=0`: hide the panels; `backend=webgpu|webgl2`;
 //! - `budget=N`: points drawn at most while the camera moves (`0`: all);
+//! - `edl=S`: eye-dome lighting strength (`0`: off);
 //! - `screenshot=1`: once the view settles (the step reached, playing done), write a PNG of it as
 //!   a data URL in the canvas's `data-screenshot` attribute (for tests); `shot=WxH`: its size.
 //!
@@ -76,7 +77,7 @@ pub fn encode(s: &str) -> String {
 pub const DEFAULT_SCENARIO: &str = "paper-tank";
 
 /// Keys the page reads and keeps in the URL as they were given (not part of the view's state).
-const KEPT: [&str; 5] = ["backend", "panels", "speed", "budget", "canvas"];
+const KEPT: [&str; 6] = ["backend", "panels", "speed", "budget", "edl", "canvas"];
 
 /// What the query asks for, before the scenario is built.
 #[derive(Clone, Debug)]
@@ -154,6 +155,10 @@ pub fn parse_query(query: &str) -> PageQuery {
                 Ok(n) => o.point_budget = (n > 0).then_some(n),
                 Err(_) => expected(&mut errors, &k, &v, "a number of points"),
             },
+            "edl" => match v.parse::<f32>() {
+                Ok(e) if e.is_finite() && e >= 0.0 => o.edl = Some(e),
+                _ => expected(&mut errors, &k, &v, "an eye-dome lighting strength >= 0"),
+            },
             "screenshot" => match flag(&v) {
                 Some(true) => o.screenshot = Some("ergoscan-screenshot.png".into()),
                 Some(false) => o.screenshot = None,
@@ -165,7 +170,7 @@ pub fn parse_query(query: &str) -> PageQuery {
             },
             "canvas" => o.canvas_id = v,
             _ => errors.push(format!(
-                "URL: unknown key {k:?} (expected scenario, policy, method, seed, trial, steps, step, play, speed, panels, backend, budget, screenshot, shot)"
+                "URL: unknown key {k:?} (expected scenario, policy, method, seed, trial, steps, step, play, speed, panels, backend, budget, edl, screenshot, shot)"
             )),
         }
     }

@@ -10,7 +10,6 @@
 //! - without a display: one line naming the fix, exit code 2.
 
 #[path = "render_support/mod.rs"]
-#[allow(dead_code)]
 mod render_support;
 
 use std::io::{BufRead, BufReader};

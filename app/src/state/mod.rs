@@ -117,7 +117,10 @@ impl AppState {
                 ..Default::default()
             },
             orbit: None,
-            layers: Layers::default(),
+            layers: Layers {
+                edl: options.edl.unwrap_or(Layers::default().edl),
+                ..Layers::default()
+            },
             run: options.run.clone(),
             run_draft: options.run.clone(),
             panels: !options.hide_panels,

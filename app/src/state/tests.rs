@@ -34,7 +34,10 @@ fn live_state(settings: RunSettings) -> AppState {
     let start = std::time::Instant::now();
     while s.is_running() {
         s.poll_live();
-        assert!(start.elapsed().as_secs() < 60, "the live run did not finish");
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "the live run did not finish"
+        );
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     s.poll_live();
@@ -88,7 +91,10 @@ fn camera_actions_start_from_the_camera_last_drawn_and_reset_to_framing() {
     assert!((o.distance - 200f64.sqrt() / orbit::ZOOM_PER_NOTCH.powi(2)).abs() < 1e-9);
     s.apply(Action::Preset(Preset::Top));
     assert_eq!(s.orbit.unwrap().elevation, orbit::MAX_ELEVATION);
-    assert!((s.orbit.unwrap().distance - 200f64.sqrt()).abs() < 1e-9, "presets keep the framed distance");
+    assert!(
+        (s.orbit.unwrap().distance - 200f64.sqrt()).abs() < 1e-9,
+        "presets keep the framed distance"
+    );
     s.apply(Action::ResetCamera);
     assert!(s.orbit.is_none());
 }
@@ -102,7 +108,11 @@ fn scenes_follow_the_timeline_and_the_layers() {
     });
     s.apply(Action::Seek(2));
     let scene = s.scene().unwrap().unwrap();
-    assert!(scene.title.as_deref().unwrap().contains("step 2/3"), "{:?}", scene.title);
+    assert!(
+        scene.title.as_deref().unwrap().contains("step 2/3"),
+        "{:?}",
+        scene.title
+    );
     assert_eq!(scene.points.len(), 2, "reference and latest scan");
     let mut l = s.layers.clone();
     l.latest_scan = false;

@@ -94,6 +94,9 @@ struct Options {
     /// Write the app's state as JSON on exit (camera, step, error; for tests and tools).
     #[arg(long, value_name = "FILE.json")]
     report: Option<PathBuf>,
+    /// Eye-dome lighting strength at start (0: off), as `ergoscan render --edl`.
+    #[arg(long, value_name = "STRENGTH")]
+    edl: Option<f32>,
     /// Graphics backend: vulkan or gl [default: WGPU_BACKEND, else the best there is].
     #[arg(long, value_name = "NAME")]
     backend: Option<String>,
@@ -191,6 +194,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "--speed: must be a positive number of steps per second",
         ));
     }
+    if o.edl.is_some_and(|e| !(e.is_finite() && e >= 0.0)) {
+        return Err(CliError::new(
+            "--edl: must be a strength of 0 (off) or more",
+        ));
+    }
     if display_missing() {
         return Err(CliError::new(
             "no display (DISPLAY and WAYLAND_DISPLAY are unset): run it under `xvfb-run -a ergoscan view ...`, or draw pictures with `ergoscan render`",
@@ -223,6 +231,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         speed: o.speed,
         drop_after: o.drop.clone(),
         backend: o.backend.clone(),
+        edl: o.edl,
         vsync: o.bench_frames.is_none(),
         ..ViewOptions::default()
     };
