@@ -235,18 +235,28 @@ impl Gpu {
                 .upload(scene)
                 .map_err(|e| AppError::Gpu(e.to_string()))?;
         }
+        let (encoder, info) = self.encode_scene(scene, &view, size, "ergoscan view")?;
+        self.queue.submit([encoder.finish()]);
+        Ok(info)
+    }
+
+    /// Lays out `scene` for `size` and records its passes into a new encoder drawing into `view`.
+    fn encode_scene(
+        &mut self,
+        scene: &Scene,
+        view: &wgpu::TextureView,
+        size: [u32; 2],
+        label: &'static str,
+    ) -> Result<(wgpu::CommandEncoder, FrameInfo), AppError> {
         let info = self
             .scene
             .prepare(scene, size[0], size[1])
             .map_err(|e| AppError::Gpu(e.to_string()))?;
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("ergoscan view"),
-            });
-        self.scene.encode(&mut encoder, &view, &info);
-        self.queue.submit([encoder.finish()]);
-        Ok(info)
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+        self.scene.encode(&mut encoder, view, &info);
+        Ok((encoder, info))
     }
 
     /// Renders `scene` at `size` into a texture of its own and starts reading it back; the pixels
@@ -263,18 +273,9 @@ impl Gpu {
         let Some((texture, _)) = &self.shot_target else {
             return Err(AppError::Gpu("no screenshot texture".into()));
         };
-        let view = texture.create_view(&Default::default());
-        let info = self
-            .scene
-            .prepare(scene, size[0], size[1])
-            .map_err(|e| AppError::Gpu(e.to_string()))?;
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("ergoscan screenshot"),
-            });
-        self.scene.encode(&mut encoder, &view, &info);
         let texture = texture.clone();
+        let view = texture.create_view(&Default::default());
+        let (encoder, _) = self.encode_scene(scene, &view, size, "ergoscan screenshot")?;
         self.read_back(encoder, &texture, size, false);
         Ok(())
     }
