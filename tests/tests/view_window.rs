@@ -358,7 +358,7 @@ fn drag_wheel_and_keys_move_the_camera_as_documented() {
 #[test]
 fn a_bad_dropped_file_leaves_the_app_running_with_its_error() {
     let dir = tempfile::tempdir().unwrap();
-    let ep = record(dir.path(), &["--steps", "3", "--method", "mh"]);
+    record(dir.path(), &["--steps", "3", "--method", "mh"]);
     std::fs::write(
         dir.path().join("bad.ply"),
         b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
@@ -404,7 +404,6 @@ fn a_bad_dropped_file_leaves_the_app_running_with_its_error() {
     assert_eq!(r["kind"], "episode", "what was open stays open");
     assert_eq!(r["source"], "ep.jsonl");
     assert_eq!(r["step"], 2);
-    let _ = ep;
 }
 
 #[test]

@@ -171,8 +171,19 @@ impl Gpu {
         if copy {
             usage |= wgpu::TextureUsages::COPY_SRC;
         }
+        self.target_texture("ergoscan view", size, OFFSCREEN_FORMAT, usage)
+    }
+
+    /// A single-sampled 2-D texture to draw into.
+    fn target_texture(
+        &self,
+        label: &'static str,
+        size: [u32; 2],
+        format: wgpu::TextureFormat,
+        usage: wgpu::TextureUsages,
+    ) -> wgpu::Texture {
         self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("ergoscan view"),
+            label: Some(label),
             size: wgpu::Extent3d {
                 width: size[0],
                 height: size[1],
@@ -181,7 +192,7 @@ impl Gpu {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
+            format,
             usage,
             view_formats: &[],
         })
@@ -466,20 +477,12 @@ impl Gpu {
         if capture {
             // The whole window, panels included: egui painted again into a texture read back.
             let size = [self.config.width, self.config.height];
-            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("ergoscan window capture"),
-                size: wgpu::Extent3d {
-                    width: size[0],
-                    height: size[1],
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: self.config.format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
+            let texture = self.target_texture(
+                "ergoscan window capture",
+                size,
+                self.config.format,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            );
             let view = texture.create_view(&Default::default());
             let mut encoder = self
                 .device

@@ -174,9 +174,16 @@ impl App {
     fn create_window(&mut self, event_loop: &ActiveEventLoop) -> Result<(), AppError> {
         let [w, h] = self.options.size;
         #[allow(unused_mut)]
-        let mut attributes = Window::default_attributes()
-            .with_title("ergoscan")
-            .with_inner_size(winit::dpi::LogicalSize::new(w as f64, h as f64));
+        let mut attributes = Window::default_attributes().with_title("ergoscan");
+        // The window takes the asked size; the canvas keeps the page's CSS size (the whole page), so
+        // a browser window smaller than the default shows the whole app, not a cropped one.
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            attributes =
+                attributes.with_inner_size(winit::dpi::LogicalSize::new(w as f64, h as f64));
+        }
+        #[cfg(target_arch = "wasm32")]
+        let _ = (w, h);
         #[cfg(target_arch = "wasm32")]
         {
             use winit::platform::web::WindowAttributesExtWebSys;

@@ -174,12 +174,10 @@ mod tests {
     #[test]
     fn defaults_leave_the_offscreen_scene_as_it_is() {
         let mut s = scene();
-        let before = format!("{s:?}");
         Layers::default().apply(&mut s, &[[5.0; 3]]);
         let mut expected = scene();
         expected.style.edl = Layers::default().edl;
         assert_eq!(format!("{s:?}"), format!("{expected:?}"));
-        assert_ne!(before.len(), 0);
     }
 
     #[test]
