@@ -90,6 +90,9 @@ pub struct ViewOptions {
     pub report: Option<String>,
     /// Point budget while the camera moves (points drawn at most); full detail at rest.
     pub point_budget: Option<u64>,
+    /// While the camera moves the budget shrinks until a frame takes at most this long, ms
+    /// (`None`: the budget stays fixed).
+    pub moving_frame_ms: Option<f64>,
     /// Playback speed in steps per second.
     pub speed: f64,
     /// Eye-dome lighting strength at start (`None`: the default).
@@ -124,6 +127,7 @@ impl Default for ViewOptions {
             bench_frames: None,
             report: None,
             point_budget: Some(DEFAULT_POINT_BUDGET),
+            moving_frame_ms: Some(DEFAULT_MOVING_FRAME_MS),
             speed: 2.0,
             edl: None,
             drop_after: Vec::new(),
@@ -136,5 +140,9 @@ impl Default for ViewOptions {
 }
 
 /// Points drawn at most while the camera moves (Potree's default budget is 1 to 2 million on a GPU;
-/// this is sized for a CPU rasteriser to keep 20 frames a second at 1280x720).
+/// a CPU rasteriser gets fewer: the budget shrinks to meet [`DEFAULT_MOVING_FRAME_MS`]).
 pub const DEFAULT_POINT_BUDGET: u64 = 300_000;
+
+/// The frame time moving frames are kept under by shrinking the point budget: 40 ms leaves room
+/// for the noisier frames under 50 ms (20 frames a second).
+pub const DEFAULT_MOVING_FRAME_MS: f64 = 40.0;

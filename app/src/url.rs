@@ -155,6 +155,10 @@ pub fn parse_query(query: &str) -> PageQuery {
                 Ok(n) => o.point_budget = (n > 0).then_some(n),
                 Err(_) => expected(&mut errors, &k, &v, "a number of points"),
             },
+            "moving_ms" => match v.parse::<f64>() {
+                Ok(t) if t.is_finite() && t >= 0.0 => o.moving_frame_ms = (t > 0.0).then_some(t),
+                _ => expected(&mut errors, &k, &v, "a frame time in ms (0: a fixed budget)"),
+            },
             "edl" => match v.parse::<f32>() {
                 Ok(e) if e.is_finite() && e >= 0.0 => o.edl = Some(e),
                 _ => expected(&mut errors, &k, &v, "an eye-dome lighting strength >= 0"),

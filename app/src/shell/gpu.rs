@@ -1,20 +1,20 @@
 //! The GPU side of the app: the device, the window's surface, the scene renderer drawing the 3-D
-//! view into a texture of its own (the format and pipeline of `ergoscan render`), egui's renderer
-//! painting the panels and that texture onto the surface, and screenshots read back from a texture.
+//! view into a texture of its own (the format and pipeline of `ergoscan render`), that texture
+//! copied onto the surface, egui's renderer painting the panels around it, and screenshots read
+//! back from a texture.
 
 use ergoscan_core::render::offscreen::{OFFSCREEN_FORMAT, padded_bytes_per_row, unpad_rows};
-use ergoscan_core::render::{FrameInfo, Renderer, Scene};
+use ergoscan_core::render::{FrameInfo, Renderer, Scene, ViewBlit};
 
 use crate::error::AppError;
 
 /// Samples per pixel of the overlay pass: the same as `ergoscan render`'s default.
 pub const VIEW_SAMPLES: u32 = 4;
 
-/// The 3-D view's texture and its egui handle.
+/// The 3-D view's texture.
 struct ViewTarget {
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
-    id: egui::TextureId,
     size: [u32; 2],
 }
 
@@ -37,6 +37,8 @@ pub struct Gpu {
     pub adapter: wgpu::AdapterInfo,
     pub scene: Renderer,
     pub egui: egui_wgpu::Renderer,
+    /// Copies the view's texture onto the surface (egui's image shader is far slower; see there).
+    blit: ViewBlit,
     target: Option<ViewTarget>,
     shot_target: Option<(wgpu::Texture, [u32; 2])>,
     readback: Option<Readback>,
@@ -111,6 +113,7 @@ impl Gpu {
         };
         surface.configure(&device, &config);
         let scene = Renderer::new(&device, &queue, OFFSCREEN_FORMAT, VIEW_SAMPLES);
+        let blit = ViewBlit::new(&device, format);
         let egui = egui_wgpu::Renderer::new(
             &device,
             format,
@@ -129,6 +132,7 @@ impl Gpu {
             adapter: info,
             scene,
             egui,
+            blit,
             target: None,
             shot_target: None,
             readback: None,
@@ -198,41 +202,23 @@ impl Gpu {
         })
     }
 
-    /// The egui texture of the 3-D view at `size` (physical pixels), made or remade as needed.
-    pub fn view_texture(&mut self, size: [u32; 2]) -> egui::TextureId {
+    /// Makes the 3-D view's texture `size` (physical pixels) if it is not already.
+    pub fn view_texture(&mut self, size: [u32; 2]) {
         let size = [
             size[0].clamp(1, self.max_dimension),
             size[1].clamp(1, self.max_dimension),
         ];
-        if let Some(t) = &self.target
-            && t.size == size
-        {
-            return t.id;
+        if self.target.as_ref().is_some_and(|t| t.size == size) {
+            return;
         }
         let texture = self.texture(size, false);
         let view = texture.create_view(&Default::default());
-        let id = match self.target.take() {
-            Some(old) => {
-                self.egui.update_egui_texture_from_wgpu_texture(
-                    &self.device,
-                    &view,
-                    wgpu::FilterMode::Nearest,
-                    old.id,
-                );
-                old.id
-            }
-            None => {
-                self.egui
-                    .register_native_texture(&self.device, &view, wgpu::FilterMode::Nearest)
-            }
-        };
+        self.blit.set_source(&self.device, &view);
         self.target = Some(ViewTarget {
             _texture: texture,
             view,
-            id,
             size,
         });
-        id
     }
 
     /// Draws `scene` into the view texture (`upload`: its points changed since the last frame).
@@ -379,13 +365,15 @@ impl Gpu {
         })
     }
 
-    fn egui_pass(
+    /// Clears `view`, copies the 3-D view into `view_rect` (physical pixels) and paints egui over.
+    fn window_pass(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         view: &wgpu::TextureView,
         primitives: &[egui::ClippedPrimitive],
         screen: &egui_wgpu::ScreenDescriptor,
         clear: [f32; 3],
+        view_rect: Option<[f32; 4]>,
     ) {
         let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ergoscan egui"),
@@ -409,6 +397,9 @@ impl Gpu {
             multiview_mask: None,
         });
         let mut pass = pass.forget_lifetime();
+        if let (Some(rect), Some(_)) = (view_rect, &self.target) {
+            self.blit.draw(&mut pass, rect, screen.size_in_pixels);
+        }
         self.egui.render(&mut pass, primitives, screen);
     }
 
@@ -424,7 +415,8 @@ impl Gpu {
         }
     }
 
-    /// Paints egui's output (the panels and the view image) onto the window and presents it.
+    /// Paints the 3-D view into `view_rect` (physical pixels) and egui's output (the panels) around
+    /// it onto the window, and presents it.
     /// Returns false when no frame could be had (skip it; the surface is reconfigured).
     pub fn paint(
         &mut self,
@@ -432,6 +424,7 @@ impl Gpu {
         mut textures: egui::TexturesDelta,
         pixels_per_point: f32,
         clear: [f32; 3],
+        view_rect: Option<[f32; 4]>,
         capture: bool,
     ) -> bool {
         // Every delta is applied on every path (egui panics on dropping unapplied ones).
@@ -470,7 +463,7 @@ impl Gpu {
             self.egui
                 .update_buffers(&self.device, &self.queue, &mut encoder, primitives, &screen);
         let view = frame.texture.create_view(&Default::default());
-        self.egui_pass(&mut encoder, &view, primitives, &screen, clear);
+        self.window_pass(&mut encoder, &view, primitives, &screen, clear, view_rect);
         self.queue
             .submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
         self.queue.present(frame);
@@ -489,7 +482,7 @@ impl Gpu {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("ergoscan window capture"),
                 });
-            self.egui_pass(&mut encoder, &view, primitives, &screen, clear);
+            self.window_pass(&mut encoder, &view, primitives, &screen, clear, view_rect);
             let bgra = matches!(
                 self.config.format,
                 wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb

@@ -23,7 +23,7 @@ use winit::window::{Window, WindowId};
 
 use crate::error::AppError;
 use crate::options::{NamedBytes, ViewOptions};
-use crate::state::{Action, AppState, SceneKey};
+use crate::state::{Action, AppState, MovingBudget, SceneKey};
 use crate::ui::{self, FrameStatus, files::FileBrowser};
 pub use gpu::{Gpu, surface_format};
 use script::{BENCH_REST_FRAMES, Script};
@@ -73,8 +73,10 @@ pub struct App {
     /// The scene drawn last, with what decided it.
     scene: Option<Scene>,
     scene_key: Option<SceneKey>,
-    drawn: Option<(SceneKey, CameraSpec, [u32; 2], bool)>,
-    view_id: Option<egui::TextureId>,
+    drawn: Option<(SceneKey, CameraSpec, [u32; 2], Option<u64>)>,
+    /// The point budget of moving frames, and what the last one drew (drawn, total) to time it.
+    budget: MovingBudget,
+    timed: Option<(u64, u64)>,
     view_px: [u32; 2],
     last_move: Option<Instant>,
     status: FrameStatus,
@@ -97,6 +99,7 @@ pub struct App {
 impl App {
     pub fn new(options: ViewOptions, proxy: EventLoopProxy<UserEvent>) -> Self {
         let mut state = AppState::new(&options);
+        let budget = MovingBudget::new(options.point_budget, options.moving_frame_ms);
         if let Some(request) = options.open.clone() {
             state.open(request, &native_mesh_loader(None));
         }
@@ -126,7 +129,8 @@ impl App {
             scene: None,
             scene_key: None,
             drawn: None,
-            view_id: None,
+            budget,
+            timed: None,
             view_px: [1, 1],
             last_move: None,
             status: FrameStatus::default(),
@@ -335,6 +339,8 @@ impl App {
 
     /// Brings the scene up to date with the state and draws the 3-D view if anything changed.
     fn draw_view(&mut self, size: [u32; 2]) {
+        let moving = self.moving();
+        let budget = if moving { self.budget.current } else { None };
         let key = self.state.scene_key();
         if self.scene_key.as_ref() != Some(&key) {
             match self.state.scene() {
@@ -357,16 +363,7 @@ impl App {
             .as_ref()
             .map(|o| o.spec())
             .unwrap_or_default();
-        let moving = self
-            .last_move
-            .is_some_and(|t| t.elapsed().as_secs_f64() < SETTLE_S)
-            || self.script.bench_left.is_some_and(|n| n > 0);
-        let budget = if moving {
-            self.options.point_budget
-        } else {
-            None
-        };
-        let signature = (key, scene.camera, size, budget.is_some());
+        let signature = (key, scene.camera, size, budget);
         let bench = self.script.bench_left.is_some();
         if self.drawn.as_ref() == Some(&signature) && !bench {
             return;
@@ -383,6 +380,7 @@ impl App {
                 self.status.points_drawn = gpu.scene.points_drawn();
                 self.status.points_total = gpu.scene.points_uploaded();
                 self.status.subsampled = self.status.points_drawn < self.status.points_total;
+                self.timed = moving.then_some((self.status.points_drawn, self.status.points_total));
                 self.drawn = Some(signature);
             }
             Err(e) => self.state.error = Some(e.to_string()),
@@ -394,6 +392,9 @@ impl App {
             return;
         };
         let dt = self.clock.tick();
+        if let Some((drawn, total)) = self.timed.take() {
+            self.budget.observe(dt * 1e3, drawn, total);
+        }
         self.repaint = false;
         if self.state.poll_live() {
             self.repaint = true;
@@ -411,12 +412,11 @@ impl App {
             eprintln!("egui events: {:?}", raw.events);
         }
         let mut out = ui::UiOutput::default();
-        let view_id = self.view_id;
         let state = &self.state;
         let status = &self.status;
         let browser = &mut self.browser;
         let full = self.egui_ctx.run_ui(raw, |ui| {
-            out = ui::show(ui, state, view_id, status, browser);
+            out = ui::show(ui, state, status, browser);
         });
         egui_state.handle_platform_output(&window, full.platform_output);
         let view_rect = out.view_rect;
@@ -437,7 +437,7 @@ impl App {
             .view_px
             .map(|v| ((v as f64 * scale).round() as u32).max(1));
         if let Some(gpu) = self.gpu.as_mut() {
-            self.view_id = Some(gpu.view_texture(px));
+            gpu.view_texture(px);
         }
         self.draw_view(px);
         let primitives = self.egui_ctx.tessellate(full.shapes, ppp);
@@ -450,6 +450,14 @@ impl App {
                 full.textures_delta,
                 ppp,
                 clear,
+                view_rect.filter(|_| self.scene.is_some()).map(|r| {
+                    [
+                        r.min.x * ppp,
+                        r.min.y * ppp,
+                        r.width() * ppp,
+                        r.height() * ppp,
+                    ]
+                }),
                 capture.is_some() && !busy,
             );
             if capture.is_some() && !busy {
@@ -542,7 +550,7 @@ impl App {
                 &self.script.bench_moving,
                 &self.script.bench_rest[1..],
                 &self.status,
-                self.options.point_budget,
+                self.budget.current,
                 self.view_px,
             ));
             if self.script.screenshot.is_none() {

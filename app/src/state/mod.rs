@@ -1,6 +1,7 @@
 //! The app's state and logic, free of the window, the GPU and egui: every user action is an
 //! [`Action`], applied by [`AppState::apply`]; the shells only turn input into actions and draw.
 
+pub mod budget;
 pub mod content;
 pub mod layers;
 pub mod live;
@@ -16,6 +17,7 @@ use ergoscan_core::sim::Scenario;
 
 use crate::error::AppError;
 use crate::options::{NamedBytes, OpenRequest, RunSettings, ViewOptions};
+pub use budget::MovingBudget;
 pub use content::{BeliefsContent, ChainInfo, Content, EpisodeContent, PointInfo, RegionRow};
 pub use layers::{ColourBy, Layers};
 pub use live::{LiveRun, LiveUpdate};

@@ -51,12 +51,11 @@ pub fn clear_colour(state: &AppState) -> [f32; 3] {
     [bg[0], bg[1], bg[2]].map(|v| v as f32 / 255.0)
 }
 
-/// Draws the whole UI into `ui` (the root) and returns what it asked for. `view` is the 3-D view's
-/// texture with its size in physical pixels, when there is one.
+/// Draws the whole UI into `ui` (the root) and returns what it asked for; the shell copies the 3-D
+/// view into the rectangle it reports (`UiOutput::view_rect`), under the panels' windows.
 pub fn show(
     ui: &mut egui::Ui,
     state: &AppState,
-    view: Option<egui::TextureId>,
     status: &FrameStatus,
     browser: &mut files::FileBrowser,
 ) -> UiOutput {
@@ -74,7 +73,7 @@ pub fn show(
         controls::panel(ui, state, &mut out);
         inspect::panel(ui, state, &mut out);
     }
-    view_area(ui, state, view, &mut out);
+    view_area(ui, state, &mut out);
     if let Some(e) = &state.error {
         error_banner(&ctx, e, &mut out);
     }
@@ -149,24 +148,12 @@ fn error_banner(ctx: &egui::Context, error: &str, out: &mut UiOutput) {
         });
 }
 
-/// The 3-D view: the renderer's texture filling what the panels leave, and the mouse on it.
-fn view_area(
-    ui: &mut egui::Ui,
-    state: &AppState,
-    view: Option<egui::TextureId>,
-    out: &mut UiOutput,
-) {
+/// The 3-D view: the rectangle the panels leave (the shell copies the renderer's texture there),
+/// and the mouse on it.
+fn view_area(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     let rect = ui.available_rect_before_wrap();
     out.view_rect = Some(rect);
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-    if let Some(id) = view {
-        ui.painter().image(
-            id,
-            rect,
-            egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-            egui::Color32::WHITE,
-        );
-    }
     if matches!(state.content, crate::state::Content::Empty) {
         ui.painter().text(
             rect.center(),

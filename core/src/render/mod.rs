@@ -9,6 +9,7 @@
 //! - [`offscreen`]: its own device (respecting `WGPU_BACKEND`), render to a texture, read back.
 //! - [`graph`], [`legend`], [`overlay`], [`font`]: the 2-D annotation layer, tessellated on the CPU.
 //! - [`simulation`]: scenes of the simulation: a scenario at step 0, a recorded episode at step `N`.
+//! - [`present`]: copies a rendered view into a rectangle of a window's surface (the viewer).
 //! - [`png`]: fast PNG encoding.
 //!
 //! ```no_run
@@ -35,6 +36,7 @@ pub mod legend;
 pub mod offscreen;
 pub mod overlay;
 pub mod png;
+pub mod present;
 pub mod renderer;
 pub mod scene;
 pub mod simulation;
@@ -44,6 +46,7 @@ pub use colormap::{Rgba8, viridis};
 pub use error::RenderError;
 pub use offscreen::{OffscreenOptions, OffscreenRenderer};
 pub use png::encode_png;
+pub use present::{VIEW_WGSL, ViewBlit};
 pub use renderer::{
     BLIT_WGSL, FrameInfo, OVERLAY_WGSL, POINTS_WGSL, Renderer, budget_counts, edl_shade,
     stable_order,
@@ -58,4 +61,5 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("points.wgsl", POINTS_WGSL),
     ("overlay.wgsl", OVERLAY_WGSL),
     ("blit.wgsl", BLIT_WGSL),
+    ("view.wgsl", VIEW_WGSL),
 ];

@@ -88,6 +88,10 @@ struct Options {
     /// Points drawn at most while the camera moves (0: no budget).
     #[arg(long, value_name = "N", default_value_t = ergoscan_app::options::DEFAULT_POINT_BUDGET)]
     point_budget: u64,
+    /// While the camera moves, the budget shrinks until a frame takes at most this long (0: the
+    /// budget stays fixed).
+    #[arg(long, value_name = "MS", default_value_t = ergoscan_app::options::DEFAULT_MOVING_FRAME_MS)]
+    moving_frame_ms: f64,
     /// Open these files as if dropped on the window, once the first content shows.
     #[arg(long, value_name = "FILE")]
     drop: Vec<String>,
@@ -228,6 +232,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         bench_frames: o.bench_frames,
         report: o.report.as_ref().map(|p| p.display().to_string()),
         point_budget: (o.point_budget > 0).then_some(o.point_budget),
+        moving_frame_ms: (o.moving_frame_ms > 0.0).then_some(o.moving_frame_ms),
         speed: o.speed,
         drop_after: o.drop.clone(),
         backend: o.backend.clone(),
