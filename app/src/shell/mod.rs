@@ -57,6 +57,16 @@ const SETTLE_S: f64 = 0.2;
 pub const MOVING_RESOLUTION: f64 = 0.5;
 
 /// The application.
+/// What the view drawn last showed: a frame with the same is not drawn again.
+#[derive(Clone, Debug, PartialEq)]
+struct Drawn {
+    key: SceneKey,
+    camera: CameraSpec,
+    size: [u32; 2],
+    budget: Option<u64>,
+    robot: Option<[f64; 3]>,
+}
+
 pub struct App {
     options: ViewOptions,
     state: AppState,
@@ -73,7 +83,7 @@ pub struct App {
     /// The scene drawn last, with what decided it.
     scene: Option<Scene>,
     scene_key: Option<SceneKey>,
-    drawn: Option<(SceneKey, CameraSpec, [u32; 2], Option<u64>)>,
+    drawn: Option<Drawn>,
     /// The point budget of moving frames, and what the last one drew (drawn, total) to time it.
     budget: MovingBudget,
     timed: Option<(u64, u64)>,
@@ -294,7 +304,7 @@ impl App {
         if std::env::var_os("ERGOSCAN_DEBUG_INPUT").is_some() && !out.actions.is_empty() {
             eprintln!("actions: {:?}", out.actions);
         }
-        let drawn = self.drawn.as_ref().map(|d| d.2);
+        let drawn = self.drawn.as_ref().map(|d| d.size);
         for mut a in out.actions {
             if let (Action::Pick(Some(at)), Some(d)) = (&mut a, drawn) {
                 at[0] *= d[0] as f64 / self.view_px[0].max(1) as f64;
@@ -363,12 +373,22 @@ impl App {
             .as_ref()
             .map(|o| o.spec())
             .unwrap_or_default();
-        let signature = (key, scene.camera, size, budget);
+        let robot = self.state.robot(scene);
+        if let Some(g) = scene.graph.as_mut() {
+            g.robot = robot;
+        }
+        let signature = Drawn {
+            key,
+            camera: scene.camera,
+            size,
+            budget,
+            robot,
+        };
         let bench = self.script.bench_left.is_some();
         if self.drawn.as_ref() == Some(&signature) && !bench {
             return;
         }
-        let upload = self.drawn.as_ref().is_none_or(|d| d.0 != signature.0);
+        let upload = self.drawn.as_ref().is_none_or(|d| d.key != signature.key);
         gpu.scene.set_point_budget(budget);
         match gpu.draw_view(scene, upload) {
             Ok(info) => {

@@ -201,6 +201,28 @@ impl AppState {
         Ok(Some(scene))
     }
 
+    /// Where the robot is drawn now: while playing, along the edge from the step's region to the
+    /// next step's (eased in and out over the step's time); `None`: at its region.
+    pub fn robot(&self, scene: &Scene) -> Option<[f64; 3]> {
+        let Content::Episode(e) = &self.content else {
+            return None;
+        };
+        let t = &self.timeline;
+        if !t.playing || t.phase <= 0.0 {
+            return None;
+        }
+        let graph = scene.graph.as_ref()?;
+        let from = graph.current?;
+        let to = e.episode.steps.get(t.step + 1)?.region;
+        if from == to {
+            return None;
+        }
+        let (a, b) = (graph.nodes.get(from)?.position, graph.nodes.get(to)?.position);
+        let s = t.phase.clamp(0.0, 1.0);
+        let eased = s * s * (3.0 - 2.0 * s);
+        Some([0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * eased))
+    }
+
     /// Opens `request`; on error the state keeps what it had and shows the error.
     pub fn open(&mut self, request: OpenRequest, mesh: MeshLoader<'_>) {
         if let Err(e) = self.try_open(request, mesh) {

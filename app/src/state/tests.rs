@@ -125,3 +125,48 @@ fn scenes_follow_the_timeline_and_the_layers() {
     s.apply(Action::Step(5));
     assert_eq!(s.timeline.step, 3, "clamped to the last step");
 }
+
+#[test]
+fn while_playing_the_robot_travels_the_edge_to_the_next_region() {
+    let mut s = live_state(RunSettings {
+        policy: "random".into(),
+        seed: 2,
+        steps: Some(6),
+        ..RunSettings::default()
+    });
+    let Content::Episode(e) = &s.content else {
+        panic!("no episode")
+    };
+    // A step whose next region differs (a random walk moves most of the time).
+    let regions: Vec<usize> = e.episode.steps.iter().map(|st| st.region).collect();
+    let k = (0..regions.len() - 1)
+        .find(|&k| regions[k] != regions[k + 1])
+        .expect("a move");
+    s.timeline.seek(k, regions.len());
+    let scene = s.scene().unwrap().unwrap();
+    let g = scene.graph.as_ref().unwrap();
+    let (a, b) = (g.nodes[regions[k]].position, g.nodes[regions[k + 1]].position);
+    assert_eq!(g.current, Some(regions[k]));
+    assert_eq!(s.robot(&scene), None, "paused: at its region");
+    s.timeline.playing = true;
+    s.timeline.phase = 0.5;
+    let mid = s.robot(&scene).expect("moving");
+    for i in 0..3 {
+        assert!((mid[i] - 0.5 * (a[i] + b[i])).abs() < 1e-9, "{mid:?}");
+    }
+    // Eased: a quarter of the time covers less than a quarter of the way.
+    s.timeline.phase = 0.25;
+    let q = s.robot(&scene).unwrap();
+    let along = |p: [f64; 3]| {
+        let d: Vec<f64> = (0..3).map(|i| b[i] - a[i]).collect();
+        let t: f64 = (0..3).map(|i| (p[i] - a[i]) * d[i]).sum();
+        t / d.iter().map(|x| x * x).sum::<f64>()
+    };
+    assert!((along(q) - 0.15625).abs() < 1e-9, "{}", along(q));
+    // At the last step there is nowhere to go.
+    s.timeline.seek(regions.len() - 1, regions.len());
+    s.timeline.playing = true;
+    s.timeline.phase = 0.5;
+    let last = s.scene().unwrap().unwrap();
+    assert_eq!(s.robot(&last), None);
+}

@@ -214,7 +214,7 @@ pub fn draw_graph(
             .entropy
             .map(|h| entropy_tint(h, graph.entropy_max))
             .unwrap_or(NODE_NO_ENTROPY);
-        if graph.current == Some(i) {
+        if graph.current == Some(i) && graph.robot.is_none() {
             out.disc(c, r + 4.5 * s, ROUTE);
         }
         out.disc(c, r, NODE_OUTLINE);
@@ -236,6 +236,11 @@ pub fn draw_graph(
     }
     for (p, text) in badges {
         out.label(p, &text, ui_scale, WHITE, ROUTE, 2.0 * s);
+    }
+    if let Some((c, _)) = graph.robot.and_then(&project) {
+        // The robot between regions: the ring of the current node, on its own.
+        out.disc(c, 0.6 * r + 4.5 * s, ROUTE);
+        out.disc(c, 0.6 * r, WHITE);
     }
     legend
 }
@@ -449,6 +454,33 @@ mod tests {
                 .iter()
                 .all(|v| v.position.iter().all(|c| (-10.0..220.0).contains(c)))
         );
+    }
+
+    /// The colour of the last triangle covering `p` (what is painted on top there).
+    fn colour_at(o: &Overlay, p: P2) -> Option<[u8; 4]> {
+        let mut one = Overlay::default();
+        o.vertices.chunks(3).rev().find_map(|t| {
+            one.vertices = t.to_vec();
+            covered(&one, p).then_some(t[0].colour)
+        })
+    }
+
+    #[test]
+    fn a_robot_between_regions_is_a_ring_of_its_own_and_the_node_loses_its_ring() {
+        let mut g = GraphLayer::new(&[[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]], &[(0, 1), (1, 0)]);
+        g.current = Some(0);
+        let ring_at = |o: &Overlay, c: P2| colour_at(o, [c[0] + 9.0 + 2.0, c[1]]);
+        let mut at_node = Overlay::default();
+        draw_graph(&mut at_node, &g, project, 1, false);
+        assert_eq!(ring_at(&at_node, [50.0, 50.0]), Some(ROUTE));
+        // A third of the way along the edge.
+        g.robot = Some([100.0 / 3.0, 0.0, 0.0]);
+        let mut moving = Overlay::default();
+        draw_graph(&mut moving, &g, project, 1, false);
+        assert_ne!(ring_at(&moving, [50.0, 50.0]), Some(ROUTE));
+        let c = [50.0 + 100.0 / 3.0, 50.0];
+        assert_eq!(colour_at(&moving, c), Some(WHITE));
+        assert_eq!(colour_at(&moving, [c[0] + 0.6 * 9.0 + 2.0, c[1]]), Some(ROUTE));
     }
 
     #[test]

@@ -65,6 +65,9 @@ pub struct GraphLayer {
     pub edges: Vec<GraphEdge>,
     /// The robot's region (a ring around its node).
     pub current: Option<usize>,
+    /// Where the robot is while it moves along an edge (a ring of its own there, none around the
+    /// current node); `None`: at its region.
+    pub robot: Option<[f64; 3]>,
     /// The planned sequence of regions; `planned[0]` is the current region. Its moves are
     /// highlighted and numbered in order.
     pub planned: Vec<usize>,
@@ -275,6 +278,7 @@ impl GraphLayer {
                 })
                 .collect(),
             current: None,
+            robot: None,
             planned: Vec::new(),
             entropy_max: std::f64::consts::LN_2,
         }
