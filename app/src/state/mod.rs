@@ -217,7 +217,10 @@ impl AppState {
         if from == to {
             return None;
         }
-        let (a, b) = (graph.nodes.get(from)?.position, graph.nodes.get(to)?.position);
+        let (a, b) = (
+            graph.nodes.get(from)?.position,
+            graph.nodes.get(to)?.position,
+        );
         let s = t.phase.clamp(0.0, 1.0);
         let eased = s * s * (3.0 - 2.0 * s);
         Some([0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * eased))

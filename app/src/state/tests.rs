@@ -145,7 +145,10 @@ fn while_playing_the_robot_travels_the_edge_to_the_next_region() {
     s.timeline.seek(k, regions.len());
     let scene = s.scene().unwrap().unwrap();
     let g = scene.graph.as_ref().unwrap();
-    let (a, b) = (g.nodes[regions[k]].position, g.nodes[regions[k + 1]].position);
+    let (a, b) = (
+        g.nodes[regions[k]].position,
+        g.nodes[regions[k + 1]].position,
+    );
     assert_eq!(g.current, Some(regions[k]));
     assert_eq!(s.robot(&scene), None, "paused: at its region");
     s.timeline.playing = true;

@@ -175,10 +175,26 @@ fn view_area(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     camera_input(ui, &response, rect, out);
 }
 
+/// Mouse and touch on the view: drag orbits (right, middle or shift-drag pans), the wheel and a
+/// pinch zoom; with two fingers down, their pinch zooms and their common move pans, and the first
+/// finger (which egui also reports as the mouse) does not orbit.
 fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out: &mut UiOutput) {
     let d = response.drag_delta();
     let shift = ui.input(|i| i.modifiers.shift);
-    if d != egui::Vec2::ZERO {
+    let two_fingers = ui
+        .input(|i| i.multi_touch())
+        .filter(|t| t.num_touches >= 2 && rect.contains(t.center_pos));
+    if let Some(t) = &two_fingers {
+        let m = t.translation_delta;
+        if m != egui::Vec2::ZERO {
+            out.actions.push(Action::Pan {
+                dx: m.x as f64,
+                dy: m.y as f64,
+                height: rect.height() as f64,
+            });
+        }
+        out.camera_moving = true;
+    } else if d != egui::Vec2::ZERO {
         let pan = response.dragged_by(egui::PointerButton::Secondary)
             || response.dragged_by(egui::PointerButton::Middle)
             || (shift && response.dragged_by(egui::PointerButton::Primary));
@@ -206,8 +222,9 @@ fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out:
             .ctx()
             .layer_id_at(ui.input(|i| i.pointer.hover_pos()).unwrap_or_default())
             == Some(ui.layer_id());
+    let mut zoom = 1.0f64;
     if over {
-        let (notches, zoom, touch) = ui.input(|i| {
+        let (notches, wheel_zoom) = ui.input(|i| {
             let mut notches = 0.0f64;
             let mut zoom = 1.0f64;
             for e in &i.events {
@@ -228,17 +245,18 @@ fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out:
                     _ => {}
                 }
             }
-            (notches, zoom, i.multi_touch())
+            (notches, zoom)
         });
         if notches != 0.0 {
             out.actions.push(Action::Zoom(notches));
             out.camera_moving = true;
         }
-        let pinch = touch.map_or(zoom, |t| zoom * t.zoom_delta as f64);
-        if (pinch - 1.0).abs() > 1e-6 {
-            out.actions.push(Action::Pinch(pinch));
-            out.camera_moving = true;
-        }
+        zoom = wheel_zoom;
+    }
+    let pinch = two_fingers.map_or(zoom, |t| zoom * t.zoom_delta as f64);
+    if (pinch - 1.0).abs() > 1e-6 {
+        out.actions.push(Action::Pinch(pinch));
+        out.camera_moving = true;
     }
     if response.double_clicked() {
         out.actions.push(Action::FrameAll);
@@ -253,3 +271,6 @@ fn camera_input(ui: &egui::Ui, response: &egui::Response, rect: egui::Rect, out:
         out.actions.push(Action::Pick(at));
     }
 }
+
+#[cfg(test)]
+mod tests;

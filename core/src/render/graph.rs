@@ -480,7 +480,10 @@ mod tests {
         assert_ne!(ring_at(&moving, [50.0, 50.0]), Some(ROUTE));
         let c = [50.0 + 100.0 / 3.0, 50.0];
         assert_eq!(colour_at(&moving, c), Some(WHITE));
-        assert_eq!(colour_at(&moving, [c[0] + 0.6 * 9.0 + 2.0, c[1]]), Some(ROUTE));
+        assert_eq!(
+            colour_at(&moving, [c[0] + 0.6 * 9.0 + 2.0, c[1]]),
+            Some(ROUTE)
+        );
     }
 
     #[test]
