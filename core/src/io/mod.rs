@@ -8,11 +8,14 @@
 //!   per-point covariances (`cxx cxy cxz cyy cyz czz`).
 //! - The scan manifest ([`manifest`]): a scan in the sensor frame with its pose and pose covariance;
 //!   [`scan`] turns clouds and manifests into the detector's world-frame scans.
+//! - The detector's inputs from bytes ([`inputs`]): a reference file (mesh or cloud) and scans (clouds
+//!   or manifests, whose cloud comes from a callback), as `detect` and the viewer read them.
 //! - The belief PLY ([`ply::write_belief_ply`], [`ply::read_belief_ply`]) and the region file and
 //!   summaries ([`regions`]), and the run summary ([`summary`]).
 
 pub mod cloud;
 pub mod error;
+pub mod inputs;
 pub mod manifest;
 pub mod mesh;
 pub mod obj;

@@ -13,9 +13,7 @@ use ergoscan_core::detector::{
     Detector, DetectorParams, Neighbourhood, ReferenceIndex, ReferenceModel,
 };
 use ergoscan_core::io::{
-    self, MeshFormat, PlyEncoding,
-    manifest::{ScanFrame, parse_manifest},
-    ply::ply_has_faces,
+    self, PlyEncoding,
     regions::{parse_regions, region_members, summarise_regions},
     summary::{
         DetectSummary, ReferenceSummary, SUMMARY_FORMAT, SUMMARY_VERSION, ScanSummary,
@@ -225,85 +223,32 @@ fn check_flags(a: &Flags) -> Result<(DetectorParams, Option<Covariance>), CliErr
 fn read_reference(a: &Flags) -> Result<(ReferenceModel, ReferenceSummary), CliError> {
     let name = show(&a.reference);
     let bytes = read(&a.reference)?;
-    let ext = a
-        .reference
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .unwrap_or_default();
-    let is_cloud = ext == "pcd" || (ext == "ply" && !ply_has_faces(&bytes));
-    if is_cloud {
-        if a.points.is_some() {
-            return Err(CliError::new(format!(
-                "{name}: --points samples a mesh, but this reference is a point cloud (used as it is)"
-            )));
-        }
-        let cloud = io::read_point_cloud(&bytes, &name).map_err(io_err)?;
-        let model = io::reference_from_cloud(cloud, &name).map_err(io_err)?;
-        let summary = ReferenceSummary {
-            file: name,
-            kind: "points".into(),
-            points: model.points.len(),
-            triangles: None,
-            degenerate_triangles: None,
-            area: None,
-            seed: None,
-        };
-        return Ok((model, summary));
+    if a.points.is_some() && io::inputs::reference_is_cloud(&name, &bytes) {
+        return Err(CliError::new(format!(
+            "{name}: --points samples a mesh, but this reference is a point cloud (used as it is)"
+        )));
     }
-    let format = MeshFormat::detect(&name, &bytes).map_err(io_err)?;
-    let mesh = io::read_mesh(&bytes, &name, format).map_err(io_err)?;
     let n = a.points.unwrap_or(DEFAULT_POINTS);
-    let (model, rep) = io::sample_mesh(&mesh, n, a.seed, &name).map_err(io_err)?;
-    let summary = ReferenceSummary {
-        file: name,
-        kind: "mesh".into(),
-        points: model.points.len(),
-        triangles: Some(rep.triangles),
-        degenerate_triangles: Some(rep.degenerate),
-        area: Some(rep.area),
-        seed: Some(a.seed),
-    };
-    Ok((model, summary))
+    io::inputs::read_reference(&bytes, &name, n, a.seed).map_err(io_err)
 }
 
-/// Reads one scan (a cloud or a manifest and its cloud) into a world-frame scan.
+/// Reads one scan (a cloud or a manifest and its cloud, next to it) into a world-frame scan.
 fn read_scan(
     path: &Path,
     sigma: Option<[[f64; 3]; 3]>,
 ) -> Result<(ergoscan_core::detector::Scan, String), CliError> {
     let name = show(path);
     let bytes = read(path)?;
-    let is_manifest = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    if !is_manifest {
-        let cloud = io::read_point_cloud(&bytes, &name).map_err(io_err)?;
-        let scan = io::scan_from_cloud(cloud, sigma, &name).map_err(io_err)?;
-        return Ok((scan, "world".into()));
-    }
-    let text = String::from_utf8(bytes)
-        .map_err(|_| CliError::new(format!("{name}: a scan manifest must be UTF-8 JSON text")))?;
-    let manifest = parse_manifest(&text, &name).map_err(io_err)?;
-    let points_path = path
-        .parent()
-        .unwrap_or_else(|| Path::new(""))
-        .join(&manifest.points);
-    let points_name = show(&points_path);
-    let points_bytes = std::fs::read(&points_path).map_err(|e| {
-        CliError::new(format!(
-            "{name}: field `points`: cannot read {points_name}: {e}"
-        ))
-    })?;
-    let cloud = io::read_point_cloud(&points_bytes, &points_name).map_err(io_err)?;
-    let frame = match manifest.frame {
-        ScanFrame::World => "world",
-        ScanFrame::Sensor { .. } => "sensor",
-    };
-    let scan =
-        io::scan_from_manifest(&manifest, cloud, sigma, &name, &points_name).map_err(io_err)?;
-    Ok((scan, frame.into()))
+    let dir = path.parent().unwrap_or_else(|| Path::new(""));
+    let input = io::inputs::read_scan(&bytes, &name, sigma, |points| {
+        let p = dir.join(points);
+        let shown = show(&p);
+        std::fs::read(&p)
+            .map(|b| (shown.clone(), b))
+            .map_err(|e| format!("cannot read {shown}: {e}"))
+    })
+    .map_err(io_err)?;
+    Ok((input.scan, input.frame.into()))
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
