@@ -8,7 +8,7 @@ pub enum AppError {
     File { file: String, reason: String },
     /// A file whose kind the app does not know.
     #[error(
-        "{file}: not a file the viewer opens (expected an episode .jsonl, a scenario .json, or a belief .ply)"
+        "{file}: not a file the viewer opens (expected an episode .jsonl, a scenario .json, a belief .ply, or a mesh with its scans)"
     )]
     UnknownKind { file: String },
     /// The simulation could not start or failed at a step.

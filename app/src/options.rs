@@ -1,6 +1,7 @@
 //! What the viewer is asked to open and do at start (the flags of `ergoscan view`, the web page's
 //! URL query): plain data, parsed by the shells.
 
+use ergoscan_core::detector::DetectorParams;
 use ergoscan_core::sim::{MethodName, Scenario};
 use std::sync::Arc;
 
@@ -26,6 +27,9 @@ pub enum OpenRequest {
     },
     /// A dropped or opened file of any kind: the kind is told from its name and contents.
     File(NamedBytes),
+    /// A reference model and scans for the detector (files dropped together, or `view
+    /// --reference MODEL --scan SCAN...`).
+    Detect(crate::state::detect::DetectFiles),
 }
 
 impl std::fmt::Debug for OpenRequest {
@@ -35,7 +39,58 @@ impl std::fmt::Debug for OpenRequest {
             OpenRequest::Episode(b) => write!(f, "Episode({})", b.name),
             OpenRequest::Beliefs { beliefs, .. } => write!(f, "Beliefs({})", beliefs.name),
             OpenRequest::File(b) => write!(f, "File({})", b.name),
+            OpenRequest::Detect(d) => write!(f, "Detect({})", d.reference.name),
         }
+    }
+}
+
+/// The detector's settings in the app (`ergoscan detect`'s flags of the same names and defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DetectSettings {
+    pub params: DetectorParams,
+    /// Prior belief of every reference point.
+    pub prior: f64,
+    /// Reference points sampled from a mesh, and the seed of that sampling.
+    pub points: usize,
+    pub seed: u64,
+    /// Shared sensor noise variances (x, y, z) for scans without covariances.
+    pub sigma: Option<[f64; 3]>,
+}
+
+/// `ergoscan detect`'s default number of reference points sampled from a mesh.
+pub const DEFAULT_REFERENCE_POINTS: usize = 100_000;
+
+impl Default for DetectSettings {
+    fn default() -> Self {
+        Self {
+            params: DetectorParams::default(),
+            prior: 0.5,
+            points: DEFAULT_REFERENCE_POINTS,
+            seed: 0,
+            sigma: None,
+        }
+    }
+}
+
+impl DetectSettings {
+    /// Checks what needs no file (the detector checks the rest), naming the setting.
+    pub fn check(&self) -> Result<(), crate::error::AppError> {
+        let usage = |m: String| Err(crate::error::AppError::Usage(m));
+        if let Err(e) = self.params.validate() {
+            return usage(format!("detector: {e}"));
+        }
+        if !(0.0..=1.0).contains(&self.prior) {
+            return usage(format!("prior: must be in [0, 1], got {}", self.prior));
+        }
+        if self.points == 0 {
+            return usage("points: must be at least 1".into());
+        }
+        if let Some(s) = self.sigma
+            && let Err(e) = ergoscan_core::io::diagonal_covariance(s)
+        {
+            return usage(format!("sigma: {e}"));
+        }
+        Ok(())
     }
 }
 
@@ -68,6 +123,7 @@ impl Default for RunSettings {
 pub struct ViewOptions {
     pub open: Option<OpenRequest>,
     pub run: RunSettings,
+    pub detect: DetectSettings,
     /// Start playing.
     pub play: bool,
     /// Go to this step at start (and, with `play`, play until it is reached).
@@ -116,6 +172,7 @@ impl Default for ViewOptions {
         Self {
             open: None,
             run: RunSettings::default(),
+            detect: DetectSettings::default(),
             play: false,
             steps: None,
             size: [1280, 800],

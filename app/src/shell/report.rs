@@ -63,6 +63,8 @@ impl Report {
                 e.episode.steps.iter().map(|s| s.bce_all).collect(),
             ),
             Content::Beliefs(_) => ("beliefs", vec![], vec![]),
+            Content::DetectStarting { .. } => ("detecting", vec![], vec![]),
+            Content::Detection(_) => ("detection", vec![], vec![]),
         };
         Self {
             source: state.content.source().map(str::to_string),

@@ -57,8 +57,18 @@ impl Script {
     pub fn reached(&self, state: &AppState) -> bool {
         match &state.content {
             Content::Empty => state.error.is_some(),
-            Content::Starting { .. } => false,
+            Content::Starting { .. } | Content::DetectStarting { .. } => false,
             Content::Beliefs(_) => true,
+            Content::Detection(d) => {
+                !state.timeline.playing
+                    && match self.target {
+                        None => d.finished(),
+                        Some(t) => {
+                            state.timeline.step == t
+                                || (d.finished() && state.timeline.step + 1 >= d.available())
+                        }
+                    }
+            }
             Content::Episode(e) => {
                 if state.timeline.playing {
                     return false;

@@ -49,6 +49,13 @@ pub enum Content {
     },
     Episode(Box<EpisodeContent>),
     Beliefs(Box<BeliefsContent>),
+    /// The detector reading its reference before the first step.
+    DetectStarting {
+        source: String,
+        run: super::detect::DetectRun,
+    },
+    /// The detector's beliefs, scan by scan.
+    Detection(Box<super::detect::DetectionContent>),
 }
 
 /// One row of the regions panel.
@@ -287,6 +294,8 @@ impl Content {
             Content::Starting { source, .. } => Some(source),
             Content::Episode(e) => Some(&e.source),
             Content::Beliefs(b) => Some(&b.source),
+            Content::DetectStarting { source, .. } => Some(source),
+            Content::Detection(d) => Some(&d.source),
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod budget;
 pub mod content;
+pub mod detect;
 pub mod layers;
 pub mod live;
 pub mod open;
@@ -16,9 +17,10 @@ use ergoscan_core::render::{Camera, Scene, View};
 use ergoscan_core::sim::Scenario;
 
 use crate::error::AppError;
-use crate::options::{NamedBytes, OpenRequest, RunSettings, ViewOptions};
+use crate::options::{DetectSettings, NamedBytes, OpenRequest, RunSettings, ViewOptions};
 pub use budget::MovingBudget;
 pub use content::{BeliefsContent, ChainInfo, Content, EpisodeContent, PointInfo, RegionRow};
+pub use detect::{DetectFiles, DetectRun, DetectUpdate, DetectionContent};
 pub use layers::{ColourBy, Layers};
 pub use live::{LiveRun, LiveUpdate};
 pub use open::MeshLoader;
@@ -94,6 +96,8 @@ pub struct AppState {
     pub orbit: Option<Orbit>,
     pub layers: Layers,
     pub run: RunSettings,
+    /// The detector's settings for references and scans opened in the app.
+    pub detect: DetectSettings,
     /// The settings in the panel, used by the next run.
     pub run_draft: RunSettings,
     pub panels: bool,
@@ -124,6 +128,7 @@ impl AppState {
                 ..Layers::default()
             },
             run: options.run.clone(),
+            detect: options.detect.clone(),
             run_draft: options.run.clone(),
             panels: !options.hide_panels,
             help: false,
@@ -140,7 +145,8 @@ impl AppState {
     pub fn steps(&self) -> (usize, bool) {
         match &self.content {
             Content::Episode(e) => (e.available(), e.finished()),
-            Content::Starting { .. } => (0, false),
+            Content::Detection(d) => (d.available(), d.finished()),
+            Content::Starting { .. } | Content::DetectStarting { .. } => (0, false),
             _ => (0, true),
         }
     }
@@ -162,8 +168,9 @@ impl AppState {
     /// Whether a live run is still computing.
     pub fn is_running(&self) -> bool {
         match &self.content {
-            Content::Starting { .. } => true,
+            Content::Starting { .. } | Content::DetectStarting { .. } => true,
             Content::Episode(e) => !e.finished(),
+            Content::Detection(d) => !d.finished(),
             _ => false,
         }
     }
@@ -179,7 +186,14 @@ impl AppState {
     /// The scene to draw now, with the layers applied and the camera set (`None`: nothing open).
     pub fn scene(&self) -> Result<Option<Scene>, AppError> {
         let mut scene = match &self.content {
-            Content::Empty | Content::Starting { .. } => return Ok(None),
+            Content::Empty | Content::Starting { .. } | Content::DetectStarting { .. } => {
+                return Ok(None);
+            }
+            Content::Detection(d) => {
+                let mut s = d.scene(self.timeline.step);
+                self.layers.apply(&mut s, &[]);
+                s
+            }
             Content::Episode(e) => {
                 if e.available() == 0 {
                     return Ok(None);
@@ -254,6 +268,7 @@ impl AppState {
                 self.replace(Content::Beliefs(Box::new(b)));
                 Ok(())
             }
+            OpenRequest::Detect(files) => self.start_detect(files),
             OpenRequest::File(f) => match open::open_file(&f, mesh)? {
                 open::Opened::Episode(ep) => self.show_episode(*ep, f.name),
                 open::Opened::Scenario(s) => self.start_live(s, self.run.clone()),
@@ -309,9 +324,81 @@ impl AppState {
         Ok(())
     }
 
-    /// Takes what the live run has produced; returns whether anything arrived.
-    pub fn poll_live(&mut self) -> bool {
+    /// Starts the detector on a reference and its scans (replacing what is open once the
+    /// reference is read).
+    pub fn start_detect(&mut self, files: DetectFiles) -> Result<(), AppError> {
+        if files.scans.is_empty() {
+            return Err(AppError::Usage(format!(
+                "{}: a reference model needs scans to fold (open them with it)",
+                files.reference.name
+            )));
+        }
+        let source = files.reference.name.clone();
+        let run = DetectRun::start(files, self.detect.clone())?;
+        let playing = self.timeline.playing;
+        let stop_at = self.timeline.stop_at;
+        self.replace(Content::DetectStarting { source, run });
+        self.timeline.playing = playing;
+        self.timeline.stop_at = stop_at;
+        Ok(())
+    }
+
+    /// Takes what the detector has produced; returns whether anything arrived.
+    fn poll_detect(&mut self) -> bool {
+        let updates = match &mut self.content {
+            Content::DetectStarting { run, .. } => run.poll(),
+            Content::Detection(d) => match d.run.as_mut() {
+                Some(r) => r.poll(),
+                None => return false,
+            },
+            _ => return false,
+        };
         let mut changed = false;
+        for u in updates {
+            changed = true;
+            match u {
+                DetectUpdate::Reference {
+                    index,
+                    summary,
+                    priors,
+                } => {
+                    if let Content::DetectStarting { source, run } =
+                        std::mem::take(&mut self.content)
+                    {
+                        self.content = Content::Detection(Box::new(DetectionContent::new(
+                            source,
+                            index,
+                            summary,
+                            priors,
+                            Some(run),
+                        )));
+                    }
+                }
+                DetectUpdate::Scan(done) => {
+                    if let Content::Detection(d) = &mut self.content {
+                        // The view follows the newest scan unless the user went back.
+                        let following = self.timeline.step + 1 >= d.available();
+                        d.push(*done);
+                        if following && !self.timeline.playing {
+                            self.timeline.step = d.available() - 1;
+                        }
+                    }
+                }
+                DetectUpdate::Finished => {}
+                DetectUpdate::Failed(message) => {
+                    self.error = Some(message);
+                    if let Content::DetectStarting { .. } = self.content {
+                        self.content = Content::Empty;
+                    }
+                }
+            }
+        }
+        changed
+    }
+
+    /// Takes what the live run (or the detector) has produced; returns whether anything arrived.
+    pub fn poll_live(&mut self) -> bool {
+        let mut changed = self.poll_detect();
         if let Content::Starting { live, .. } = &mut self.content {
             let updates = live.poll();
             for u in updates {
@@ -482,6 +569,19 @@ impl AppState {
                     .and_then(|i| e.point(i, step))
                     .map(Picked::Point)
             }
+            Content::Detection(d) => {
+                let points = &d.index.model().points;
+                picking::pick_point(view, points, at, picking::PICK_RADIUS_PX).map(|i| {
+                    let b = d.beliefs(step)[i];
+                    Picked::Point(PointInfo {
+                        index: i,
+                        position: points[i],
+                        belief: b,
+                        entropy: ergoscan_core::detector::region::point_entropy(b),
+                        region: None,
+                    })
+                })
+            }
             Content::Beliefs(b) => {
                 let points = &b.scene.points.first()?.positions;
                 picking::pick_point(view, points, at, picking::PICK_RADIUS_PX)
@@ -494,7 +594,26 @@ impl AppState {
 
     /// Opens a file given as bytes (a drop on the page, the Open dialog).
     pub fn open_bytes(&mut self, file: NamedBytes, mesh: MeshLoader<'_>) {
-        self.open(OpenRequest::File(file), mesh);
+        self.open_files(vec![file], mesh);
+    }
+
+    /// Opens files given together (one drop or pick): a mesh with its scans runs the detector,
+    /// other files open one by one (see [`open::group`]).
+    pub fn open_files(&mut self, files: Vec<NamedBytes>, mesh: MeshLoader<'_>) {
+        for request in open::group(files) {
+            match request {
+                Ok(r) => self.open(r, mesh),
+                Err(e) => self.error = Some(e.to_string()),
+            }
+        }
+    }
+
+    /// The detection shown, if any.
+    pub fn detection(&self) -> Option<&DetectionContent> {
+        match &self.content {
+            Content::Detection(d) => Some(d),
+            _ => None,
+        }
     }
 }
 

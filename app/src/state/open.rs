@@ -8,8 +8,9 @@ use ergoscan_core::io::{MeshFormat, read_mesh, sample_mesh};
 use ergoscan_core::sim::episode::{self, Episode};
 use ergoscan_core::sim::scenario::{Scenario, ScenarioFile, StructureSpec};
 
+use super::detect::DetectFiles;
 use crate::error::AppError;
-use crate::options::NamedBytes;
+use crate::options::{NamedBytes, OpenRequest};
 
 /// What a file turned out to be.
 pub enum Opened {
@@ -28,22 +29,86 @@ pub enum FileKind {
     Episode,
     Scenario,
     BeliefPly,
+    /// A mesh (STL, OBJ, PLY with faces): the detector's reference.
+    Mesh,
+    /// A point cloud without beliefs (PLY, PCD): a scan.
+    Cloud,
+    /// A scan manifest (`ergoscan-scan` JSON) naming its cloud.
+    Manifest,
 }
 
-/// Tells a file's kind: an `ergoscan-episode` first line, else by extension.
+/// Tells a file's kind: an `ergoscan-episode` first line, a scan manifest's format, else by
+/// extension; a PLY is a mesh with faces, a belief cloud with a `belief` property, else a scan.
 pub fn kind_of(name: &str, bytes: &[u8]) -> Option<FileKind> {
-    let head = &bytes[..bytes.len().min(256)];
+    let head = &bytes[..bytes.len().min(4096)];
     let head = String::from_utf8_lossy(head);
     let lower = name.to_ascii_lowercase();
     if head.contains("\"ergoscan-episode\"") || lower.ends_with(".jsonl") {
         Some(FileKind::Episode)
+    } else if ergoscan_core::io::inputs::is_manifest(name, bytes) {
+        Some(FileKind::Manifest)
     } else if lower.ends_with(".json") {
         Some(FileKind::Scenario)
+    } else if lower.ends_with(".stl") || lower.ends_with(".obj") {
+        Some(FileKind::Mesh)
+    } else if lower.ends_with(".pcd") {
+        Some(FileKind::Cloud)
     } else if lower.ends_with(".ply") || head.starts_with("ply") {
-        Some(FileKind::BeliefPly)
+        let header = head.split("end_header").next().unwrap_or("");
+        Some(if ergoscan_core::io::ply::ply_has_faces(bytes) {
+            FileKind::Mesh
+        } else if header.contains(" belief") {
+            FileKind::BeliefPly
+        } else {
+            FileKind::Cloud
+        })
     } else {
         None
     }
+}
+
+/// Files opened together (one drop, one pick), grouped into what to open: a mesh with the scans
+/// (clouds and manifests, in the order given; a cloud a manifest names goes with it) becomes one
+/// detection; every other file opens on its own, in order. Scans without a mesh are an error.
+pub fn group(files: Vec<NamedBytes>) -> Vec<Result<OpenRequest, AppError>> {
+    let kinds: Vec<Option<FileKind>> = files.iter().map(|f| kind_of(&f.name, &f.bytes)).collect();
+    let named: Vec<String> = files
+        .iter()
+        .zip(&kinds)
+        .filter(|(_, k)| **k == Some(FileKind::Manifest))
+        .filter_map(|(f, _)| ergoscan_core::io::inputs::manifest_points(&f.bytes, &f.name))
+        .map(|p| base(&p).to_string())
+        .collect();
+    let mut out = Vec::new();
+    let (mut reference, mut scans, mut clouds) = (None, Vec::new(), Vec::new());
+    for (f, kind) in files.into_iter().zip(kinds) {
+        match kind {
+            Some(FileKind::Mesh) if reference.is_none() => reference = Some(f),
+            Some(FileKind::Cloud) if named.iter().any(|n| n == base(&f.name)) => clouds.push(f),
+            Some(FileKind::Cloud | FileKind::Manifest) => scans.push(f),
+            _ => out.push(Ok(OpenRequest::File(f))),
+        }
+    }
+    match reference {
+        Some(reference) => out.push(Ok(OpenRequest::Detect(DetectFiles {
+            reference,
+            scans,
+            clouds,
+        }))),
+        None => {
+            if let Some(first) = scans.first() {
+                out.push(Err(AppError::file(
+                    &first.name,
+                    "a scan: open it together with its reference model (an STL, OBJ or PLY mesh)",
+                )));
+            }
+        }
+    }
+    out
+}
+
+fn base(name: &str) -> &str {
+    name.rsplit(['/', '\\']).next().unwrap_or(name)
 }
 
 /// Opens a file of any kind the viewer shows.
@@ -57,6 +122,14 @@ pub fn open_file(file: &NamedBytes, mesh: MeshLoader<'_>) -> Result<Opened, AppE
                 .map_err(|e| AppError::file(&file.name, strip_name(&e.to_string(), &file.name)))?;
             Ok(Opened::Beliefs(file.clone()))
         }
+        Some(FileKind::Mesh) => Err(AppError::file(
+            &file.name,
+            "a mesh: open it together with its scans to run the detector on them",
+        )),
+        Some(FileKind::Cloud | FileKind::Manifest) => Err(AppError::file(
+            &file.name,
+            "a scan: open it together with its reference model (an STL, OBJ or PLY mesh)",
+        )),
         None => Err(AppError::UnknownKind {
             file: file.name.clone(),
         }),
@@ -139,7 +212,15 @@ mod tests {
         );
         assert_eq!(kind_of("a.JSONL", b""), Some(FileKind::Episode));
         assert_eq!(kind_of("s.json", b"{}"), Some(FileKind::Scenario));
-        assert_eq!(kind_of("b.ply", b"ply\n"), Some(FileKind::BeliefPly));
+        let belief = b"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float belief\nend_header\n";
+        assert_eq!(kind_of("b.ply", belief), Some(FileKind::BeliefPly));
+        assert_eq!(kind_of("scan.ply", b"ply\n"), Some(FileKind::Cloud));
+        assert_eq!(kind_of("scan.PCD", b""), Some(FileKind::Cloud));
+        assert_eq!(kind_of("beam.stl", b""), Some(FileKind::Mesh));
+        assert_eq!(
+            kind_of("s.json", br#"{"format": "ergoscan-scan", "version": 1}"#),
+            Some(FileKind::Manifest)
+        );
         assert_eq!(kind_of("notes.txt", b"hello"), None);
     }
 

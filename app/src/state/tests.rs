@@ -173,3 +173,119 @@ fn while_playing_the_robot_travels_the_edge_to_the_next_region() {
     let last = s.scene().unwrap().unwrap();
     assert_eq!(s.robot(&last), None);
 }
+
+fn example(name: &str) -> NamedBytes {
+    let path = format!("{}/../examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    NamedBytes {
+        name: name.into(),
+        bytes: std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}")),
+    }
+}
+
+/// The I-beam of `examples/` dropped together (the scan manifest's cloud among them, before it).
+fn detect_state() -> AppState {
+    let mut s = state();
+    s.detect.points = 4000;
+    s.detect.sigma = Some([40.0, 40.0, 40.0]);
+    let files = [
+        "beam-scan-2.pcd",
+        "beam.stl",
+        "beam-scan-1.ply",
+        "beam-scan-2.json",
+    ];
+    s.open_files(files.iter().map(|f| example(f)).collect(), &|_| {
+        Err("none".into())
+    });
+    assert_eq!(s.error, None);
+    let start = std::time::Instant::now();
+    while s.is_running() {
+        s.poll_live();
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "the detector did not finish"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    s
+}
+
+#[test]
+fn a_mesh_dropped_with_its_scans_runs_the_detector_as_detect_does() {
+    use ergoscan_core::detector::{Detector, ReferenceIndex};
+    use ergoscan_core::io::{diagonal_covariance, inputs};
+    let s = detect_state();
+    assert_eq!(s.error, None);
+    let d = s.detection().expect("a detection");
+    // Two scans, the manifest's cloud taken with it: priors + two steps, the view on the last.
+    assert_eq!(d.available(), 3);
+    assert_eq!(
+        d.scans.iter().map(|r| r.name.as_str()).collect::<Vec<_>>(),
+        ["beam-scan-1.ply", "beam-scan-2.json"]
+    );
+    assert_eq!(d.scans[1].frame, "sensor");
+    assert_eq!(s.timeline.step, 2);
+    // The same calls as `ergoscan detect --points 4000 --sigma 40,40,40`, by hand.
+    let stl = example("beam.stl");
+    let (model, _) = inputs::read_reference(&stl.bytes, "beam.stl", 4000, 0).unwrap();
+    let index = std::sync::Arc::new(ReferenceIndex::new(model).unwrap());
+    let mut det = Detector::with_prior(index, 0.5, Default::default()).unwrap();
+    let sigma = Some(diagonal_covariance([40.0; 3]).unwrap());
+    let cloud = example("beam-scan-2.pcd");
+    for f in ["beam-scan-1.ply", "beam-scan-2.json"] {
+        let file = example(f);
+        let scan = inputs::read_scan(&file.bytes, f, sigma, |_| {
+            Ok((cloud.name.clone(), cloud.bytes.clone()))
+        })
+        .unwrap();
+        det.update(&scan.scan).unwrap();
+    }
+    assert_eq!(d.beliefs(2), det.beliefs(), "bit for bit");
+    assert!(d.beliefs(2) != d.beliefs(1) && d.beliefs(1) != d.beliefs(0));
+    // The saved PLY reads back as those beliefs.
+    let back = ergoscan_core::io::read_belief_ply(&d.belief_ply(2), "saved.ply").unwrap();
+    assert_eq!(back.points.len(), 4000);
+    for (a, b) in back.beliefs.iter().zip(det.beliefs()) {
+        assert!((a - b).abs() <= 1e-7 * b.abs().max(1e-30), "{a} {b}");
+    }
+    // The scene of step 1 shows that scan in grey over the beliefs after it.
+    let mut s = s;
+    s.timeline.seek(1, 3);
+    let scene = s.scene().unwrap().unwrap();
+    assert_eq!(scene.points.len(), 2);
+    assert_eq!(scene.points[1].label, "latest scan");
+    assert!(
+        scene
+            .title
+            .unwrap()
+            .contains("after scan 1 of 2: beam-scan-1.ply")
+    );
+}
+
+#[test]
+fn scans_without_their_mesh_and_a_manifest_without_its_cloud_are_refused_in_one_line() {
+    let mut s = state();
+    s.open_files(vec![example("beam-scan-1.ply")], &|_| Err("none".into()));
+    let e = s.error.clone().unwrap();
+    assert!(
+        e.starts_with("beam-scan-1.ply: a scan: open it together with its reference"),
+        "{e}"
+    );
+    assert!(matches!(s.content, Content::Empty));
+    let mut s = state();
+    s.detect.points = 2000;
+    s.open_files(
+        vec![example("beam.stl"), example("beam-scan-2.json")],
+        &|_| Err("none".into()),
+    );
+    let start = std::time::Instant::now();
+    while s.is_running() && start.elapsed().as_secs() < 60 {
+        s.poll_live();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let e = s.error.clone().unwrap();
+    assert_eq!(
+        e,
+        "beam-scan-2.json: field `points`: beam-scan-2.pcd was not opened with it (drop both together)"
+    );
+    assert!(!e.contains('\n'));
+}
