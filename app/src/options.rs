@@ -140,6 +140,8 @@ pub struct ViewOptions {
     pub screenshot_size: Option<[u32; 2]>,
     /// Scripted: exit after the screenshot (or once the step is reached).
     pub exit: bool,
+    /// Scripted: write the detector's beliefs at the step reached to this PLY (as `detect --out`).
+    pub save_beliefs: Option<String>,
     /// Orbit the camera for this many frames, then print the frame times and exit.
     pub bench_frames: Option<usize>,
     /// Write the app's state as JSON here on exit (camera, step, error; for tests and tools).
@@ -181,6 +183,7 @@ impl Default for ViewOptions {
             window_screenshot: None,
             screenshot_size: None,
             exit: false,
+            save_beliefs: None,
             bench_frames: None,
             report: None,
             point_budget: Some(DEFAULT_POINT_BUDGET),

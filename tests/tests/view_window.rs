@@ -361,7 +361,7 @@ fn a_bad_dropped_file_leaves_the_app_running_with_its_error() {
     record(dir.path(), &["--steps", "3", "--method", "mh"]);
     std::fs::write(
         dir.path().join("bad.ply"),
-        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
+        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float belief\nend_header\n1\n",
     )
     .unwrap();
     let x = Display::start();
@@ -404,6 +404,58 @@ fn a_bad_dropped_file_leaves_the_app_running_with_its_error() {
     assert_eq!(r["kind"], "episode", "what was open stays open");
     assert_eq!(r["source"], "ep.jsonl");
     assert_eq!(r["step"], 2);
+}
+
+#[test]
+fn the_detector_in_the_window_writes_the_beliefs_detect_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let arg = |f: &str| examples.join(f).display().to_string();
+    let (stl, scan1, scan2) = (
+        arg("beam.stl"),
+        arg("beam-scan-1.ply"),
+        arg("beam-scan-2.json"),
+    );
+    let files = [
+        "--reference",
+        &stl,
+        "--points",
+        "6000",
+        "--scan",
+        &scan1,
+        &scan2,
+        "--sigma",
+        "40,40,40",
+    ];
+    let mut detect = vec!["detect", "--out", "detect.ply"];
+    detect.extend_from_slice(&files);
+    let r = run_ergoscan(dir.path(), &detect);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let x = Display::start();
+    let mut view = files.to_vec();
+    view.extend_from_slice(&[
+        "--save-beliefs",
+        "view.ply",
+        "--exit",
+        "--report",
+        "report.json",
+        "--size",
+        "640x400",
+    ]);
+    let out = x.view(dir.path(), &view);
+    ok(&out, "view --reference --scan --save-beliefs");
+    let (a, b) = (
+        std::fs::read(dir.path().join("view.ply")).expect("the viewer wrote the beliefs"),
+        std::fs::read(dir.path().join("detect.ply")).unwrap(),
+    );
+    assert!(a == b, "the viewer's beliefs differ from detect's");
+    let r = report(&dir.path().join("report.json"));
+    assert_eq!(r["kind"], "detection");
+    assert_eq!(
+        (r["step"].as_u64(), r["steps"].as_u64()),
+        (Some(2), Some(3))
+    );
+    assert_eq!(r["error"], serde_json::Value::Null);
 }
 
 #[test]

@@ -87,6 +87,10 @@ pub struct App {
     /// The point budget of moving frames, and what the last one drew (drawn, total) to time it.
     budget: MovingBudget,
     timed: Option<(u64, u64)>,
+    /// Files dropped or picked, opened together at the next frame (a mesh with its scans).
+    dropped: Vec<NamedBytes>,
+    #[cfg(not(target_arch = "wasm32"))]
+    dropped_dir: Option<std::path::PathBuf>,
     view_px: [u32; 2],
     last_move: Option<Instant>,
     status: FrameStatus,
@@ -141,6 +145,9 @@ impl App {
             drawn: None,
             budget,
             timed: None,
+            dropped: Vec::new(),
+            #[cfg(not(target_arch = "wasm32"))]
+            dropped_dir: None,
             view_px: [1, 1],
             last_move: None,
             status: FrameStatus::default(),
@@ -279,14 +286,11 @@ impl App {
         let p = std::path::Path::new(path);
         match std::fs::read(p) {
             Ok(bytes) => {
-                let loader = native_mesh_loader(p.parent().map(std::path::Path::to_path_buf));
-                self.state.open_bytes(
-                    NamedBytes {
-                        name: path.to_string(),
-                        bytes,
-                    },
-                    &loader,
-                );
+                self.dropped_dir = p.parent().map(std::path::Path::to_path_buf);
+                self.dropped.push(NamedBytes {
+                    name: path.to_string(),
+                    bytes,
+                });
             }
             Err(e) => self.state.error = Some(format!("{path}: cannot read: {e}")),
         }
@@ -298,6 +302,20 @@ impl App {
         self.state.error = Some(format!(
             "{path}: the page opens files dropped on it or picked"
         ));
+    }
+
+    /// Opens the files dropped (or picked) since the last frame, together: a mesh with its scans.
+    fn open_dropped(&mut self) {
+        if self.dropped.is_empty() {
+            return;
+        }
+        let files = std::mem::take(&mut self.dropped);
+        #[cfg(not(target_arch = "wasm32"))]
+        let loader = native_mesh_loader(self.dropped_dir.take());
+        #[cfg(target_arch = "wasm32")]
+        let loader = native_mesh_loader(None);
+        self.state.open_files(files, &loader);
+        self.repaint = true;
     }
 
     fn handle_ui(&mut self, out: ui::UiOutput, event_loop: &ActiveEventLoop) {
@@ -330,6 +348,9 @@ impl App {
             self.page.pick_file();
             #[cfg(not(target_arch = "wasm32"))]
             self.browser.toggle();
+        }
+        if out.save_beliefs {
+            self.save_beliefs(None);
         }
         if out.screenshot {
             self.pending_screenshot = Some(default_screenshot_name());
@@ -411,6 +432,7 @@ impl App {
         let (Some(window), Some(_)) = (self.window.clone(), self.gpu.as_ref()) else {
             return;
         };
+        self.open_dropped();
         let dt = self.clock.tick();
         if let Some((drawn, total)) = self.timed.take() {
             self.budget.observe(dt * 1e3, drawn, total);
@@ -581,6 +603,9 @@ impl App {
         if !self.script.reached(&self.state) {
             return;
         }
+        if let Some(path) = self.script.save_beliefs.take() {
+            self.save_beliefs(Some(path));
+        }
         if let Some(path) = self.script.screenshot.take() {
             self.pending_screenshot = Some(path);
             self.shot_scripted = true;
@@ -667,6 +692,32 @@ impl App {
 impl App {
     /// Writes a screenshot: a PNG file natively (through a temporary file renamed into place), a
     /// download in the browser.
+    /// Writes (natively) or downloads (on the web) the detector's beliefs of the step shown, as
+    /// `ergoscan detect --out` writes them; `path` defaults to `<reference>-beliefs-<step>.ply`.
+    fn save_beliefs(&mut self, path: Option<String>) {
+        let step = self.state.timeline.step;
+        let Some(d) = self.state.detection() else {
+            self.state.error = Some("save beliefs: no detector run is open".into());
+            return;
+        };
+        let path = path.unwrap_or_else(|| {
+            let base = d.source.rsplit(['/', '\\']).next().unwrap_or(&d.source);
+            let stem = base.rsplit_once('.').map_or(base, |(s, _)| s);
+            format!("{stem}-beliefs-{step}.ply")
+        });
+        let ply = d.belief_ply(step);
+        #[cfg(not(target_arch = "wasm32"))]
+        match report::write_atomic(&path, &ply) {
+            Ok(()) => self.status.notice = Some(format!("wrote {path}")),
+            Err(e) => self.state.error = Some(format!("{path}: cannot write: {e}")),
+        }
+        #[cfg(target_arch = "wasm32")]
+        {
+            self.page.download(&path, &ply, "application/octet-stream");
+            self.status.notice = Some(format!("downloaded {path}"));
+        }
+    }
+
     fn save_png(&mut self, image: &image::RgbaImage, path: &str) -> Result<(), AppError> {
         let png = ergoscan_core::render::encode_png(image).map_err(|e| AppError::Screenshot {
             file: path.into(),
@@ -735,7 +786,7 @@ impl ApplicationHandler<UserEvent> for App {
             UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(*gpu),
             UserEvent::Gpu(Err(e)) => self.fail(e, event_loop),
             UserEvent::Open(file) => {
-                self.state.open_bytes(file, &native_mesh_loader(None));
+                self.dropped.push(file);
                 self.request_redraw();
             }
             UserEvent::Error(e) => {

@@ -14,6 +14,8 @@ pub struct Script {
     /// A screenshot of the whole window, panels included.
     pub window_shot: Option<String>,
     pub exit: bool,
+    /// Write the detector's beliefs of the step reached to this PLY.
+    pub save_beliefs: Option<String>,
     /// The step the script waits for.
     pub target: Option<usize>,
     /// Benchmark: frames still to orbit, and the frame times so far (ms).
@@ -35,6 +37,7 @@ impl Script {
             screenshot: o.screenshot.clone(),
             window_shot: o.window_screenshot.clone(),
             exit: o.exit,
+            save_beliefs: o.save_beliefs.clone(),
             target: o.steps,
             bench_left: o.bench_frames,
             bench_total: o.bench_frames.unwrap_or(0),
@@ -48,6 +51,7 @@ impl Script {
             && (self.screenshot.is_some()
                 || self.window_shot.is_some()
                 || self.exit
+                || self.save_beliefs.is_some()
                 || !self.drops.is_empty()
                 || self.bench_left.is_some())
     }

@@ -6,7 +6,7 @@ use crate::state::{AppState, Content, Picked};
 /// Chains up to this many regions are shown as a matrix.
 const MAX_MATRIX: usize = 16;
 
-pub fn panel(ui: &mut egui::Ui, state: &AppState, _out: &mut UiOutput) {
+pub fn panel(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     egui::Panel::right("inspect")
         .resizable(true)
         .default_size(330.0)
@@ -32,10 +32,79 @@ pub fn panel(ui: &mut egui::Ui, state: &AppState, _out: &mut UiOutput) {
                             super::group(above as u64)
                         ));
                     }
+                    Content::Detection(d) => {
+                        ui.separator();
+                        detection(ui, state, d, out);
+                    }
                     _ => {}
                 }
             });
         });
+}
+
+/// The detector's run: the reference, each scan folded so far, the beliefs at this step.
+fn detection(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    d: &crate::state::DetectionContent,
+    out: &mut UiOutput,
+) {
+    ui.heading("Detector");
+    let r = &d.summary;
+    ui.label(format!(
+        "{}: {} reference points ({})",
+        r.file,
+        super::group(r.points as u64),
+        if r.kind == "mesh" {
+            "sampled from the mesh"
+        } else {
+            "the cloud as it is"
+        }
+    ));
+    egui::Grid::new("scans").striped(true).show(ui, |ui| {
+        for h in ["scan", "frame", "points", "updated", "s"] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        let step = state.timeline.step;
+        for (k, s) in d.scans.iter().enumerate() {
+            let mut name =
+                egui::RichText::new(s.name.rsplit(['/', '\\']).next().unwrap_or(&s.name));
+            if k + 1 == step {
+                name = name.strong().underline();
+            }
+            ui.label(name);
+            ui.label(s.frame);
+            ui.label(super::group(s.points as u64));
+            ui.label(super::group(s.updated as u64));
+            ui.label(format!("{:.2}", s.seconds));
+            ui.end_row();
+        }
+    });
+    if !d.finished() {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!(
+                "{} of {} scans folded",
+                d.scans.len(),
+                d.scans_total()
+            ));
+        });
+    }
+    let beliefs = d.beliefs(state.timeline.step);
+    let above = beliefs.iter().filter(|&&p| p > 0.5).count();
+    ui.label(format!(
+        "{} of {} points with P(anomaly) > 0.5 at this step",
+        super::group(above as u64),
+        super::group(beliefs.len() as u64)
+    ));
+    if ui
+        .button("save beliefs (.ply)")
+        .on_hover_text("the beliefs of this step, as `ergoscan detect --out` writes them")
+        .clicked()
+    {
+        out.save_beliefs = true;
+    }
 }
 
 fn picked(ui: &mut egui::Ui, state: &AppState) {

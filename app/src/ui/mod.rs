@@ -24,6 +24,8 @@ pub struct FrameStatus {
     pub adapter: String,
     /// Whether the last frame drew a subsample (the camera is moving).
     pub subsampled: bool,
+    /// What the app last did that the user should know (a file saved).
+    pub notice: Option<String>,
 }
 
 /// What the panels asked for this frame.
@@ -35,6 +37,8 @@ pub struct UiOutput {
     /// Whether the camera is being moved (draw with the point budget).
     pub camera_moving: bool,
     pub screenshot: bool,
+    /// Save the detector's beliefs of the step shown (a PLY, as `ergoscan detect` writes).
+    pub save_beliefs: bool,
     pub open_dialog: bool,
     /// A path typed or chosen in the native Open dialog.
     pub open_path: Option<String>,
@@ -108,13 +112,30 @@ fn status_line(ui: &mut egui::Ui, state: &AppState, s: &FrameStatus) {
             if state.is_running() {
                 ui.separator();
                 ui.spinner();
-                ui.label("simulating");
+                ui.label(running_label(state));
+            }
+            if let Some(n) = &s.notice {
+                ui.separator();
+                ui.label(n);
             }
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                 ui.label("H: keys");
             });
         });
     });
+}
+
+/// What the spinner says is running: the simulation, or the detector with its progress.
+fn running_label(state: &AppState) -> String {
+    match &state.content {
+        crate::state::Content::DetectStarting { .. } => "detector: reading the reference".into(),
+        crate::state::Content::Detection(d) => format!(
+            "detector: scan {} of {}",
+            (d.scans.len() + 1).min(d.scans_total()),
+            d.scans_total()
+        ),
+        _ => "simulating".into(),
+    }
 }
 
 /// `1234567` as `1,234,567`.
@@ -159,6 +180,15 @@ fn view_area(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
             rect.center(),
             egui::Align2::CENTER_CENTER,
             "Drop an episode (.jsonl), a scenario (.json) or a belief cloud (.ply) here, or press O",
+            egui::FontId::proportional(16.0),
+            ui.visuals().text_color(),
+        );
+    }
+    if matches!(state.content, crate::state::Content::DetectStarting { .. }) {
+        ui.painter().text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            "reading and sampling the reference model…",
             egui::FontId::proportional(16.0),
             ui.visuals().text_color(),
         );

@@ -18,7 +18,7 @@ pub struct Args {
 }
 
 #[derive(clap::Args)]
-#[command(group(clap::ArgGroup::new("source").args(["scenario", "episode", "beliefs"])))]
+#[command(group(clap::ArgGroup::new("source").args(["scenario", "episode", "beliefs", "reference"])))]
 struct Options {
     /// Run a scenario live: a built-in (paper-tank, paper-tank-directed) or a scenario file.
     #[arg(long, value_name = "NAME|FILE")]
@@ -38,6 +38,27 @@ struct Options {
     /// A region file (`ergoscan-regions`) for the beliefs' graph.
     #[arg(long, value_name = "R.json", requires = "graph")]
     regions: Option<PathBuf>,
+    /// Run the detector in the viewer: the reference model (a mesh to sample, or a point cloud
+    /// with normals), folded with the --scan files one by one, each a step of the timeline.
+    #[arg(long, value_name = "MODEL", requires = "scan")]
+    reference: Option<PathBuf>,
+    /// Scans for --reference, in order: clouds in the model's frame (.ply, .pcd) or scan
+    /// manifests (.json; the cloud they name is read next to them).
+    #[arg(long, value_name = "SCAN", num_args = 1.., requires = "reference")]
+    scan: Vec<PathBuf>,
+    /// Shared sensor noise of the scans, variances x,y,z (as `ergoscan detect --sigma`).
+    #[arg(long, value_name = "VX,VY,VZ", value_parser = parse_sigma, requires = "reference")]
+    sigma: Option<[f64; 3]>,
+    /// Reference points sampled from a mesh (as `ergoscan detect --points`).
+    #[arg(long, value_name = "N", default_value_t = ergoscan_app::options::DEFAULT_REFERENCE_POINTS)]
+    points: usize,
+    /// Anomaly height ε in model units (as `ergoscan detect --epsilon`).
+    #[arg(long, value_name = "E", default_value_t = ergoscan_core::detector::DetectorParams::default().epsilon)]
+    epsilon: f64,
+    /// Write the detector's beliefs of the step reached to this PLY (as `ergoscan detect --out`;
+    /// with --exit, for batch runs).
+    #[arg(long, value_name = "FILE.ply", requires = "reference")]
+    save_beliefs: Option<PathBuf>,
     /// The live run's policy (random, greedy, ergodic, ergodic-exact, ergodic-memory,
     /// ergodic-exact-memory).
     #[arg(long, default_value = "ergodic")]
@@ -141,7 +162,43 @@ fn read(path: &Path) -> Result<NamedBytes, CliError> {
     Ok(NamedBytes { name, bytes })
 }
 
+/// `40,40,40` or `40` (the same for x, y and z), as `ergoscan detect --sigma`.
+fn parse_sigma(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{s:?}: expected VX,VY,VZ (variances), or one number for all"))?;
+    match v.as_slice() {
+        [a] => Ok([*a; 3]),
+        [a, b, c] => Ok([*a, *b, *c]),
+        _ => Err(format!("{s:?}: expected three variances VX,VY,VZ, or one")),
+    }
+}
+
 fn open_request(o: &Options) -> Result<Option<OpenRequest>, CliError> {
+    if let Some(r) = &o.reference {
+        let reference = read(r)?;
+        let mut scans = Vec::new();
+        let mut clouds = Vec::new();
+        for s in &o.scan {
+            let file = read(s)?;
+            if let Some(points) =
+                ergoscan_core::io::inputs::manifest_points(&file.bytes, &file.name)
+            {
+                let dir = s.parent().unwrap_or_else(|| Path::new(""));
+                clouds.push(read(&dir.join(points))?);
+            }
+            scans.push(file);
+        }
+        return Ok(Some(OpenRequest::Detect(
+            ergoscan_app::state::DetectFiles {
+                reference,
+                scans,
+                clouds,
+            },
+        )));
+    }
     if let Some(s) = &o.scenario {
         let scenario = load_scenario(s, o.model.as_deref())?;
         return Ok(Some(OpenRequest::Scenario(std::sync::Arc::new(scenario))));
@@ -188,6 +245,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         && o.window_screenshot.is_none()
         && o.steps.is_none()
         && o.bench_frames.is_none()
+        && o.save_beliefs.is_none()
     {
         return Err(CliError::new(
             "--exit: give what to do first (--screenshot FILE, --window-screenshot FILE, --steps N or --bench-frames N)",
@@ -208,6 +266,16 @@ pub fn run(args: Args) -> Result<(), CliError> {
             "no display (DISPLAY and WAYLAND_DISPLAY are unset): run it under `xvfb-run -a ergoscan view ...`, or draw pictures with `ergoscan render`",
         ));
     }
+    let detect = ergoscan_app::options::DetectSettings {
+        params: ergoscan_core::detector::DetectorParams {
+            epsilon: o.epsilon,
+            ..Default::default()
+        },
+        points: o.points,
+        sigma: o.sigma,
+        ..Default::default()
+    };
+    detect.check().map_err(|e| CliError::new(e.to_string()))?;
     let open = open_request(&o)?;
     let options = ViewOptions {
         open,
@@ -231,6 +299,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
         exit: o.exit,
         bench_frames: o.bench_frames,
         report: o.report.as_ref().map(|p| p.display().to_string()),
+        detect,
+        save_beliefs: o.save_beliefs.as_ref().map(|p| p.display().to_string()),
         point_budget: (o.point_budget > 0).then_some(o.point_budget),
         moving_frame_ms: (o.moving_frame_ms > 0.0).then_some(o.moving_frame_ms),
         speed: o.speed,
