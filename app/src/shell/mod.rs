@@ -35,8 +35,8 @@ pub use web::{WebHandle, start_web};
 pub enum UserEvent {
     /// The GPU is set up (or failed), asynchronously on the web.
     Gpu(Result<Box<Gpu>, AppError>),
-    /// A file arrived as bytes (the web page's drop or file picker).
-    Open(NamedBytes),
+    /// Files arrived as bytes (one drop or pick on the web page), to open together.
+    Open(Vec<NamedBytes>),
     /// Something the page could not do (a file it could not read).
     Error(String),
 }
@@ -785,8 +785,8 @@ impl ApplicationHandler<UserEvent> for App {
         match event {
             UserEvent::Gpu(Ok(gpu)) => self.gpu_ready(*gpu),
             UserEvent::Gpu(Err(e)) => self.fail(e, event_loop),
-            UserEvent::Open(file) => {
-                self.dropped.push(file);
+            UserEvent::Open(files) => {
+                self.dropped.extend(files);
                 self.request_redraw();
             }
             UserEvent::Error(e) => {

@@ -40,24 +40,28 @@ fn document() -> Option<web_sys::Document> {
 /// Reads each file as bytes and sends it to the app.
 fn send_files(files: Option<web_sys::FileList>, proxy: &EventLoopProxy<UserEvent>) {
     let Some(files) = files else { return };
-    for i in 0..files.length() {
-        let Some(file) = files.get(i) else { continue };
-        let proxy = proxy.clone();
-        wasm_bindgen_futures::spawn_local(async move {
+    let files: Vec<web_sys::File> = (0..files.length()).filter_map(|i| files.get(i)).collect();
+    let proxy = proxy.clone();
+    // All of one drop are read, then opened together (a mesh with its scans).
+    wasm_bindgen_futures::spawn_local(async move {
+        let mut read = Vec::with_capacity(files.len());
+        for file in files {
             let name = file.name();
-            let event = match wasm_bindgen_futures::JsFuture::from(file.array_buffer()).await {
-                Ok(buffer) => UserEvent::Open(NamedBytes {
+            match wasm_bindgen_futures::JsFuture::from(file.array_buffer()).await {
+                Ok(buffer) => read.push(NamedBytes {
                     name,
                     bytes: js_sys::Uint8Array::new(&buffer).to_vec(),
                 }),
-                Err(e) => UserEvent::Error(format!(
-                    "{name}: cannot read the file: {}",
-                    e.as_string().unwrap_or_else(|| format!("{e:?}"))
-                )),
-            };
-            let _ = proxy.send_event(event);
-        });
-    }
+                Err(e) => {
+                    let _ = proxy.send_event(UserEvent::Error(format!(
+                        "{name}: cannot read the file: {}",
+                        e.as_string().unwrap_or_else(|| format!("{e:?}"))
+                    )));
+                }
+            }
+        }
+        let _ = proxy.send_event(UserEvent::Open(read));
+    });
 }
 
 /// Adds `f` as the listener of `event` on `target` for the page's lifetime.
@@ -116,7 +120,7 @@ impl Page {
             .ok()?;
         input.set_type("file");
         input.set_multiple(true);
-        input.set_accept(".jsonl,.json,.ply");
+        input.set_accept(".jsonl,.json,.ply,.pcd,.stl,.obj");
         let _ = input.set_attribute("style", "display:none");
         let _ = input.set_attribute("id", "ergoscan-file");
         doc.body()?.append_child(&input).ok()?;
@@ -257,7 +261,7 @@ impl WebHandle {
     pub fn open(&self, name: String, bytes: Vec<u8>) {
         let _ = self
             .proxy
-            .send_event(UserEvent::Open(NamedBytes { name, bytes }));
+            .send_event(UserEvent::Open(vec![NamedBytes { name, bytes }]));
     }
 }
 
