@@ -3,6 +3,7 @@
 //! The library behind `ergoscan`: plain data in, plain data out, errors as typed values.
 //!
 //! - [`detector`]: the point-by-point Bayesian anomaly detector (SPEC section 1).
+//! - [`math`]: `ln`, `exp`, `hypot`, `sin`, ... and normal samples, the same bits on every target.
 //! - [`io`]: readers and writers of the files users have (meshes, point clouds, manifests).
 //!   Parsers work on bytes, so the crate needs no filesystem and builds for WASM.
 //! - [`sequencer`]: region graphs, the four Markov chain designs, SLEM, sequences (SPEC section 2).
@@ -14,6 +15,7 @@
 
 pub mod detector;
 pub mod io;
+pub mod math;
 pub mod sequencer;
 pub mod sim;
 

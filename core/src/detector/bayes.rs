@@ -9,6 +9,8 @@
 //! denominator at least `min(b, 1 − b) > 0`: no NaN can arise. A belief of exactly 0 or 1 stays
 //! where it is.
 
+use crate::math;
+
 /// One update of belief `b = P(H1)` (in `[0, 1]`) with log-likelihoods `ln_l0`, `ln_l1` (≤ 0)
 /// and smoothing `c ≥ 0`. The result lies in `[0, 1]`. A NaN likelihood carries no information
 /// and leaves `b` unchanged. Same as [`apply_weights`] of [`update_weights`].
@@ -27,8 +29,8 @@ pub fn update_weights(ln_l0: f64, ln_l1: f64, c: f64) -> Option<(f64, f64)> {
         return None;
     }
     if c > 0.0 {
-        let a0 = ln_l0.exp() + c;
-        let a1 = ln_l1.exp() + c;
+        let a0 = math::exp(ln_l0) + c;
+        let a1 = math::exp(ln_l1) + c;
         // both ≥ c > 0: the ratio is finite and positive
         return Some(if a1 >= a0 {
             (a0 / a1, 1.0)
@@ -41,9 +43,9 @@ pub fn update_weights(ln_l0: f64, ln_l1: f64, c: f64) -> Option<(f64, f64)> {
     if delta.is_nan() {
         None // both likelihoods are exactly 0
     } else if delta >= 0.0 {
-        Some(((-delta).exp(), 1.0))
+        Some((math::exp(-delta), 1.0))
     } else {
-        Some((1.0, delta.exp()))
+        Some((1.0, math::exp(delta)))
     }
 }
 

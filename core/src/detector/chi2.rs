@@ -18,6 +18,7 @@
 //! `ln Γ` uses Lanczos (g = 7, 9 terms) below 10 and the Stirling series above.
 
 use super::DetectorError;
+use crate::math;
 
 const EPS: f64 = 1e-16;
 const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
@@ -31,11 +32,11 @@ pub fn ln_gamma(x: f64) -> f64 {
         return f64::INFINITY;
     }
     if x >= 10.0 {
-        return (x - 0.5) * x.ln() - x + HALF_LN_2PI + stirling_correction(x);
+        return (x - 0.5) * math::ln(x) - x + HALF_LN_2PI + stirling_correction(x);
     }
     if x < 0.5 {
         // Γ(x) = Γ(x + 1) / x keeps the Lanczos sum in its accurate range.
-        return lanczos_ln_gamma(x + 1.0) - x.ln();
+        return lanczos_ln_gamma(x + 1.0) - math::ln(x);
     }
     lanczos_ln_gamma(x)
 }
@@ -59,7 +60,7 @@ fn lanczos_ln_gamma(x: f64) -> f64 {
         sum += c / (x + i as f64);
     }
     let t = x + G + 0.5;
-    HALF_LN_2PI + (x + 0.5) * t.ln() - t + sum.ln()
+    HALF_LN_2PI + (x + 0.5) * math::ln(t) - t + math::ln(sum)
 }
 
 /// `S(x) = ln Γ(x) − [(x − ½) ln x − x + ½ ln 2π]`, the Stirling series (accurate for `x ≥ 10`).
@@ -110,7 +111,7 @@ impl ChiSquareTail {
         }
         let a = 0.5 * dof;
         let large_a_const = if a >= 10.0 {
-            0.5 * (a / (2.0 * std::f64::consts::PI)).ln() - stirling_correction(a)
+            0.5 * math::ln(a / (2.0 * std::f64::consts::PI)) - stirling_correction(a)
         } else {
             0.0
         };
@@ -138,7 +139,7 @@ impl ChiSquareTail {
         if !(c.is_finite() && c >= 1e-290) {
             return f64::INFINITY;
         }
-        let target = c.ln() - 55.0 * std::f64::consts::LN_2 - 2.0;
+        let target = math::ln(c) - 55.0 * std::f64::consts::LN_2 - 2.0;
         // ln_sf decreases in x: double an upper end until it is below the target, then bisect,
         // always keeping `hi` where the tail is below it.
         let (mut lo, mut hi) = (0.0_f64, (2.0 * self.dof).max(1.0));
@@ -190,8 +191,8 @@ impl ChiSquareTail {
                     break;
                 }
             }
-            let ln_p = self.ln_prefactor(y) + sum.ln();
-            (-ln_p.exp()).ln_1p()
+            let ln_p = self.ln_prefactor(y) + math::ln(sum);
+            math::ln_1p(-math::exp(ln_p))
         } else {
             // Q(a, y) = prefactor · 1/(y+1−a− 1(1−a)/(y+3−a− 2(2−a)/(y+5−a− …))).
             let fpmin = f64::MIN_POSITIVE / f64::EPSILON;
@@ -218,7 +219,7 @@ impl ChiSquareTail {
                     break;
                 }
             }
-            self.ln_prefactor(y) + h.ln()
+            self.ln_prefactor(y) + math::ln(h)
         }
     }
 
@@ -228,9 +229,9 @@ impl ChiSquareTail {
         let a = self.a;
         if a >= 10.0 {
             let t = (y - a) / a;
-            a * ln1p_minus(t, (y / a).ln()) + self.large_a_const
+            a * ln1p_minus(t, math::ln(y / a)) + self.large_a_const
         } else {
-            a * y.ln() - y - self.ln_gamma_a
+            a * math::ln(y) - y - self.ln_gamma_a
         }
     }
 }

@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::covariance::{check_psd6, check_spd3, matrix3, matrix6, symmetric_array3};
 use super::{CovarianceOf, DetectorError, Scan, ScanCovariance};
+use crate::math;
 
 /// A planar pose `(x, y, θ)` (θ in radians).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -36,13 +37,13 @@ pub struct Pose2 {
 impl Pose2 {
     /// `h(X, p) = R(θ) p + (x, y)`, the paper's (2) with the point `(p_x, p_y, 1)`.
     pub fn transform_point(&self, p: [f64; 2]) -> [f64; 2] {
-        let (s, c) = self.theta.sin_cos();
+        let (s, c) = math::sin_cos(self.theta);
         [c * p[0] - s * p[1] + self.x, s * p[0] + c * p[1] + self.y]
     }
 
     /// `∂h/∂X` (2×3, rows x, y; columns x, y, θ), the paper's (3).
     pub fn jacobian(&self, p: [f64; 2]) -> [[f64; 3]; 2] {
-        let (s, c) = self.theta.sin_cos();
+        let (s, c) = math::sin_cos(self.theta);
         [
             [1.0, 0.0, -p[1] * c - p[0] * s],
             [0.0, 1.0, p[0] * c - p[1] * s],
@@ -51,7 +52,7 @@ impl Pose2 {
 
     /// The rotation `R(θ)`, the paper's (4).
     pub fn rotation(&self) -> [[f64; 2]; 2] {
-        let (s, c) = self.theta.sin_cos();
+        let (s, c) = math::sin_cos(self.theta);
         [[c, -s], [s, c]]
     }
 }
@@ -163,8 +164,8 @@ impl Pose3 {
         } else {
             let t2 = theta * theta;
             Matrix3::identity()
-                + (1.0 - theta.cos()) / t2 * k
-                + (theta - theta.sin()) / (t2 * theta) * k * k
+                + (1.0 - math::cos(theta)) / t2 * k
+                + (theta - math::sin(theta)) / (t2 * theta) * k * k
         };
         Pose3 {
             rotation: Rotation3::from_scaled_axis(phi),

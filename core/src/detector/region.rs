@@ -1,6 +1,7 @@
 //! What a region knows (SPEC 1.5): point entropy, region entropy and anomaly probability, and the
 //! target distribution the sequencer aims for.
 
+use crate::math;
 use thiserror::Error;
 
 /// The default floor of the target distribution (SPEC 1.5 **\[choice\]**).
@@ -13,7 +14,7 @@ pub fn point_entropy(b: f64) -> f64 {
     if !(b > 0.0 && b < 1.0) {
         return 0.0;
     }
-    -b * b.ln() - (1.0 - b) * (-b).ln_1p()
+    -b * math::ln(b) - (1.0 - b) * math::ln_1p(-b)
 }
 
 /// Region entropy `h_i = max_{m ∈ S_i} H(b_m)`; 0 for an empty region.

@@ -443,7 +443,8 @@ proptest! {
 /// The same beliefs, to the bit, with and without the `parallel` feature: this test passes under
 /// both `cargo test -p ergoscan-core` and `cargo test -p ergoscan-core --no-default-features`.
 /// The constant is the bitwise checksum of this case; if the algorithm changes on purpose, record
-/// the new value (it is printed).
+/// the new value (it is printed). (Recorded with `crate::math`'s libm functions; with std's `exp`
+/// and `ln`, glibc's, the sums were 7_056_926_784_839_441_797 and 707_359_020_735_605_091.)
 #[test]
 fn parallel_feature_does_not_change_a_bit() {
     let (model, scan) = random_case(9, 3000, 9000, true);
@@ -462,4 +463,4 @@ fn parallel_feature_does_not_change_a_bit() {
     assert_eq!(sums, GOLDEN_CHECKSUMS);
 }
 
-const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_441_797, 707_359_020_735_605_091];
+const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_845_577_324, 707_359_020_735_749_954];

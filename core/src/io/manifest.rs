@@ -36,6 +36,7 @@ use serde::Deserialize;
 use super::cloud::check_covariance;
 use super::error::{IoError, Location};
 use crate::detector::Perturbation;
+use crate::math;
 
 /// The `format` value every scan manifest carries.
 pub const MANIFEST_FORMAT: &str = "ergoscan-scan";
@@ -102,7 +103,7 @@ impl Pose {
     pub fn rotation(&self) -> [[f64; 3]; 3] {
         match *self {
             Pose::Se2 { theta, .. } => {
-                let (s, c) = theta.sin_cos();
+                let (s, c) = math::sin_cos(theta);
                 [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
             }
             Pose::Se3 { quaternion: q, .. } => {
@@ -302,8 +303,8 @@ fn pose(p: PoseDef, name: &str) -> Result<Pose, IoError> {
                     if angle < 1e-300 {
                         [1.0, 0.0, 0.0, 0.0]
                     } else {
-                        let s = (angle / 2.0).sin() / angle;
-                        [(angle / 2.0).cos(), r[0] * s, r[1] * s, r[2] * s]
+                        let s = math::sin(angle / 2.0) / angle;
+                        [math::cos(angle / 2.0), r[0] * s, r[1] * s, r[2] * s]
                     }
                 }
                 _ => {

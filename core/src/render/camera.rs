@@ -16,6 +16,7 @@ use nalgebra::{Matrix4, Vector3};
 
 use super::error::RenderError;
 use super::scene::CameraSpec;
+use crate::math;
 
 /// The default vertical field of view, degrees.
 pub const DEFAULT_FOV_Y_DEG: f64 = 40.0;
@@ -149,7 +150,7 @@ impl View {
             })
             .collect();
         let aspect = (viewport[2] / viewport[3]).max(1e-6);
-        let tan_y = (fov_y_deg.to_radians() * 0.5).tan();
+        let tan_y = math::tan(fov_y_deg.to_radians() * 0.5);
         let tan_x = tan_y * aspect;
         let fill_x = (FRAME_FILL - 2.0 * margin / viewport[2].max(1.0)).max(0.3);
         let fill_y = (FRAME_FILL - 2.0 * margin / viewport[3].max(1.0)).max(0.3);

@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 use super::colormap::{Rgba8, entropy_tint, luminance};
 use super::overlay::{Overlay, P2, add, length, normalise, perp, scale, sub};
 use super::scene::GraphLayer;
+use crate::math;
 
 pub const EDGE: Rgba8 = [45, 45, 45, 255];
 pub const EDGE_UNUSED: Rgba8 = [125, 125, 125, 255];
@@ -253,7 +254,7 @@ fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, ce
         .filter_map(|e| screen[if e.from == i { e.to } else { e.from }])
         .map(|(p, _)| sub(p, c))
         .filter(|d| length(*d) > 1e-6)
-        .map(|d| d[1].atan2(d[0]))
+        .map(|d| math::atan2(d[1], d[0]))
         .collect();
     if angles.is_empty() {
         let outward = sub(c, centroid);
@@ -275,7 +276,7 @@ fn loop_direction(graph: &GraphLayer, screen: &[Option<(P2, f64)>], i: usize, ce
         }
     }
     let mid = best.1 + best.0 * 0.5;
-    [mid.cos(), mid.sin()]
+    [math::cos(mid), math::sin(mid)]
 }
 
 fn join(steps: &[usize]) -> String {
@@ -326,10 +327,8 @@ fn self_loop(
     let d = r + 0.45 * rl;
     let lc = add(c, scale(u, d));
     // The loop circle meets the node's circle at angles phi ± beta (seen from the loop's centre).
-    let phi = (-u[1]).atan2(-u[0]);
-    let beta = ((rl * rl + d * d - r * r) / (2.0 * rl * d))
-        .clamp(-1.0, 1.0)
-        .acos();
+    let phi = math::atan2(-u[1], -u[0]);
+    let beta = math::acos(((rl * rl + d * d - r * r) / (2.0 * rl * d)).clamp(-1.0, 1.0));
     let (a0, a1) = (phi + beta, phi + std::f64::consts::TAU - beta);
     let (hl, hw) = sz.head(w.min(3.0 * sz.s));
     let end = a1 - (hl * 0.8 / rl);
@@ -346,8 +345,8 @@ fn self_loop(
     } else {
         arrows.arc(lc, rl, a0, end, w, colour);
     }
-    let tip = add(lc, scale([a1.cos(), a1.sin()], rl));
-    let tangent = [-a1.sin(), a1.cos()];
+    let tip = add(lc, scale([math::cos(a1), math::sin(a1)], rl));
+    let tangent = [-math::sin(a1), math::cos(a1)];
     arrows.arrowhead(tip, tangent, hl, hw, colour);
     let outer = add(lc, scale(u, rl + w * 0.5 + 8.0 * sz.s));
     (outer, add(outer, scale(u, 8.0 * sz.s)))

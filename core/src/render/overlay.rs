@@ -7,6 +7,7 @@
 
 use super::colormap::Rgba8;
 use super::font;
+use crate::math;
 
 /// One overlay vertex (12 bytes): a position in pixels and an sRGB colour.
 #[repr(C)]
@@ -34,7 +35,7 @@ pub fn scale(a: P2, s: f64) -> P2 {
     [a[0] * s, a[1] * s]
 }
 pub fn length(a: P2) -> f64 {
-    a[0].hypot(a[1])
+    math::hypot(a[0], a[1])
 }
 /// `a` turned a quarter turn (to the left of travel on screen, where `y` is down).
 pub fn perp(a: P2) -> P2 {
@@ -95,8 +96,8 @@ impl Overlay {
             let (a0, a1) = (angle(k, n), angle(k + 1, n));
             self.triangle(
                 c,
-                add(c, [r * a0.cos(), r * a0.sin()]),
-                add(c, [r * a1.cos(), r * a1.sin()]),
+                add(c, [r * math::cos(a0), r * math::sin(a0)]),
+                add(c, [r * math::cos(a1), r * math::sin(a1)]),
                 colour,
             );
         }
@@ -123,8 +124,8 @@ impl Overlay {
         for k in 0..n {
             let t0 = a0 + (a1 - a0) * k as f64 / n as f64;
             let t1 = a0 + (a1 - a0) * (k + 1) as f64 / n as f64;
-            let u0 = [t0.cos(), t0.sin()];
-            let u1 = [t1.cos(), t1.sin()];
+            let u0 = [math::cos(t0), math::sin(t0)];
+            let u1 = [math::cos(t1), math::sin(t1)];
             self.quad(
                 add(c, scale(u0, ri)),
                 add(c, scale(u0, ro)),

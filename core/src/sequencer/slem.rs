@@ -9,6 +9,7 @@
 //! exactly `σ`, which we subtract), which breaks the symmetry that stalls it. Exactly one eigenvalue is dropped, the one closest to
 //! 1 (the stationary one); a chain with 1 twice (reducible) or −1 (periodic) has SLEM 1.
 
+use crate::math;
 use nalgebra::{DMatrix, linalg::Schur};
 
 /// Why an eigenvalue or singular-value computation gave no answer.
@@ -74,8 +75,8 @@ pub fn slem(p: &DMatrix<f64>) -> Result<f64, SpectrumError> {
         .iter()
         .enumerate()
         .min_by(|a, b| {
-            let da = (a.1.0 - 1.0).hypot(a.1.1);
-            let db = (b.1.0 - 1.0).hypot(b.1.1);
+            let da = math::hypot(a.1.0 - 1.0, a.1.1);
+            let db = math::hypot(b.1.0 - 1.0, b.1.1);
             da.total_cmp(&db)
         })
         .map(|(k, _)| k);
@@ -83,7 +84,7 @@ pub fn slem(p: &DMatrix<f64>) -> Result<f64, SpectrumError> {
         .iter()
         .enumerate()
         .filter(|(k, _)| Some(*k) != closest)
-        .map(|(_, z)| z.0.hypot(z.1))
+        .map(|(_, z)| math::hypot(z.0, z.1))
         .fold(0.0, f64::max))
 }
 

@@ -1,6 +1,7 @@
 //! Scores: binary cross-entropy of region anomaly probabilities against the truth, and the mean ±
 //! standard error over trials.
 
+use crate::math;
 use serde::{Deserialize, Serialize};
 
 /// The default clamp of probabilities before the logarithm: a belief of exactly 0 or 1 scores
@@ -10,7 +11,11 @@ pub const DEFAULT_BCE_CLAMP: f64 = 1e-12;
 /// `-(y ln p + (1 - y) ln(1 - p))` with `p` clamped to `[clamp, 1 - clamp]`.
 pub fn bce(p: f64, truth: bool, clamp: f64) -> f64 {
     let p = p.clamp(clamp, 1.0 - clamp);
-    if truth { -p.ln() } else { -(1.0 - p).ln() }
+    if truth {
+        -math::ln(p)
+    } else {
+        -math::ln(1.0 - p)
+    }
 }
 
 /// Mean BCE over the anomalous regions (`None` when there are none) and over all regions.

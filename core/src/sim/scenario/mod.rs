@@ -21,8 +21,8 @@ use super::backend::{DetectorParams, GraphRegion, ReferenceIndex, ReferenceModel
 use super::error::ScenarioError;
 use super::geometry::{BoxShape, sample_faces};
 use super::seeds::{Stream, rng};
+use crate::math;
 use rand::{Rng, RngExt};
-use rand_distr::{Distribution, StandardNormal};
 use std::sync::Arc;
 
 /// One region: a name, where it is drawn, and the indices of its reference points in the model.
@@ -413,7 +413,7 @@ impl Scenario {
                 Prior::Noisy { sd } => {
                     let mut value = a;
                     for _ in 0..MAX_PRIOR_DRAWS {
-                        let z: f64 = StandardNormal.sample(&mut g);
+                        let z = math::standard_normal(&mut g);
                         value = a + sd * z;
                         if (0.0..=1.0).contains(&value) {
                             break;
@@ -481,9 +481,9 @@ impl Scenario {
                 extra[i - members.len()]
             };
             let z: [f64; 3] = [
-                StandardNormal.sample(rng),
-                StandardNormal.sample(rng),
-                StandardNormal.sample(rng),
+                math::standard_normal(rng),
+                math::standard_normal(rng),
+                math::standard_normal(rng),
             ];
             out.push([
                 p[0] + l[0][0] * z[0],
