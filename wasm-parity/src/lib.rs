@@ -1,18 +1,23 @@
 //! The WASM parity harness: fixed-seed chain programmes solved by the pure-Rust dense SDP solver,
-//! natively and on `wasm32-unknown-unknown`, so that a test can prove both targets give the same
-//! objectives and SLEMs (`tests/tests/wasm_parity.rs` builds this crate for WASM, runs it with
-//! Node.js through `WebAssembly.instantiate` and compares).
+//! and whole recorded trials of the paper tank ([`trials`]), natively and on
+//! `wasm32-unknown-unknown`, so that a test can prove both targets give the same objectives and
+//! SLEMs, and the same episodes byte for byte (`tests/tests/wasm_parity.rs` builds this crate for
+//! WASM, runs it with Node.js through `WebAssembly.instantiate` and compares).
 //!
 //! The module needs no imports. Its exports are plain `extern "C"` functions:
-//! `parity_len() -> usize` (number of `f64` values) and `parity_run() -> *const f64` (solves every
-//! instance and returns a pointer into linear memory to `parity_len()` values: for each instance its
-//! objective, then the SLEM of the solver's chain matrix; NaN where the solve did not succeed).
+//! - `parity_len() -> usize` (number of `f64` values) and `parity_run() -> *const f64` (solves every
+//!   instance and returns a pointer into linear memory to `parity_len()` values: for each instance
+//!   its objective, then the SLEM of the solver's chain matrix; NaN where the solve did not succeed);
+//! - `episodes_run() -> *const u8` and `episodes_len() -> usize`: records every trial of
+//!   [`trials::trial_cases`] (once) and returns [`trials::episodes_text`] as UTF-8 bytes.
 
 use ergoscan_core::sequencer::sdp::SolveStatus;
 use ergoscan_core::sequencer::sdp::dense::{self, DenseOptions};
 use ergoscan_core::sequencer::{ChainMethod, RegionGraph, formulate, slem};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+pub mod trials;
 
 const METHODS: [ChainMethod; 3] = [
     ChainMethod::Fmrmc,
@@ -84,4 +89,22 @@ pub extern "C" fn parity_len() -> usize {
 #[unsafe(no_mangle)]
 pub extern "C" fn parity_run() -> *const f64 {
     Box::leak(parity_values().into_boxed_slice()).as_ptr()
+}
+
+static EPISODES: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+
+fn episodes() -> &'static str {
+    EPISODES.get_or_init(trials::episodes_text)
+}
+
+/// Records every trial (the first call) and returns a pointer to the text's bytes.
+#[unsafe(no_mangle)]
+pub extern "C" fn episodes_run() -> *const u8 {
+    episodes().as_ptr()
+}
+
+/// The length in bytes of the text [`episodes_run`] points to (records the trials if needed).
+#[unsafe(no_mangle)]
+pub extern "C" fn episodes_len() -> usize {
+    episodes().len()
 }
