@@ -6,10 +6,13 @@
 //!
 //! - the page starts with no console error or exception and reports its backend;
 //! - `?scenario=paper-tank&play=1&steps=5&panels=0` plays the live run to step 5;
+//! - the live run equals `ergoscan simulate --record` with the same settings bit for bit: the page's
+//!   `data-digest` (FNV-1a of the steps' JSON lines) is the recorded file's, its `data-bce` the
+//!   recorded `bce_all`s;
 //! - its screenshot (`?screenshot=1`: the app's own, as a data URL on the canvas; eye-dome lighting off,
 //!   since SwiftShader and lavapipe round depth differently at the splats' rims) equals
-//!   `ergoscan render --episode` of `ergoscan simulate --record` with the same settings at step 5,
-//!   within the golden tolerance;
+//!   `ergoscan render --episode` of that recording at step 5, within the golden tolerance;
+//! - it prints the page's median step time (`data-step-ms`);
 //! - a bad file dropped on the page shows its error in `data-error`, and the page keeps going:
 //!   a good file opened after it (through `window.ergoscan.open`) shows.
 //!
@@ -32,12 +35,14 @@ fn repo_root() -> PathBuf {
 }
 
 /// How much of the page's frame may differ from the native render of the native recording. Not the
-/// golden tolerance: the live run in the page does not reproduce the native trial bit for bit (the
-/// scans drawn in wasm differ in their last bits from native ones, so some beliefs of the visited
-/// regions differ: measured 0.49 % of pixels at 480x320, all inside visited regions). This bound
-/// still catches a wrong pipeline (splat sizes, colours, camera: 8.7 % when the point size was
-/// wrong). The two backends of the page must agree within the golden tolerance.
-const CROSS_TARGET_MAX: f64 = 0.02;
+/// golden tolerance, although the page's live run is now the native recording bit for bit (the
+/// digest says so): SwiftShader and lavapipe resolve the overlaps of the dense splat clouds
+/// differently (which splat wins a pixel), measured 0.49 % of pixels at 480x320 on both backends,
+/// spread over every region's cloud, the same as when the beliefs still differed in their last bits
+/// (those never moved a colour-map entry). This bound still catches a wrong pipeline (splat sizes,
+/// colours, camera: 8.7 % when the point size was wrong). The two backends of the page must agree
+/// within the golden tolerance.
+const CROSS_TARGET_MAX: f64 = 0.01;
 
 /// The screenshot's size (small: SwiftShader draws it).
 const SHOT: [u32; 2] = [480, 320];
@@ -137,6 +142,29 @@ fn build_page() -> PathBuf {
     out
 }
 
+/// The digest the page computes (`data-digest`: FNV-1a 64 over the steps' lines, the header
+/// excluded) and the `bce_all` of every step, of a recorded episode.
+fn recorded_scores(episode: &[u8]) -> (String, Vec<f64>) {
+    let header_end = episode
+        .iter()
+        .position(|&b| b == b'\n')
+        .expect("a header line")
+        + 1;
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in &episode[header_end..] {
+        hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    let bce = std::str::from_utf8(&episode[header_end..])
+        .expect("UTF-8")
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).expect("a JSON line");
+            v["bce_all"].as_f64().expect("bce_all")
+        })
+        .collect();
+    (format!("{hash:016x}"), bce)
+}
+
 #[test]
 fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
     let root = repo_root();
@@ -189,6 +217,8 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     let bad = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n";
     let good = std::fs::read(dir.path().join("ep.jsonl")).unwrap();
+    let (digest, bce) = recorded_scores(&good);
+    assert_eq!(bce.len(), 6, "the recording: steps 0 to 5");
 
     let base = serve(page);
     let query = format!(
@@ -201,8 +231,8 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
         "out": dir.path(),
         "timeout_ms": 90_000,
         "runs": [
-            { "name": "webgpu", "query": query },
-            { "name": "webgl2", "query": format!("{query}&backend=webgl2") },
+            { "name": "webgpu", "query": query, "recorded": bce.len() },
+            { "name": "webgl2", "query": format!("{query}&backend=webgl2"), "recorded": bce.len() },
         ],
         "bad": { "name": "bad.ply", "base64": base64(bad) },
         "good": { "name": "ep.jsonl", "base64": base64(&good) },
@@ -235,7 +265,12 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
         let name = run["name"].as_str().unwrap();
         if let Some(k) = &keep {
             std::fs::create_dir_all(k).unwrap();
-            for f in [format!("{name}.png"), format!("{name}.page.png")] {
+            for f in [
+                format!("{name}.png"),
+                format!("{name}.page.png"),
+                "render.png".into(),
+                "ep.jsonl".into(),
+            ] {
                 let _ = std::fs::copy(dir.path().join(&f), k.join(&f));
             }
         }
@@ -249,6 +284,24 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
         assert!(
             shot["href"].as_str().unwrap().contains("step=5"),
             "{name}: the URL follows the view: {run}"
+        );
+        // The live run is the native recording, bit for bit: every step's JSON line (scan, beliefs,
+        // chain, plan, scores) hashes to the same digest, and the BCEs are the same f64s.
+        assert_eq!(shot["recorded"], "6", "{name}: {run}");
+        let page_bce: Vec<f64> = shot["bce"]
+            .as_str()
+            .unwrap_or_default()
+            .split(',')
+            .map(|v| v.parse().unwrap_or(f64::NAN))
+            .collect();
+        assert_eq!(
+            page_bce.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            bce.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            "{name}: the page's BCEs {page_bce:?}, native {bce:?}"
+        );
+        assert_eq!(
+            shot["digest"], digest,
+            "{name}: the page's live run differs from `ergoscan simulate --record` (BCEs equal)"
         );
         let actual = image::open(dir.path().join(format!("{name}.png")))
             .expect("the page's screenshot")
@@ -288,6 +341,20 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
             run["shot_wall_ms"],
             shot["frame-ms"].as_str().unwrap_or("?"),
             shot["frames"].as_str().unwrap_or("?"),
+        );
+        let step_ms: f64 = shot["step-ms"]
+            .as_str()
+            .unwrap_or("")
+            .parse()
+            .unwrap_or(f64::NAN);
+        assert!(
+            step_ms > 0.0 && shot["step-count"] == "6",
+            "{name}: no step times: {run}"
+        );
+        eprintln!(
+            "{name}: one step of the paper tank in the page: median {step_ms:.2} ms over {} steps (digest {})",
+            shot["step-count"].as_str().unwrap_or("?"),
+            digest,
         );
     }
     let errors = result["errors"].as_array().unwrap();

@@ -2,10 +2,10 @@
 //
 //   node drive.js CONFIG.json
 //
-// CONFIG: { chromium, base, out, timeout_ms, runs: [{ name, query }], bad: { name, base64 },
-//           good: { name, base64 } }
+// CONFIG: { chromium, base, out, timeout_ms, runs: [{ name, query, recorded? }],
+//           bad: { name, base64 }, good: { name, base64 } }
 // For each run: load BASE/QUERY, poll the canvas's data-* attributes until the scripted screenshot
-// is there (data-screenshot), write it to OUT/NAME.png and a capture of the whole page to
+// is there (data-screenshot; with `recorded`, also data-recorded = recorded), write it to OUT/NAME.png and a capture of the whole page to
 // OUT/NAME.page.png; then drop the bad file on the canvas (a synthetic drop event), wait for its
 // error, open the good file through window.ergoscan.open, and wait for it to show. Writes
 // OUT/result.json with what it saw (attributes, timings, console errors and exceptions); the Rust
@@ -98,7 +98,9 @@ async function main() {
         r.ready_wall_ms = Date.now() - t0;
         r.at_ready = ready;
         if (ready.ready !== "1") throw new Error(`the page did not start: ${ready.error}`);
-        const shot = await until("data-screenshot", (a) => a.screenshot > 0);
+        // The screenshot, and (when asked) every step of the live run hashed into data-digest.
+        const shot = await until("data-screenshot", (a) => a.screenshot > 0
+          && (run.recorded === undefined || a.recorded === String(run.recorded)));
         r.shot_wall_ms = Date.now() - t0;
         r.at_shot = shot;
         const { result: png } = await Runtime.evaluate({

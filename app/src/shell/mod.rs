@@ -395,8 +395,12 @@ impl App {
         };
         let dt = self.clock.tick();
         self.repaint = false;
+        #[cfg(target_arch = "wasm32")]
+        let polled = web::Page::now_ms();
         if self.state.poll_live() {
             self.repaint = true;
+            #[cfg(target_arch = "wasm32")]
+            self.page.live_polled(polled, &self.state);
         }
         if self.state.tick(dt) {
             self.repaint = true;

@@ -1,6 +1,7 @@
-//! What a run reports: the state as JSON on exit (`--report FILE`, for tests and tools), and the
-//! benchmark's lines.
+//! What a run reports: the state as JSON on exit (`--report FILE`, for tests and tools), the
+//! benchmark's lines, and the digest of an episode's steps (the web page's `data-digest`).
 
+use ergoscan_core::sim::episode::EpisodeStep;
 use serde::Serialize;
 
 use super::frames::percentile;
@@ -93,6 +94,78 @@ impl Report {
     }
 }
 
+/// FNV-1a (64 bits) of `bytes`, continuing from `hash` (start from [`FNV_OFFSET`]).
+pub fn fnv1a(mut hash: u64, bytes: &[u8]) -> u64 {
+    for &b in bytes {
+        hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    hash
+}
+
+/// FNV-1a's starting value.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The digest of an episode's steps: FNV-1a over their JSON lines as `ergoscan simulate --record`
+/// writes them (each line with its `\n`, the header excluded), and their BCEs, kept up to date as
+/// a live run adds steps (each step is hashed once). Equal digests mean equal scans, beliefs,
+/// chains, plans and scores, bit for bit.
+#[derive(Debug)]
+pub struct StepDigest {
+    source: String,
+    steps: usize,
+    hash: u64,
+    bce: Vec<String>,
+}
+
+impl Default for StepDigest {
+    fn default() -> Self {
+        Self {
+            source: String::new(),
+            steps: 0,
+            hash: FNV_OFFSET,
+            bce: Vec::new(),
+        }
+    }
+}
+
+impl StepDigest {
+    /// Takes in the steps of the episode from `source` not hashed yet (starting over for another
+    /// episode); whether anything changed.
+    pub fn update(&mut self, source: &str, steps: &[EpisodeStep]) -> bool {
+        if source != self.source || steps.len() < self.steps {
+            *self = Self {
+                source: source.to_string(),
+                ..Self::default()
+            };
+        }
+        let fresh = &steps[self.steps..];
+        for s in fresh {
+            let mut line = serde_json::to_vec(s).unwrap_or_default();
+            line.push(b'\n');
+            self.hash = fnv1a(self.hash, &line);
+            // `{}` of an f64 is its shortest round-trip form, as in the JSON.
+            self.bce.push(format!("{}", s.bce_all));
+        }
+        self.steps = steps.len();
+        !fresh.is_empty()
+    }
+
+    /// The steps hashed.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// The digest as 16 hex digits.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.hash)
+    }
+
+    /// Every step's `bce_all`, comma-separated.
+    pub fn bce(&self) -> String {
+        self.bce.join(",")
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same folder, renamed into place.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn write_atomic(path: &str, bytes: &[u8]) -> std::io::Result<()> {
@@ -149,4 +222,43 @@ pub fn bench_lines(
         rest.len(),
         status.points_total,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ergoscan_core::sim::episode;
+    use ergoscan_core::sim::{PolicySpec, Scenario, scenario::builtin};
+
+    #[test]
+    fn the_digest_is_fnv_of_the_recorded_lines_and_follows_a_growing_episode() {
+        assert_eq!(fnv1a(FNV_OFFSET, b""), FNV_OFFSET);
+        // The published test vector: FNV-1a 64 of "a".
+        assert_eq!(fnv1a(FNV_OFFSET, b"a"), 0xaf63_dc4c_8601_ec8c);
+        let file = builtin("paper-tank").unwrap();
+        let scenario = Scenario::build(&file, "paper-tank", None).unwrap();
+        let ep = episode::record(&scenario, &PolicySpec::Random, 1, 0, 3).unwrap();
+        let bytes = episode::to_bytes(&ep);
+        let header_end = bytes.iter().position(|&b| b == b'\n').unwrap() + 1;
+        let want = fnv1a(FNV_OFFSET, &bytes[header_end..]);
+        let mut d = StepDigest::default();
+        // Step by step, as a live run grows.
+        for k in 0..=ep.steps.len() {
+            assert_eq!(d.update("live", &ep.steps[..k]), k > 0);
+            assert_eq!(d.steps(), k);
+        }
+        assert!(!d.update("live", &ep.steps));
+        assert_eq!(d.hex(), format!("{want:016x}"));
+        let bce: Vec<f64> = d.bce().split(',').map(|v| v.parse().unwrap()).collect();
+        let recorded: Vec<f64> = ep.steps.iter().map(|s| s.bce_all).collect();
+        assert_eq!(bce, recorded);
+        // Another episode (or a restarted run) starts over.
+        assert!(d.update("other", &ep.steps[..1]));
+        assert_eq!(d.steps(), 1);
+        assert_ne!(d.hex(), format!("{want:016x}"));
+        assert!(!d.update("other", &ep.steps[..0]));
+        assert_eq!(d.steps(), 0);
+        assert_eq!(d.hex(), format!("{FNV_OFFSET:016x}"));
+        assert_eq!(d.bce(), "");
+    }
 }

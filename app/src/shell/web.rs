@@ -10,15 +10,21 @@
 //! - `data-backend`: `WebGPU` or `WebGL2`; `data-error`: the error shown (empty: none);
 //! - `data-first-frame-ms`: milliseconds from the page's start (navigation) to the first frame
 //!   with content;
-//! - `data-screenshot`: the scripted screenshot (`?screenshot=1`) as a PNG data URL.
+//! - `data-screenshot`: the scripted screenshot (`?screenshot=1`) as a PNG data URL;
+//! - `data-digest`: FNV-1a of the episode's steps as `ergoscan simulate --record` writes them
+//!   ([`super::report::StepDigest`]), over `data-recorded` steps; `data-bce`: each step's `bce_all`;
+//! - `data-step-ms`: the median time of the live run's steps in the page (`data-step-count` of
+//!   them), each the frame's poll of the run that computed it.
 
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::Closure;
 use winit::event_loop::EventLoopProxy;
 
+use super::frames::percentile;
+use super::report::StepDigest;
 use super::{App, UserEvent};
 use crate::options::{NamedBytes, ViewOptions};
-use crate::state::AppState;
+use crate::state::{AppState, Content};
 use crate::ui::FrameStatus;
 
 /// The page around the app.
@@ -31,6 +37,10 @@ pub struct Page {
     /// The query written last.
     query: String,
     first_frame: bool,
+    digest: StepDigest,
+    /// The live run's step times (ms) and how many steps it had at the last poll.
+    step_ms: Vec<f64>,
+    live_steps: usize,
 }
 
 fn document() -> Option<web_sys::Document> {
@@ -88,6 +98,9 @@ impl Page {
             query: original_query.clone(),
             original_query,
             first_frame: false,
+            digest: StepDigest::default(),
+            step_ms: Vec::new(),
+            live_steps: 0,
         };
         if let Some(doc) = doc {
             page.input = Self::file_input(&doc, &proxy);
@@ -162,7 +175,50 @@ impl Page {
                 self.set("data-first-frame-ms", &format!("{ms:.0}"));
             }
         }
+        self.scores(state);
         self.follow(state);
+    }
+
+    /// Milliseconds since the page started (`performance.now()`).
+    pub fn now_ms() -> f64 {
+        web_sys::window()
+            .and_then(|w| w.performance())
+            .map_or(0.0, |p| p.now())
+    }
+
+    /// After the frame polled the live run (from `started`, [`Self::now_ms`]): a step that came
+    /// in is timed, and `data-step-ms` is the median so far.
+    pub fn live_polled(&mut self, started: f64, state: &AppState) {
+        let Content::Episode(e) = &state.content else {
+            return;
+        };
+        if e.live.is_none() {
+            return;
+        }
+        let steps = e.episode.steps.len();
+        if steps < self.live_steps {
+            self.step_ms.clear();
+        } else if steps == self.live_steps + 1 {
+            self.step_ms.push(Self::now_ms() - started);
+            self.set(
+                "data-step-ms",
+                &format!("{:.2}", percentile(&self.step_ms, 0.5)),
+            );
+            self.set("data-step-count", &self.step_ms.len().to_string());
+        }
+        self.live_steps = steps;
+    }
+
+    /// The digest and BCEs of the episode's steps (`data-digest`, `data-recorded`, `data-bce`).
+    fn scores(&mut self, state: &AppState) {
+        let Content::Episode(e) = &state.content else {
+            return;
+        };
+        if self.digest.update(&e.source, &e.episode.steps) {
+            self.set("data-digest", &self.digest.hex());
+            self.set("data-recorded", &self.digest.steps().to_string());
+            self.set("data-bce", &self.digest.bce());
+        }
     }
 
     /// Rewrites the URL (without a new history entry) when what is shown changed.
