@@ -10,7 +10,10 @@
 //! - `play=1|0`: play (default: on unless `step` is given);
 //! - `speed=S`: steps per second; `panels=0`: hide the panels; `backend=webgpu|webgl2`;
 //! - `budget=N`: points drawn at most while the camera moves (`0`: all);
-//! - `edl=S`: eye-dome lighting strength (`0`: off);
+//! - `edl=S`: eye-dome lighting strength (`0`: off); `moving_ms=T`: the frame time moving frames
+//!   are kept under by the point budget (`0`: a fixed budget);
+//! - `sigma=VX,VY,VZ`, `points=N`, `epsilon=E`: the detector's settings for a mesh and scans
+//!   dropped on the page (as `ergoscan detect`'s flags);
 //! - `screenshot=1`: once the view settles (the step reached, playing done), write a PNG of it as
 //!   a data URL in the canvas's `data-screenshot` attribute (for tests); `shot=WxH`: its size.
 //!
@@ -77,7 +80,18 @@ pub fn encode(s: &str) -> String {
 pub const DEFAULT_SCENARIO: &str = "paper-tank";
 
 /// Keys the page reads and keeps in the URL as they were given (not part of the view's state).
-const KEPT: [&str; 6] = ["backend", "panels", "speed", "budget", "edl", "canvas"];
+const KEPT: [&str; 10] = [
+    "backend",
+    "panels",
+    "speed",
+    "budget",
+    "edl",
+    "canvas",
+    "moving_ms",
+    "sigma",
+    "points",
+    "epsilon",
+];
 
 /// What the query asks for, before the scenario is built.
 #[derive(Clone, Debug)]
@@ -154,6 +168,22 @@ pub fn parse_query(query: &str) -> PageQuery {
             "budget" => match v.parse::<u64>() {
                 Ok(n) => o.point_budget = (n > 0).then_some(n),
                 Err(_) => expected(&mut errors, &k, &v, "a number of points"),
+            },
+            "sigma" => {
+                let parts: Vec<Option<f64>> = v.split(',').map(|x| x.parse().ok()).collect();
+                match parts.as_slice() {
+                    [Some(a)] => o.detect.sigma = Some([*a; 3]),
+                    [Some(a), Some(b), Some(c)] => o.detect.sigma = Some([*a, *b, *c]),
+                    _ => expected(&mut errors, &k, &v, "the scans' noise variances VX,VY,VZ or one V"),
+                }
+            }
+            "points" => match v.parse::<usize>() {
+                Ok(n) if n > 0 => o.detect.points = n,
+                _ => expected(&mut errors, &k, &v, "reference points to sample from a mesh (>= 1)"),
+            },
+            "epsilon" => match v.parse::<f64>() {
+                Ok(e) if e.is_finite() && e > 0.0 => o.detect.params.epsilon = e,
+                _ => expected(&mut errors, &k, &v, "the anomaly height ε in model units (> 0)"),
             },
             "moving_ms" => match v.parse::<f64>() {
                 Ok(t) if t.is_finite() && t >= 0.0 => o.moving_frame_ms = (t > 0.0).then_some(t),
@@ -294,6 +324,20 @@ mod tests {
         assert_eq!(o.point_budget, None);
         assert!(o.screenshot.is_some());
         assert_eq!(o.screenshot_size, Some([320, 200]));
+    }
+
+    #[test]
+    fn the_detector_settings_come_from_the_url() {
+        let o = parse_query("sigma=40&points=6000&epsilon=0.02&moving_ms=0").options;
+        assert_eq!(o.detect.sigma, Some([40.0; 3]));
+        assert_eq!(o.detect.points, 6000);
+        assert_eq!(o.detect.params.epsilon, 0.02);
+        assert_eq!(o.moving_frame_ms, None);
+        let o = parse_query("sigma=1,2,3").options;
+        assert_eq!(o.detect.sigma, Some([1.0, 2.0, 3.0]));
+        let q = parse_query("sigma=1,2&points=0&epsilon=-1");
+        assert_eq!(q.errors.len(), 3, "{:?}", q.errors);
+        assert_eq!(q.options.detect, crate::options::DetectSettings::default());
     }
 
     #[test]

@@ -144,16 +144,22 @@ fn build_page() -> PathBuf {
 
 /// The digest the page computes (`data-digest`: FNV-1a 64 over the steps' lines, the header
 /// excluded) and the `bce_all` of every step, of a recorded episode.
+/// FNV-1a (64 bits), as the page's digests.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    hash
+}
+
 fn recorded_scores(episode: &[u8]) -> (String, Vec<f64>) {
     let header_end = episode
         .iter()
         .position(|&b| b == b'\n')
         .expect("a header line")
         + 1;
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in &episode[header_end..] {
-        hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
+    let hash = fnv1a(&episode[header_end..]);
     let bce = std::str::from_utf8(&episode[header_end..])
         .expect("UTF-8")
         .lines()
@@ -215,7 +221,43 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
         ],
     );
     assert_eq!(r.code, Some(0), "{}", r.stderr);
-    let bad = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n";
+    let bad = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float belief\nend_header\n1\n";
+    // The detector on the I-beam of examples/, natively, for the page to match.
+    let examples = root.join("examples");
+    let example = |f: &str| examples.join(f).display().to_string();
+    let r = run_ergoscan(
+        dir.path(),
+        &[
+            "detect",
+            "--reference",
+            &example("beam.stl"),
+            "--points",
+            "6000",
+            "--scan",
+            &example("beam-scan-1.ply"),
+            &example("beam-scan-2.json"),
+            "--sigma",
+            "40,40,40",
+            "--out",
+            "detect.ply",
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let detect_digest = format!(
+        "{:016x}",
+        fnv1a(&std::fs::read(dir.path().join("detect.ply")).unwrap())
+    );
+    let drop_files: Vec<serde_json::Value> = [
+        "beam-scan-2.pcd",
+        "beam.stl",
+        "beam-scan-1.ply",
+        "beam-scan-2.json",
+    ]
+    .iter()
+    .map(|f| {
+        serde_json::json!({ "name": f, "base64": base64(&std::fs::read(examples.join(f)).unwrap()) })
+    })
+    .collect();
     let good = std::fs::read(dir.path().join("ep.jsonl")).unwrap();
     let (digest, bce) = recorded_scores(&good);
     assert_eq!(bce.len(), 6, "the recording: steps 0 to 5");
@@ -231,7 +273,8 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
         "out": dir.path(),
         "timeout_ms": 90_000,
         "runs": [
-            { "name": "webgpu", "query": query, "recorded": bce.len() },
+            { "name": "webgpu", "query": format!("{query}&sigma=40&points=6000"), "recorded": bce.len(),
+              "touch": true, "detect": { "files": drop_files, "scans": 2 } },
             { "name": "webgl2", "query": format!("{query}&backend=webgl2"), "recorded": bce.len() },
         ],
         "bad": { "name": "bad.ply", "base64": base64(bad) },
@@ -334,6 +377,28 @@ fn the_page_plays_a_live_run_equal_to_the_recording_on_webgpu_and_webgl2() {
         let e = run["after_bad"]["error"].as_str().unwrap();
         assert!(e.starts_with("bad.ply") && !e.contains('\n'), "{name}: {e}");
         assert_eq!(run["after_good"]["error"], "", "{name}: {run}");
+        if name == "webgpu" {
+            // Two fingers spreading over the view zoomed in (drive.js waits for a 10 % closer
+            // camera).
+            let (before, after) = (
+                &run["before_pinch"]["distance"],
+                &run["after_pinch"]["distance"],
+            );
+            eprintln!("{name}: a pinch took the camera from {before} to {after}");
+            // The mesh dropped with its scans ran the detector in the page: the beliefs after the
+            // last scan are the bytes `ergoscan detect` writes.
+            let d = &run["after_detect"];
+            assert_eq!(d["error"], "", "{name}: {run}");
+            assert_eq!(
+                d["beliefs"],
+                detect_digest.as_str(),
+                "{name}: the page's beliefs differ from detect's"
+            );
+            eprintln!(
+                "{name}: the detector in the page folded 2 scans into 6,000 reference points in {} ms (wall, with the frames)",
+                run["detect_wall_ms"]
+            );
+        }
         eprintln!(
             "{name}: first frame {} ms after navigation (wall {} ms to data-ready, {} ms to the screenshot), median frame {} ms, {} frames",
             ready["first-frame-ms"].as_str().unwrap_or("?"),

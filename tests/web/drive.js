@@ -126,6 +126,37 @@ async function main() {
         });
         r.after_good = await until("the good file to open",
           (a) => a.error === "" && Number(a.frames) > Number(r.after_bad.frames) && a.ready === "1");
+        if (run.touch) {
+          // Two fingers spreading apart over the view (DevTools touch events; Chromium turns them
+          // into the pointer events winit reads): the camera comes closer.
+          const { Input, Emulation } = client;
+          await Emulation.setTouchEmulationEnabled({ enabled: true, maxTouchPoints: 5 });
+          r.before_pinch = await until("a camera distance", (a) => a.distance !== undefined);
+          const fingers = (d) => [{ x: 400 - d, y: 300, id: 0 }, { x: 400 + d, y: 300, id: 1 }];
+          await Input.dispatchTouchEvent({ type: "touchStart", touchPoints: fingers(40) });
+          for (const d of [50, 60, 80, 100, 120]) {
+            await Input.dispatchTouchEvent({ type: "touchMove", touchPoints: fingers(d) });
+            await sleep(150);
+          }
+          await Input.dispatchTouchEvent({ type: "touchEnd", touchPoints: [] });
+          r.after_pinch = await until("the pinch to zoom in",
+            (a) => Number(a.distance) < 0.9 * Number(r.before_pinch.distance), 30000);
+        }
+        if (run.detect) {
+          // A mesh dropped with its scans (the manifest's cloud among them): the detector runs in
+          // the page, scan by scan, and the beliefs' digest is there once every scan is folded.
+          await Runtime.evaluate({
+            expression: `(() => { const dt = new DataTransfer();
+              for (const f of ${JSON.stringify(run.detect.files)})
+                dt.items.add(new File([Uint8Array.from(atob(f.base64), (c) => c.charCodeAt(0))], f.name));
+              document.getElementById("ergoscan").dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true })); })()`,
+          });
+          const t = Date.now();
+          r.after_detect = await until("the detector to fold every scan",
+            (a) => a.kind === "detection" && a.scans === String(run.detect.scans)
+              && a.step === String(run.detect.scans) || (a.error && a.error !== ""));
+          r.detect_wall_ms = Date.now() - t;
+        }
       } catch (e) {
         r.failure = String(e.message || e);
       }

@@ -41,6 +41,8 @@ pub struct Page {
     /// The live run's step times (ms) and how many steps it had at the last poll.
     step_ms: Vec<f64>,
     live_steps: usize,
+    /// The detection step whose beliefs' digest was written last (content version, step).
+    detect_key: Option<(u64, usize, usize)>,
 }
 
 fn document() -> Option<web_sys::Document> {
@@ -105,6 +107,7 @@ impl Page {
             digest: StepDigest::default(),
             step_ms: Vec::new(),
             live_steps: 0,
+            detect_key: None,
         };
         if let Some(doc) = doc {
             page.input = Self::file_input(&doc, &proxy);
@@ -180,7 +183,37 @@ impl Page {
             }
         }
         self.scores(state);
+        self.detection(state);
+        let distance = state
+            .orbit
+            .clone()
+            .or_else(|| state.framed.as_ref().map(crate::state::Orbit::from_camera))
+            .map(|o| o.distance);
+        if let Some(d) = distance {
+            self.set("data-distance", &format!("{d:.6}"));
+        }
         self.follow(state);
+    }
+
+    /// A detection's state: `data-kind=detection`, `data-scans` (folded so far) and
+    /// `data-beliefs`, the FNV-1a of the step's belief PLY (the bytes `ergoscan detect` writes).
+    fn detection(&mut self, state: &AppState) {
+        let Some(d) = state.detection() else {
+            if let Content::DetectStarting { .. } = state.content {
+                self.set("data-kind", "detecting");
+            }
+            return;
+        };
+        let key = (state.content_version, state.timeline.step, d.scans.len());
+        if self.detect_key == Some(key) {
+            return;
+        }
+        self.detect_key = Some(key);
+        self.set("data-kind", "detection");
+        self.set("data-scans", &d.scans.len().to_string());
+        let ply = d.belief_ply(state.timeline.step);
+        let hash = super::report::fnv1a(super::report::FNV_OFFSET, &ply);
+        self.set("data-beliefs", &format!("{hash:016x}"));
     }
 
     /// Milliseconds since the page started (`performance.now()`).

@@ -164,7 +164,7 @@ impl DetectRun {
     pub fn start(files: DetectFiles, settings: DetectSettings) -> Result<Self, AppError> {
         settings.check()?;
         let scans = files.scans.len();
-        let mut job = Job {
+        let job = Job {
             files,
             settings,
             detector: None,
@@ -176,6 +176,7 @@ impl DetectRun {
             std::thread::Builder::new()
                 .name("ergoscan-detect".into())
                 .spawn(move || {
+                    let mut job = job;
                     while let Some(u) = job.next() {
                         let failed = matches!(u, DetectUpdate::Failed(_));
                         if tx.send(u).is_err() || failed {
