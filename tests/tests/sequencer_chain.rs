@@ -403,3 +403,86 @@ fn single_region() {
     let stuck = one.with_self_loops(false);
     assert!(design_chain(&stuck, &[1.0], ChainMethod::Fmrmc, &clarabel()).is_err());
 }
+
+/// DEMC (SPEC 2.3 method 5) on the complete graph with self-loops and a uniform target: on `q⊥` the
+/// symmetric part `S` has trace `tr P − 1 ≥ −1` over `n − 1` eigenvalues, so
+/// `λ_max ≥ −1/(n − 1)`, reached by `P = (J − I)/(n − 1)`; on `q` it is −1. So the optimum is
+/// `−1/(n − 1)` (−1 for two regions: the flip, whose SLEM is 1). Both solvers.
+#[test]
+fn discounted_ergodic_optimum_on_complete_graphs() {
+    for n in [2usize, 3, 4, 6] {
+        let graph = RegionGraph::complete(n).unwrap();
+        let expected = -1.0 / (n as f64 - 1.0);
+        for opts in solvers() {
+            let chain = design_with(&graph, &uniform(n), ChainMethod::DiscountedErgodic, &opts);
+            assert!(
+                (chain.objective - expected).abs() < 1e-6,
+                "complete {n} {:?}: objective {} vs {expected}",
+                opts.solver,
+                chain.objective
+            );
+            let t = chain.solver_objective.unwrap();
+            assert!((t - expected).abs() < 1e-6, "complete {n}: t {t}");
+            // The optimum is unique: zero diagonal, 1/(n − 1) elsewhere.
+            for i in 0..n {
+                for j in 0..n {
+                    let want = if i == j { 0.0 } else { 1.0 / (n as f64 - 1.0) };
+                    assert!(
+                        (chain.p[(i, j)] - want).abs() < 1e-5,
+                        "complete {n}: P[{i}][{j}] = {}",
+                        chain.p[(i, j)]
+                    );
+                }
+            }
+        }
+        if n == 2 {
+            let chain = design(&graph, &uniform(2), ChainMethod::DiscountedErgodic);
+            assert!((chain.slem - 1.0).abs() < 1e-6, "the flip is periodic");
+        }
+    }
+}
+
+/// The numerical abscissa of `B = W^{-1/2}PW^{1/2} − qqᵀ` is at most `‖B‖₂`, so DEMC's optimum is
+/// at most MUB's on any graph and target; and the DEMC objective evaluated at MUB's chain is at
+/// least DEMC's optimum. Dense solver against Clarabel on the way.
+#[test]
+fn discounted_ergodic_is_below_the_modified_upper_bound() {
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    for directed in [false, true] {
+        let graph = RegionGraph::tank_grid(directed);
+        for _ in 0..8 {
+            let w = random_target(&mut rng, 9);
+            let demc = design_with(
+                &graph,
+                &w,
+                ChainMethod::DiscountedErgodic,
+                &DesignOptions::default(),
+            );
+            let reference = design(&graph, &w, ChainMethod::DiscountedErgodic);
+            assert!((demc.objective - reference.objective).abs() < 1e-6);
+            let mub = design(&graph, &w, ChainMethod::ModifiedUpperBound);
+            assert!(
+                demc.objective <= mub.objective + 1e-7,
+                "DEMC {} above MUB {}",
+                demc.objective,
+                mub.objective
+            );
+            let at_mub = ergoscan_core::sequencer::chain::design_objective(
+                ChainMethod::DiscountedErgodic,
+                &mub.p,
+                &demc.target,
+            )
+            .unwrap();
+            assert!(at_mub >= demc.objective - 1e-7);
+            assert!(demc.objective >= -1.0 - 1e-9);
+            check_chain(
+                ChainMethod::DiscountedErgodic,
+                &graph,
+                &demc.target,
+                &demc.p,
+                1e-9,
+            )
+            .unwrap();
+        }
+    }
+}

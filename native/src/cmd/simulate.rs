@@ -123,8 +123,9 @@ pub struct Args {
 }
 
 fn parse_method(text: &str) -> Result<MethodName, String> {
-    MethodName::parse(text)
-        .ok_or_else(|| format!("unknown chain method {text:?} (expected mh, fmrmc, ub or mub)"))
+    MethodName::parse(text).ok_or_else(|| {
+        format!("unknown chain method {text:?} (expected mh, fmrmc, ub, mub or demc)")
+    })
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {

@@ -228,6 +228,7 @@ fn colour(method: ChainMethod) -> RGBColor {
         ChainMethod::Fmrmc => RGBColor(31, 119, 180),
         ChainMethod::UpperBound => RGBColor(44, 160, 44),
         ChainMethod::ModifiedUpperBound => RGBColor(255, 127, 14),
+        ChainMethod::DiscountedErgodic => RGBColor(148, 103, 189),
     }
 }
 

@@ -1,11 +1,13 @@
-//! The four chain designs of SPEC 2.3 and [`design_chain`], which builds, solves, cleans up and checks
+//! The five chain designs of SPEC 2.3 and [`design_chain`], which builds, solves, cleans up and checks
 //! them.
 //!
 //! Each convex design has its own formulation module ([`fmrmc`], [`upper_bound`],
-//! [`modified_upper_bound`]) that writes it as one [`ConicProblem`]; [`formulate`] exposes them, so
-//! solvers can be cross-checked on exactly the programmes the designs solve.
+//! [`modified_upper_bound`], [`discounted_ergodic`]) that writes it as one [`ConicProblem`];
+//! [`formulate`] exposes them, so solvers can be cross-checked on exactly the programmes the designs
+//! solve.
 
 mod cleanup;
+pub mod discounted_ergodic;
 pub mod fmrmc;
 mod formulation;
 mod metropolis;
@@ -22,45 +24,60 @@ pub use target::normalise_target;
 use crate::sequencer::RegionGraph;
 use crate::sequencer::sdp::ConicProblem;
 use crate::sequencer::slem::{
-    SpectrumError, similarity_deflated, slem, spectral_norm, wielandt_deflated,
+    SpectrumError, largest_symmetric_eigenvalue, similarity_deflated, slem, spectral_norm,
+    wielandt_deflated,
 };
 use nalgebra::DMatrix;
 
-/// How `P` is designed (SPEC 2.3). Short names (CLI, JSON): `mh`, `fmrmc`, `ub`, `mub`.
+/// How `P` is designed (SPEC 2.3). Short names (CLI, JSON): `mh`, `fmrmc`, `ub`, `mub`, `demc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ChainMethod {
     MetropolisHastings,
     Fmrmc,
     UpperBound,
     ModifiedUpperBound,
+    /// The time-discounted ergodic chain of the authors' follow-up (SPEC 2.3 method 5).
+    DiscountedErgodic,
 }
 
 impl ChainMethod {
-    /// All four, in the paper's order.
-    pub const ALL: [ChainMethod; 4] = [
+    /// All five: the paper's four in its order, then the follow-up's DEMC.
+    pub const ALL: [ChainMethod; 5] = [
+        ChainMethod::MetropolisHastings,
+        ChainMethod::Fmrmc,
+        ChainMethod::UpperBound,
+        ChainMethod::ModifiedUpperBound,
+        ChainMethod::DiscountedErgodic,
+    ];
+
+    /// The paper's four (SPEC 3.2's SLEM study).
+    pub const PAPER: [ChainMethod; 4] = [
         ChainMethod::MetropolisHastings,
         ChainMethod::Fmrmc,
         ChainMethod::UpperBound,
         ChainMethod::ModifiedUpperBound,
     ];
 
-    /// `mh`, `fmrmc`, `ub`, `mub`.
+    /// `mh`, `fmrmc`, `ub`, `mub`, `demc`.
     pub fn short_name(self) -> &'static str {
         match self {
             ChainMethod::MetropolisHastings => "mh",
             ChainMethod::Fmrmc => "fmrmc",
             ChainMethod::UpperBound => "ub",
             ChainMethod::ModifiedUpperBound => "mub",
+            ChainMethod::DiscountedErgodic => "demc",
         }
     }
 
-    /// The name for people: `Metropolis-Hastings`, `FMRMC`, `upper bound`, `modified upper bound`.
+    /// The name for people: `Metropolis-Hastings`, `FMRMC`, `upper bound`, `modified upper bound`,
+    /// `time-discounted ergodic`.
     pub fn long_name(self) -> &'static str {
         match self {
             ChainMethod::MetropolisHastings => "Metropolis-Hastings",
             ChainMethod::Fmrmc => "FMRMC",
             ChainMethod::UpperBound => "upper bound",
             ChainMethod::ModifiedUpperBound => "modified upper bound",
+            ChainMethod::DiscountedErgodic => "time-discounted ergodic",
         }
     }
 
@@ -82,7 +99,9 @@ impl std::str::FromStr for ChainMethod {
         ChainMethod::ALL
             .into_iter()
             .find(|m| m.short_name().eq_ignore_ascii_case(s.trim()))
-            .ok_or_else(|| format!("unknown chain method {s:?} (expected mh, fmrmc, ub or mub)"))
+            .ok_or_else(|| {
+                format!("unknown chain method {s:?} (expected mh, fmrmc, ub, mub or demc)")
+            })
     }
 }
 
@@ -149,6 +168,7 @@ pub struct Chain {
     /// Second largest eigenvalue modulus of `p` (general eigenvalues).
     pub slem: f64,
     /// The design's objective evaluated at the returned `p`: `‖P − w1ᵀ‖₂` for the upper bound,
+    /// `λ_max(½(P̃ + P̃ᵀ))`, `P̃ = W^{-1/2} P W^{1/2} − 2 q qᵀ`, for DEMC, and
     /// `‖W^{-1/2} P W^{1/2} − q qᵀ‖₂` for the others (for the reversible designs this equals the SLEM).
     pub objective: f64,
     /// The optimal value the solver reported (`None` for Metropolis-Hastings and 1-region graphs).
@@ -200,7 +220,7 @@ impl Chain {
     }
 }
 
-/// The conic programme of a convex design (FMRMC, upper bound, modified upper bound) on `graph` for
+/// The conic programme of a convex design (FMRMC, upper bound, modified upper bound, DEMC) on `graph` for
 /// the target `weights` (normalised here). `None` for Metropolis-Hastings, which is in closed form.
 pub fn formulate(
     graph: &RegionGraph,
@@ -213,6 +233,7 @@ pub fn formulate(
         ChainMethod::Fmrmc => Some(fmrmc::formulate(graph, &w)?),
         ChainMethod::UpperBound => Some(upper_bound::formulate(graph, &w)?),
         ChainMethod::ModifiedUpperBound => Some(modified_upper_bound::formulate(graph, &w)?),
+        ChainMethod::DiscountedErgodic => Some(discounted_ergodic::formulate(graph, &w)?),
     })
 }
 
@@ -286,8 +307,9 @@ fn finish(
     })
 }
 
-/// The norm `method` minimises, at `p`: `‖P − w1ᵀ‖₂` (upper bound) or `‖W^{-1/2}PW^{1/2} − qqᵀ‖₂`
-/// (the others).
+/// The quantity `method` minimises, at `p`: `‖P − w1ᵀ‖₂` (upper bound),
+/// `λ_max(½(P̃ + P̃ᵀ))` (DEMC, see [`discounted_ergodic::discounted_matrix`]) or
+/// `‖W^{-1/2}PW^{1/2} − qqᵀ‖₂` (the others).
 pub fn design_objective(
     method: ChainMethod,
     p: &DMatrix<f64>,
@@ -295,6 +317,9 @@ pub fn design_objective(
 ) -> Result<f64, SpectrumError> {
     match method {
         ChainMethod::UpperBound => spectral_norm(&wielandt_deflated(p, w)),
+        ChainMethod::DiscountedErgodic => {
+            largest_symmetric_eigenvalue(&discounted_ergodic::discounted_matrix(p, w))
+        }
         _ => spectral_norm(&similarity_deflated(p, w)),
     }
 }

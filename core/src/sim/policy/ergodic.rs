@@ -49,6 +49,8 @@ pub enum MethodName {
     /// Modified upper bound (the paper's).
     #[default]
     Mub,
+    /// Time-discounted ergodic chain (the authors' follow-up and code).
+    Demc,
 }
 
 impl MethodName {
@@ -58,6 +60,7 @@ impl MethodName {
             MethodName::Fmrmc => "fmrmc",
             MethodName::Ub => "ub",
             MethodName::Mub => "mub",
+            MethodName::Demc => "demc",
         }
     }
 
@@ -67,6 +70,7 @@ impl MethodName {
             "fmrmc" => MethodName::Fmrmc,
             "ub" => MethodName::Ub,
             "mub" => MethodName::Mub,
+            "demc" => MethodName::Demc,
             _ => return None,
         })
     }
@@ -77,6 +81,7 @@ impl MethodName {
             MethodName::Fmrmc => ChainMethod::Fmrmc,
             MethodName::Ub => ChainMethod::UpperBound,
             MethodName::Mub => ChainMethod::ModifiedUpperBound,
+            MethodName::Demc => ChainMethod::DiscountedErgodic,
         }
     }
 }
