@@ -244,12 +244,52 @@ pub fn ln_chi2_sf(dof: f64, x: f64) -> f64 {
     }
 }
 
+/// `ln P(Z > z)` of a standard normal `Z`, without underflow: `P(Z > z) = ½ P(χ²_1 > z²)` for
+/// `z ≥ 0` and `1 − ½ P(χ²_1 > z²)` below (the seed code's `norm.sf`, in log space). NaN for NaN.
+pub fn ln_normal_sf(z: f64) -> f64 {
+    if z.is_nan() {
+        return f64::NAN;
+    }
+    let ln_half_tail = -std::f64::consts::LN_2 + ln_chi2_sf(1.0, z * z);
+    if z >= 0.0 {
+        ln_half_tail
+    } else {
+        (-ln_half_tail.exp()).ln_1p()
+    }
+}
+
 #[cfg(test)]
 // Reference values are quoted as mpmath printed them (20 digits).
 #[allow(clippy::excessive_precision)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn normal_tail_in_log_space() {
+        // Python's math.erfc (ln(½ erfc(z/√2))); z = 40 from the asymptotic series, where
+        // linear space underflows.
+        let cases = [
+            (0.0, -0.6931471805599453),
+            (1.0, -1.8410216450092634),
+            (-1.0, -0.1727537790234499),
+            (3.0, -6.607726221510348),
+            (-3.0, -0.0013508099647482027),
+            (10.0, -53.23128515051246),
+            (30.0, -454.3212439563431),
+            (40.0, -804.6084420137537),
+        ];
+        for (z, want) in cases {
+            let got = ln_normal_sf(z);
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "ln P(Z > {z}) = {got}, want {want}"
+            );
+        }
+        assert_eq!(ln_normal_sf(f64::INFINITY), f64::NEG_INFINITY);
+        assert_eq!(ln_normal_sf(f64::NEG_INFINITY), 0.0);
+        assert!(ln_normal_sf(f64::NAN).is_nan());
+    }
 
     fn rel(a: f64, b: f64) -> f64 {
         ((a - b) / b).abs()

@@ -65,6 +65,10 @@ pub enum DetectorError {
     InvalidSmoothing(f64),
     #[error("detector parameter `dof_per_point` must be a finite number > 0, got {0}")]
     InvalidDofPerPoint(f64),
+    #[error(
+        "detector parameter `tail` = \"normal\" needs `neighbourhood` = \"reference\" (the seed code's z-test of summed signed distances)"
+    )]
+    NormalTailNeedsReference,
     #[error("prior of reference point {index} must lie in [0, 1], got {value}")]
     InvalidPrior { index: usize, value: f64 },
     #[error("{priors} priors given for a reference model of {points} points")]

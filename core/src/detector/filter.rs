@@ -4,7 +4,9 @@ use std::sync::Arc;
 
 use super::bayes::{apply_weights, bayes_update, update_weights};
 use super::chi2::ChiSquareTail;
-use super::likelihood::{Observations, ReferenceAccumulator, observe, scan_neighbourhood_map};
+use super::likelihood::{
+    Distances, Observations, ReferenceAccumulator, observe, scan_neighbourhood_map,
+};
 use super::parallel::{for_each_chunk, for_each_chunk_pair, threads};
 use super::params::validate_prior;
 use super::region::point_entropy;
@@ -104,7 +106,11 @@ impl Detector {
                 points: scan.len(),
             });
         }
-        let obs = observe(&self.index, scan, self.params.epsilon)?;
+        let distances = match self.params.neighbourhood {
+            Neighbourhood::Scan => Distances::Squared,
+            Neighbourhood::Reference => Distances::for_tail(self.params.tail),
+        };
+        let obs = observe(&self.index, scan, self.params.epsilon, distances)?;
         match self.table.clone() {
             Some(table) => self.update_reference_mode(&obs, &table),
             None => self.update_scan_mode(&obs),
@@ -194,6 +200,7 @@ impl Detector {
             self.params.k,
             in_scan_order,
             self.params.dof_per_point,
+            self.params.tail,
         )?;
         let mut updated = Vec::with_capacity(lls.len());
         for (m, ll) in lls {

@@ -16,17 +16,19 @@
 //! - [`Neighbourhood::Reference`](super::Neighbourhood::Reference) (the seed authors' code):
 //!   every observed point adds its `D0`, `D1` to the `k` reference neighbours of its nearest
 //!   reference point (that point included); a reference point that received `count`
-//!   contributions gets `P(χ²_{dof·count} > Σ D)`.
+//!   contributions gets `P(χ²_{dof·count} > Σ D)`, or with the seed code's
+//!   [`ReferenceTail::Normal`](super::ReferenceTail::Normal) the normal tail `P(Z > Σ z/√count)`
+//!   of its summed *signed* distances `z0 = d/√s`, `z1 = (ε − d)/√s`.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use super::chi2::ChiSquareTail;
+use super::chi2::{ChiSquareTail, ln_normal_sf};
 use super::halfspace::distances_from_offset;
 use super::kdtree::search::Neighbours;
 use super::kdtree::{KdTree, LEAF};
 use super::parallel::for_each_chunk;
 use super::reference::ReferenceIndex;
-use super::{DetectorError, Scan};
+use super::{DetectorError, ReferenceTail, Scan};
 
 /// Points per parallel task: whole leaves, so that each task searches leaf by leaf.
 const CHUNK: usize = LEAF * 256;
@@ -36,10 +38,31 @@ const CHUNK: usize = LEAF * 256;
 pub struct PointEvidence {
     /// Index of its nearest reference point.
     pub nearest: u32,
-    /// Squared Mahalanobis distance to `H0` (on or behind that reference point's plane).
+    /// Squared Mahalanobis distance to `H0` (on or behind that reference point's plane); with
+    /// [`Distances::Signed`] the signed `n·(p − μ)/√s` instead.
     pub d0: f64,
-    /// Squared Mahalanobis distance to `H1` (at least `ε` outside it).
+    /// Squared Mahalanobis distance to `H1` (at least `ε` outside it); with
+    /// [`Distances::Signed`] the signed `(ε − n·(p − μ))/√s` instead.
     pub d1: f64,
+}
+
+/// Which distances [`observe`] records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Distances {
+    /// SPEC 1.2's squared halfspace distances `D0`, `D1` (the χ² tails).
+    Squared,
+    /// The seed code's signed, unsquared ones (the normal tail).
+    Signed,
+}
+
+impl Distances {
+    /// The distances a reference-mode tail sums.
+    pub fn for_tail(tail: ReferenceTail) -> Self {
+        match tail {
+            ReferenceTail::Chi2 => Distances::Squared,
+            ReferenceTail::Normal => Distances::Signed,
+        }
+    }
 }
 
 /// Log-likelihoods of one observation.
@@ -80,6 +103,7 @@ pub(crate) fn observe(
     index: &ReferenceIndex,
     scan: &Scan,
     epsilon: f64,
+    distances: Distances,
 ) -> Result<Observations, DetectorError> {
     let tree = KdTree::new(&scan.points);
     let mut evidence = vec![PointEvidence::default(); tree.len()];
@@ -104,11 +128,20 @@ pub(crate) fn observe(
                     first_bad.fetch_min(i, Ordering::Relaxed);
                     continue;
                 }
-                let dist = distances_from_offset(d, s, epsilon);
+                let (d0, d1) = match distances {
+                    Distances::Squared => {
+                        let dist = distances_from_offset(d, s, epsilon);
+                        (dist.d0, dist.d1)
+                    }
+                    Distances::Signed => {
+                        let sd = s.sqrt();
+                        (d / sd, (epsilon - d) / sd)
+                    }
+                };
                 chunk[t - start] = PointEvidence {
                     nearest: reference.id(s_ref as usize),
-                    d0: dist.d0,
-                    d1: dist.d1,
+                    d0,
+                    d1,
                 };
             }
         }
@@ -137,7 +170,7 @@ pub fn point_evidence(
     scan: &Scan,
     epsilon: f64,
 ) -> Result<Vec<PointEvidence>, DetectorError> {
-    let obs = observe(index, scan, epsilon)?;
+    let obs = observe(index, scan, epsilon, Distances::Squared)?;
     let mut out = vec![PointEvidence::default(); obs.evidence.len()];
     for (t, &i) in obs.tree.ids().iter().enumerate() {
         out[i as usize] = obs.evidence[t];
@@ -274,7 +307,9 @@ pub struct ReferenceAccumulator {
 impl ReferenceAccumulator {
     /// Adds every point's `D0`, `D1` to the `k` reference neighbours of its nearest reference
     /// point (`table`: `k` per reference point), in the order given, and returns, for every reference
-    /// point that received any, `(reference index, log-likelihoods)`, in ascending index order.
+    /// point that received any, `(reference index, log-likelihoods)`, in ascending index order:
+    /// `P(χ²_{dof·count} > Σ D)` with [`ReferenceTail::Chi2`] (squared distances), or
+    /// `P(Z > Σ z / √count)` with [`ReferenceTail::Normal`] (signed distances in the evidence).
     pub fn likelihoods(
         &mut self,
         reference_len: usize,
@@ -282,6 +317,7 @@ impl ReferenceAccumulator {
         k: usize,
         evidence: impl IntoIterator<Item = PointEvidence>,
         dof_per_point: f64,
+        tail: ReferenceTail,
     ) -> Result<Vec<(usize, LogLikelihoods)>, DetectorError> {
         if self.sum0.len() != reference_len {
             self.sum0 = vec![0.0; reference_len];
@@ -306,6 +342,20 @@ impl ReferenceAccumulator {
         for &m in &self.touched {
             let m = m as usize;
             let c = self.count[m] as usize;
+            if tail == ReferenceTail::Normal {
+                let root = (c as f64).sqrt();
+                out.push((
+                    m,
+                    LogLikelihoods {
+                        ln_l0: ln_normal_sf(self.sum0[m] / root),
+                        ln_l1: ln_normal_sf(self.sum1[m] / root),
+                    },
+                ));
+                self.sum0[m] = 0.0;
+                self.sum1[m] = 0.0;
+                self.count[m] = 0;
+                continue;
+            }
             if self.tails.len() <= c {
                 self.tails.resize(c + 1, None);
             }

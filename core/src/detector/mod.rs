@@ -33,12 +33,12 @@ pub mod region;
 mod scan;
 
 pub use bayes::bayes_update;
-pub use chi2::{ChiSquareTail, ln_chi2_sf, ln_gamma};
+pub use chi2::{ChiSquareTail, ln_chi2_sf, ln_gamma, ln_normal_sf};
 pub use error::{CovarianceOf, DetectorError, SpdFailure};
 pub use filter::{Detector, UpdateReport};
 pub use halfspace::{HalfspaceDistances, halfspace_distances};
 pub use likelihood::{LogLikelihoods, PointEvidence};
-pub use params::{DetectorParams, Neighbourhood, validate_prior};
+pub use params::{DetectorParams, Neighbourhood, ReferenceTail, validate_prior};
 pub use pose::{Perturbation, Pose2, Pose3, propagate_2d, propagate_3d, scan_to_world};
 pub use reference::{ReferenceIndex, ReferenceModel};
 pub use region::{

@@ -20,6 +20,27 @@ pub enum Neighbourhood {
     Reference,
 }
 
+/// Which tail turns a reference point's summed evidence into a likelihood in
+/// [`Neighbourhood::Reference`] mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferenceTail {
+    /// `P(χ²_{dof·count} > Σ D)` of the summed squared halfspace distances (default; with
+    /// `dof_per_point = 1` the seed code's April 2024 version, commit `637b7a3`).
+    #[default]
+    Chi2,
+    /// The seed code's final version (`anomaly_detector.py`, `detect`): the distances are the
+    /// *signed*, unsquared `z0 = n·(p − μ)/√s` and `z1 = (ε − n·(p − μ))/√s`, and the likelihood
+    /// is the normal tail `P(Z > Σ z / √count)`.
+    Normal,
+}
+
+impl ReferenceTail {
+    fn is_default(&self) -> bool {
+        *self == ReferenceTail::Chi2
+    }
+}
+
 /// The detector's parameters. `Default` gives SPEC's (the paper's) values.
 ///
 /// `epsilon` is a length in the units of the coordinates: the default 20 is the paper's
@@ -37,6 +58,10 @@ pub struct DetectorParams {
     pub dof_per_point: f64,
     /// Where the likelihood gathers its evidence.
     pub neighbourhood: Neighbourhood,
+    /// The tail of reference mode (`"chi2"`, default, or the seed code's `"normal"`; only with
+    /// `neighbourhood = "reference"`). Not written when it is the default.
+    #[serde(skip_serializing_if = "ReferenceTail::is_default")]
+    pub tail: ReferenceTail,
 }
 
 impl Default for DetectorParams {
@@ -47,6 +72,7 @@ impl Default for DetectorParams {
             smoothing: 0.5,
             dof_per_point: 3.0,
             neighbourhood: Neighbourhood::Scan,
+            tail: ReferenceTail::Chi2,
         }
     }
 }
@@ -65,6 +91,9 @@ impl DetectorParams {
         }
         if !(self.dof_per_point.is_finite() && self.dof_per_point > 0.0) {
             return Err(DetectorError::InvalidDofPerPoint(self.dof_per_point));
+        }
+        if self.tail == ReferenceTail::Normal && self.neighbourhood != Neighbourhood::Reference {
+            return Err(DetectorError::NormalTailNeedsReference);
         }
         Ok(())
     }
@@ -151,5 +180,21 @@ mod tests {
         assert_eq!(p.k, 5);
         assert_eq!(p.neighbourhood, Neighbourhood::Reference);
         assert!(serde_json::from_str::<DetectorParams>(r#"{"epsilon": 1, "kk": 3}"#).is_err());
+        // The tail: default not written, the seed code's read and written.
+        assert!(!serde_json::to_string(&p).unwrap().contains("tail"));
+        let q: DetectorParams =
+            serde_json::from_str(r#"{"neighbourhood": "reference", "tail": "normal"}"#).unwrap();
+        assert_eq!(q.tail, ReferenceTail::Normal);
+        assert_eq!(q.validate(), Ok(()));
+        assert!(
+            serde_json::to_string(&q)
+                .unwrap()
+                .contains(r#""tail":"normal""#)
+        );
+        let bad = DetectorParams {
+            tail: ReferenceTail::Normal,
+            ..DetectorParams::default()
+        };
+        assert_eq!(bad.validate(), Err(DetectorError::NormalTailNeedsReference));
     }
 }

@@ -463,3 +463,47 @@ fn parallel_feature_does_not_change_a_bit() {
 }
 
 const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_441_797, 707_359_020_735_605_091];
+
+/// The seed code's normal tail (`ReferenceTail::Normal`): three points above reference point 4 of a
+/// plane (variance 0.25, so `s = 0.25`), `k = 1`: reference point 4 alone gets
+/// `L0 = P(Z > Σ (d/σ) / √3)`, `L1 = P(Z > Σ ((ε − d)/σ) / √3)` and one update. Signed distances:
+/// the point below the plane (d = −0.2) lowers the sum instead of counting 0. Expected value from
+/// Python's `math.erfc`.
+#[test]
+fn reference_mode_normal_tail_closed_form() {
+    let index = Arc::new(ReferenceIndex::new(plane(3, 10.0)).unwrap());
+    let p = DetectorParams {
+        epsilon: 1.0,
+        k: 1,
+        smoothing: 0.5,
+        neighbourhood: Neighbourhood::Reference,
+        tail: ReferenceTail::Normal,
+        ..DetectorParams::default()
+    };
+    let mut det = Detector::with_prior(index, 0.3, p).unwrap();
+    let scan = Scan::new(
+        vec![[10.0, 10.0, 0.5], [10.1, 9.9, -0.2], [9.9, 10.1, 1.1]],
+        ScanCovariance::isotropic(0.5),
+    );
+    let r = det.update(&scan).unwrap();
+    assert_eq!(r.updated, vec![4]);
+    assert_eq!(r.updates, 1);
+    let want = 0.2920697176820395;
+    assert!(
+        (det.beliefs()[4] - want).abs() < 1e-12,
+        "{} vs {want}",
+        det.beliefs()[4]
+    );
+    // The χ² tail on the same scan counts the point below the plane as 0 and squares the others.
+    let chi = DetectorParams {
+        tail: ReferenceTail::Chi2,
+        ..p
+    };
+    let index = Arc::new(ReferenceIndex::new(plane(3, 10.0)).unwrap());
+    let mut det = Detector::with_prior(index, 0.3, chi).unwrap();
+    det.update(&scan).unwrap();
+    let (d0, d1): (f64, f64) = ((0.25 + 0.0 + 1.21) / 0.25, (0.25 + 1.44 + 0.0) / 0.25);
+    let (l0, l1) = (ln_chi2_sf(9.0, d0).exp(), ln_chi2_sf(9.0, d1).exp());
+    let want = (l1 + 0.5) * 0.3 / ((l1 + 0.5) * 0.3 + (l0 + 0.5) * 0.7);
+    assert!((det.beliefs()[4] - want).abs() < 1e-12);
+}

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use ergoscan_core::detector::{
-    Detector, DetectorParams, Neighbourhood, ReferenceIndex, ReferenceModel,
+    Detector, DetectorParams, Neighbourhood, ReferenceIndex, ReferenceModel, ReferenceTail,
 };
 use ergoscan_core::io::{
     self, MeshFormat, PlyEncoding,
@@ -99,6 +99,11 @@ pub struct Flags {
     /// reference point).
     #[arg(long, value_name = "MODE", default_value = "scan", value_parser = ["scan", "reference"])]
     neighbourhood: String,
+
+    /// The tail of reference mode: `chi2` (χ² of the summed squared distances) or `normal` (the
+    /// seed code's final version: the normal tail of the summed signed distances over √count).
+    #[arg(long, value_name = "TAIL", default_value = "chi2", value_parser = ["chi2", "normal"])]
+    tail: String,
 
     /// Belief above which a point counts as flagged in the summaries.
     #[arg(long, value_name = "T", default_value_t = 0.9)]
@@ -213,6 +218,11 @@ fn check_flags(a: &Flags) -> Result<(DetectorParams, Option<Covariance>), CliErr
             Neighbourhood::Reference
         } else {
             Neighbourhood::Scan
+        },
+        tail: if a.tail == "normal" {
+            ReferenceTail::Normal
+        } else {
+            ReferenceTail::Chi2
         },
     };
     params
