@@ -302,13 +302,34 @@ fn slem_study_writes_its_outputs_and_is_thread_independent() {
         csv,
         std::fs::read_to_string(two.join("slem_trials.csv")).unwrap()
     );
-    // Header + 4 trials × 2 graphs × 4 methods.
-    assert_eq!(csv.lines().count(), 1 + 32);
+    // Header + 4 trials × 2 graphs × 5 methods (the paper's four and DEMC).
+    assert_eq!(csv.lines().count(), 1 + 40);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(one.join("slem_summary.json")).unwrap())
             .unwrap();
+    let summary_two: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(two.join("slem_summary.json")).unwrap())
+            .unwrap();
+    // The running-average errors of the sampled walks: per design, after 10, 20, 50 visits, the
+    // same on 1 and 2 threads, and falling with the visits.
+    assert_eq!(summary["walk_error"], summary_two["walk_error"]);
     for graph in ["undirected", "directed"] {
-        for m in ["mh", "fmrmc", "ub", "mub"] {
+        for m in ["mh", "fmrmc", "ub", "mub", "demc"] {
+            let e: Vec<f64> = summary["walk_error"]["mean"][graph][m]
+                .as_array()
+                .unwrap_or_else(|| panic!("{graph} {m}"))
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            assert_eq!(e.len(), 3);
+            assert!(
+                e[0] > e[1] && e[1] > e[2] && e[2] > 0.0,
+                "{graph} {m}: {e:?}"
+            );
+        }
+    }
+    for graph in ["undirected", "directed"] {
+        for m in ["mh", "fmrmc", "ub", "mub", "demc"] {
             let s = &summary["slem"][graph][m];
             assert_eq!(s["count"], 4, "{graph} {m}");
             assert!(s["mean"].as_f64().unwrap() > 0.0 && s["sd"].as_f64().unwrap() >= 0.0);

@@ -4,10 +4,12 @@
 //! - [`chain`]: Metropolis-Hastings, FMRMC, upper bound and modified upper bound; [`design_chain`].
 //! - [`plan`]: sequences from a chain (rollouts) or by exact search; the TV distance.
 //! - [`slem`]: second largest eigenvalue modulus and the spectral norms.
+//! - [`ergodicity`]: how fast a walk's visit frequencies approach the target.
 //! - [`study`]: the paper's SLEM study (SPEC 3.2).
 //! - [`sdp`]: the conic programme form and its solvers.
 
 pub mod chain;
+pub mod ergodicity;
 pub mod graph;
 pub mod plan;
 pub mod sdp;

@@ -5,6 +5,7 @@
 //! use the same target (a paired comparison), so the results do not depend on the order or the
 //! number of threads the trials run on (feature `parallel`: rayon).
 
+use crate::sequencer::ergodicity::visit_frequency_error;
 use crate::sequencer::{ChainMethod, DesignOptions, RegionGraph, SolverUsed, design_chain};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -39,10 +40,16 @@ pub struct SlemStudyConfig {
     pub methods: Vec<ChainMethod>,
     pub graphs: Vec<StudyGraph>,
     pub design: DesignOptions,
+    /// Sampled walks per design for the running-average error ([`crate::sequencer::ergodicity`];
+    /// 0: not measured).
+    pub walks: usize,
+    /// The visit counts `k` at which the running-average error is measured.
+    pub error_visits: Vec<usize>,
 }
 
 impl Default for SlemStudyConfig {
-    /// SPEC 3.2: 1000 trials, all four methods, both graphs.
+    /// SPEC 3.2: 1000 trials, both graphs; all five methods (the paper's four and DEMC), and the
+    /// running-average error after 10, 20 and 50 visits over 100 walks per design.
     fn default() -> Self {
         Self {
             trials: 1000,
@@ -50,6 +57,8 @@ impl Default for SlemStudyConfig {
             methods: ChainMethod::ALL.to_vec(),
             graphs: StudyGraph::ALL.to_vec(),
             design: DesignOptions::default(),
+            walks: 100,
+            error_visits: vec![10, 20, 50],
         }
     }
 }
@@ -65,6 +74,9 @@ pub struct TrialResult {
     pub solver: Option<SolverUsed>,
     /// Whether the designed chain is reducible (see [`crate::sequencer::Chain::unreached_regions`]).
     pub reducible: bool,
+    /// Mean running-average error `‖x̂_k − w‖₂` over the config's walks, one per
+    /// [`SlemStudyConfig::error_visits`] (empty when not measured or the design failed).
+    pub walk_error: Vec<f64>,
 }
 
 /// Mean, sample standard deviation and range of the SLEM of one method on one graph.
@@ -123,11 +135,27 @@ pub fn run_slem_study(config: &SlemStudyConfig, on_trial: &(dyn Fn() + Sync)) ->
         let w = trial_target(config.seed, trial);
         let mut out = Vec::with_capacity(graphs.len() * config.methods.len());
         for (g, graph) in &graphs {
-            for &method in &config.methods {
+            for (m, &method) in config.methods.iter().enumerate() {
                 let chain = design_chain(graph, &w, method, &config.design);
                 let solver = chain.as_ref().ok().map(|c| c.solver);
                 let reducible = chain.as_ref().is_ok_and(|c| !c.is_irreducible());
+                let walk_error = match (&chain, config.walks) {
+                    (Ok(c), walks) if walks > 0 => {
+                        // Stream per (trial, graph, method): independent of the thread count.
+                        let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ 0x5eed_e460);
+                        rng.set_stream(((trial as u64) << 8) | ((*g as u64) << 4) | m as u64);
+                        visit_frequency_error(
+                            &c.p,
+                            &c.target,
+                            &config.error_visits,
+                            walks,
+                            &mut rng,
+                        )
+                    }
+                    _ => Vec::new(),
+                };
                 out.push(TrialResult {
+                    walk_error,
                     trial,
                     graph: *g,
                     method,
@@ -188,6 +216,23 @@ impl SlemStudy {
         })
         .filter(|(_, n)| *n > 0)
         .collect()
+    }
+
+    /// The mean running-average error of `method` on `graph` over the trials, one per
+    /// [`SlemStudyConfig::error_visits`] (`None` when not measured).
+    pub fn walk_errors(&self, graph: StudyGraph, method: ChainMethod) -> Option<Vec<f64>> {
+        let rows: Vec<&Vec<f64>> = self
+            .results
+            .iter()
+            .filter(|r| r.graph == graph && r.method == method && !r.walk_error.is_empty())
+            .map(|r| &r.walk_error)
+            .collect();
+        let first = rows.first()?;
+        Some(
+            (0..first.len())
+                .map(|i| rows.iter().map(|r| r[i]).sum::<f64>() / rows.len() as f64)
+                .collect(),
+        )
     }
 
     /// The failed designs.

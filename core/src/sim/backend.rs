@@ -1,8 +1,9 @@
 //! The detector and sequencer names the simulation uses, in one place (see docs/ARCHITECTURE.md).
 
 pub use crate::detector::{
-    Detector, DetectorParams, ReferenceIndex, ReferenceModel, Scan, ScanCovariance, UpdateReport,
-    region_anomaly_probability, region_entropy, target_distribution,
+    AllRegionsKnown, Detector, DetectorParams, ReferenceIndex, ReferenceModel, ReferenceTail, Scan,
+    ScanCovariance, UpdateReport, point_entropy, region_anomaly_probability, region_entropy,
+    target_distribution,
 };
 pub use crate::sequencer::plan::{exact_plan, rollout_plan, tv_distance};
 pub use crate::sequencer::{

@@ -10,6 +10,7 @@ use super::backend::{
     region_entropy,
 };
 use super::error::SimError;
+use super::planning::RegionWeight;
 use super::policy::{Choice, Policy, PolicyStats, PolicyView};
 use super::scenario::{Scenario, TrialSetup};
 use super::score::region_bce;
@@ -86,6 +87,8 @@ pub struct TrialRun<'s> {
     policy_rng: ChaCha8Rng,
     detector: Detector,
     entropy: Vec<f64>,
+    /// The planning weight of each region (equal to `entropy` with SPEC's `max`).
+    weight: Vec<f64>,
     probability: Vec<f64>,
     /// Regions whose entropy and probability the last scan made stale (all false between steps).
     touched: Vec<bool>,
@@ -159,6 +162,9 @@ impl<'s> TrialRun<'s> {
         let probability: Vec<f64> = (0..n)
             .map(|r| region_anomaly_probability(detector.beliefs(), members(r)))
             .collect();
+        let weight: Vec<f64> = (0..n)
+            .map(|r| region_weight(&scenario, detector.beliefs(), r, entropy[r]))
+            .collect();
         let (prior_bce_anomalous, prior_bce_all) =
             region_bce(&probability, &setup.anomalous, options.bce_clamp);
         let outcome = TrialOutcome {
@@ -184,6 +190,7 @@ impl<'s> TrialRun<'s> {
             policy_rng,
             detector,
             entropy,
+            weight,
             probability,
             touched: vec![false; n],
             outcome,
@@ -269,6 +276,8 @@ impl<'s> TrialRun<'s> {
                 self.entropy[r] = region_entropy(self.detector.beliefs(), members(r));
                 self.probability[r] =
                     region_anomaly_probability(self.detector.beliefs(), members(r));
+                self.weight[r] =
+                    region_weight(scenario, self.detector.beliefs(), r, self.entropy[r]);
                 self.touched[r] = false;
             }
         }
@@ -284,6 +293,8 @@ impl<'s> TrialRun<'s> {
                 moves_made: step,
                 moves_total: self.options.steps,
                 region_entropy: &self.entropy,
+                region_weight: &self.weight,
+                planner: scenario.planner,
                 region_probability: &self.probability,
                 visits: &self.outcome.visits,
             };
@@ -347,6 +358,15 @@ impl<'s> TrialRun<'s> {
         outcome.final_probability = self.probability;
         outcome.stats = self.policy.stats();
         outcome
+    }
+}
+
+/// Region `r`'s planning weight ([`crate::sim::planning::RegionWeight`]); `entropy` is its region
+/// entropy (the weight itself under SPEC's `max`).
+fn region_weight(scenario: &Scenario, beliefs: &[f64], r: usize, entropy: f64) -> f64 {
+    match scenario.planner.region_weight {
+        RegionWeight::Max => entropy,
+        other => other.of(beliefs, &scenario.regions[r].members),
     }
 }
 

@@ -11,9 +11,13 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use ergoscan_core::detector::{Neighbourhood, ReferenceTail};
+use ergoscan_core::sim::readings::{ReadingResult, ReadingsReport};
 use ergoscan_core::sim::score::DEFAULT_BCE_CLAMP;
+use ergoscan_core::sim::study::{run_outcomes, summarise};
 use ergoscan_core::sim::{
-    ErgodicOptions, MethodName, PolicySpec, StudyConfig, StudyResult, episode, run_study,
+    ErgodicOptions, MethodName, PolicySpec, Reading, RegionWeight, Scenario, ScenarioFile,
+    StudyConfig, StudyResult, TargetFloor, episode,
 };
 
 use super::error::CliError;
@@ -49,13 +53,45 @@ pub struct Args {
 
     /// Policies: paper (random, greedy, ergodic), all (those and ergodic-exact), or a comma-separated
     /// list of random, greedy, ergodic, ergodic-exact, ergodic-memory, ergodic-exact-memory (the
-    /// ergodic policies scoring plans with the trial's visits so far; an extension).
-    #[arg(long, value_name = "LIST", default_value = "paper")]
-    policy: String,
+    /// ergodic policies scoring plans with the trial's visits so far; an extension), ergodic-chain
+    /// (the seed code's: sampling the chain); NAME:METHOD gives one its own chain design
+    /// [default: paper; under --reading authors-chain and authors-code random,greedy,ergodic-chain].
+    #[arg(long, value_name = "LIST")]
+    policy: Option<String>,
 
-    /// Chain design of the ergodic policy: mh, fmrmc, ub or mub (the paper's modified upper bound).
-    #[arg(long, value_name = "METHOD", default_value = "mub", value_parser = parse_method)]
-    method: MethodName,
+    /// Chain design of the ergodic policies: mh, fmrmc, ub, mub (the paper's modified upper bound)
+    /// or demc (the time-discounted ergodic chain) [default: mub; demc for the default policies of
+    /// --reading authors-code].
+    #[arg(long, value_name = "METHOD", value_parser = parse_method)]
+    method: Option<MethodName>,
+
+    /// Readings to run, comma-separated or all: paper (SPEC), authors-code (the seed authors' code:
+    /// 1-4 together), authors-detector (1), authors-chain (2), authors-stay (3), authors-target (4).
+    /// Each reading's study goes to DIR/READING/, and DIR/readings.md, readings.json put them side
+    /// by side with the verdict. The flags below apply on top of every reading.
+    #[arg(long, value_name = "LIST")]
+    reading: Option<String>,
+
+    /// Detector neighbourhood: scan (the paper) or reference (the seed code).
+    #[arg(long, value_name = "MODE", value_parser = ["scan", "reference"])]
+    neighbourhood: Option<String>,
+
+    /// Tail of the reference neighbourhood: chi2 or normal (the seed code's).
+    #[arg(long, value_name = "TAIL", value_parser = ["chi2", "normal"])]
+    tail: Option<String>,
+
+    /// How a region's point entropies make its planning weight (greedy's score, the ergodic
+    /// target): max (SPEC), mean or sum (the seed code).
+    #[arg(long, value_name = "AGG", value_parser = ["max", "mean", "sum"])]
+    region_weight: Option<String>,
+
+    /// Floor of the ergodic target: clamp (SPEC: max(h, w_min)) or add (the seed code: h/Σh + w_min).
+    #[arg(long, value_name = "FLOOR", value_parser = ["clamp", "add"])]
+    target_floor: Option<String>,
+
+    /// random and greedy may stay in the current region (the seed code); SPEC: they never stay.
+    #[arg(long)]
+    stay: bool,
 
     /// Plan length K of the ergodic policies (the current region included).
     #[arg(long, value_name = "K", default_value_t = 10)]
@@ -122,6 +158,33 @@ pub struct Args {
     quiet: bool,
 }
 
+/// The scenario options given on the command line, applied after any reading.
+fn apply_overrides(args: &Args, file: &mut ScenarioFile) {
+    if let Some(n) = &args.neighbourhood {
+        file.detector.neighbourhood = if n == "reference" {
+            Neighbourhood::Reference
+        } else {
+            Neighbourhood::Scan
+        };
+    }
+    if let Some(t) = &args.tail {
+        file.detector.tail = if t == "normal" {
+            ReferenceTail::Normal
+        } else {
+            ReferenceTail::Chi2
+        };
+    }
+    if let Some(w) = args.region_weight.as_deref().and_then(RegionWeight::parse) {
+        file.planner.region_weight = w;
+    }
+    if let Some(f) = args.target_floor.as_deref().and_then(TargetFloor::parse) {
+        file.planner.target_floor = f;
+    }
+    if args.stay {
+        file.planner.stay = true;
+    }
+}
+
 fn parse_method(text: &str) -> Result<MethodName, String> {
     MethodName::parse(text).ok_or_else(|| {
         format!("unknown chain method {text:?} (expected mh, fmrmc, ub, mub or demc)")
@@ -129,16 +192,100 @@ fn parse_method(text: &str) -> Result<MethodName, String> {
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
-    let (file, source, base) = load_scenario_file(&args.scenario)?;
+    let (mut file, source, base) = load_scenario_file(&args.scenario)?;
+    let readings = match &args.reading {
+        Some(list) => Some(Reading::parse_list(list).map_err(|e| err(format!("--reading: {e}")))?),
+        None => None,
+    };
     if let Some(path) = &args.dump_scenario {
+        if let Some([one]) = readings.as_deref() {
+            one.apply(&mut file);
+        }
+        apply_overrides(&args, &mut file);
         write_atomic(path, file.to_json().as_bytes())?;
         if !args.quiet {
             println!("wrote {}", path.display());
         }
         return Ok(());
     }
+    if args.record.is_none() && args.out.is_none() {
+        return Err(CliError::new(
+            "give --out DIR for the study (or --record FILE for one episode)",
+        ));
+    }
+    let pool = thread_pool(args.threads)?;
+    let Some(readings) = readings else {
+        apply_overrides(&args, &mut file);
+        let started = Instant::now();
+        let scenario = build_scenario(&file, &source, base.as_deref(), args.model.as_deref())?;
+        let built = started.elapsed();
+        let policies = policies_for(&args, None)?;
+        if let Some(path) = &args.record {
+            return record(&args, &pool, &scenario, &policies, path);
+        }
+        let out = args
+            .out
+            .clone()
+            .ok_or_else(|| CliError::new("give --out DIR"))?;
+        let (result, _) = study(&args, &pool, &scenario, policies, &out, built)?;
+        if !args.quiet {
+            print_summary(&result, &out);
+        }
+        return Ok(());
+    };
+    if args.record.is_some() && readings.len() != 1 {
+        return Err(CliError::new(
+            "--record records one trial: give one --reading",
+        ));
+    }
+    let out = args.out.clone();
+    let mut results = Vec::new();
+    for reading in readings {
+        let mut f = file.clone();
+        reading.apply(&mut f);
+        apply_overrides(&args, &mut f);
+        let started = Instant::now();
+        let scenario = build_scenario(&f, &source, base.as_deref(), args.model.as_deref())?;
+        let built = started.elapsed();
+        let policies = policies_for(&args, Some(reading))?;
+        if let Some(path) = &args.record {
+            return record(&args, &pool, &scenario, &policies, path);
+        }
+        let dir = out
+            .as_ref()
+            .ok_or_else(|| CliError::new("give --out DIR"))?
+            .join(reading.name());
+        let (result, outcomes) = study(&args, &pool, &scenario, policies, &dir, built)?;
+        if !args.quiet {
+            println!("reading {} ({}):", reading.name(), reading.title());
+            print_summary(&result, &dir);
+        }
+        results.push(ReadingResult::new(reading, result, &outcomes));
+    }
+    let out = out.ok_or_else(|| CliError::new("give --out DIR"))?;
+    let report = ReadingsReport::new(results);
+    write_atomic(&out.join("readings.md"), report.markdown().as_bytes())?;
+    let json = serde_json::to_string_pretty(&report)
+        .map_err(|e| CliError::new(format!("readings.json: {e}")))?;
+    write_atomic(&out.join("readings.json"), json.as_bytes())?;
+    if !args.quiet {
+        println!("wrote {}/readings.md, readings.json", out.display());
+    }
+    Ok(())
+}
+
+/// The policies of `--policy` (or the reading's default) with the ergodic options of the flags.
+fn policies_for(args: &Args, reading: Option<Reading>) -> Result<Vec<PolicySpec>, CliError> {
+    let reading_default = reading.unwrap_or(Reading::Paper);
+    // A reading's chain (demc for authors-code) goes with its default policy list; an explicit
+    // --policy list gets --method or the paper's mub, so every reading runs the same rows.
+    let default_method = if args.policy.is_some() {
+        MethodName::Mub
+    } else {
+        reading_default.default_method()
+    };
     let options = ErgodicOptions {
-        method: args.method,
+        method: args.method.unwrap_or(default_method),
         horizon: args.horizon,
         rollouts: args.rollouts,
         replan_every: args.replan_every,
@@ -151,61 +298,76 @@ pub fn run(args: Args) -> Result<(), CliError> {
         },
         memory: false,
     };
-    let policies = PolicySpec::parse_list(&args.policy, &options).map_err(err)?;
-    if args.record.is_none() && args.out.is_none() {
-        return Err(CliError::new(
-            "give --out DIR for the study (or --record FILE for one episode)",
-        ));
-    }
-    let pool = thread_pool(args.threads)?;
-    let started = Instant::now();
-    let scenario = build_scenario(&file, &source, base.as_deref(), args.model.as_deref())?;
+    let list = args
+        .policy
+        .clone()
+        .unwrap_or_else(|| reading_default.default_policies().to_string());
+    PolicySpec::parse_list(&list, &options).map_err(err)
+}
+
+fn steps_of(args: &Args, scenario: &Scenario) -> Result<usize, CliError> {
     let steps = args.steps.unwrap_or(scenario.steps);
     if steps == 0 {
         return Err(CliError::new(
             "--steps: must be at least 1 (moves after the first observation)",
         ));
     }
-    let built = started.elapsed();
+    Ok(steps)
+}
 
-    if let Some(path) = &args.record {
-        let [policy] = policies.as_slice() else {
-            return Err(CliError::new(format!(
-                "--record records one policy; --policy {} names {} (give one, e.g. --policy ergodic)",
-                args.policy,
-                policies.len()
-            )));
-        };
-        let ep = pool
-            .install(|| episode::record(&scenario, policy, args.seed, args.trial, steps))
-            .map_err(err)?;
-        write_atomic(path, &episode::to_bytes(&ep))?;
-        if !args.quiet {
-            let last = ep.steps.last();
-            println!(
-                "wrote {} ({} of {}, trial {}, {} steps; route {}; BCE after the last step: anomalous {}, all {:.3})",
-                path.display(),
-                policy.label(),
-                scenario.name,
-                args.trial,
-                steps,
-                ep.steps
-                    .iter()
-                    .map(|s| s.region.to_string())
-                    .collect::<Vec<_>>()
-                    .join(" "),
-                last.and_then(|s| s.bce_anomalous)
-                    .map_or("-".into(), |v| format!("{v:.3}")),
-                last.map_or(0.0, |s| s.bce_all)
-            );
-        }
-        return Ok(());
+/// `--record`: one trial of one policy as an episode.
+fn record(
+    args: &Args,
+    pool: &rayon::ThreadPool,
+    scenario: &Scenario,
+    policies: &[PolicySpec],
+    path: &std::path::Path,
+) -> Result<(), CliError> {
+    let steps = steps_of(args, scenario)?;
+    let [policy] = policies else {
+        return Err(CliError::new(format!(
+            "--record records one policy; --policy {} names {} (give one, e.g. --policy ergodic)",
+            args.policy.as_deref().unwrap_or("paper"),
+            policies.len()
+        )));
+    };
+    let ep = pool
+        .install(|| episode::record(scenario, policy, args.seed, args.trial, steps))
+        .map_err(err)?;
+    write_atomic(path, &episode::to_bytes(&ep))?;
+    if !args.quiet {
+        let last = ep.steps.last();
+        println!(
+            "wrote {} ({} of {}, trial {}, {} steps; route {}; BCE after the last step: anomalous {}, all {:.3})",
+            path.display(),
+            policy.label(),
+            scenario.name,
+            args.trial,
+            steps,
+            ep.steps
+                .iter()
+                .map(|s| s.region.to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+            last.and_then(|s| s.bce_anomalous)
+                .map_or("-".into(), |v| format!("{v:.3}")),
+            last.map_or(0.0, |s| s.bce_all)
+        );
     }
+    Ok(())
+}
 
-    let out = args
-        .out
-        .as_ref()
-        .ok_or_else(|| CliError::new("give --out DIR"))?;
+/// Runs the study of `policies` on `scenario` and writes `tables.md`, `study.json` and
+/// `bce_by_step.png` in `out`; returns the result and the outcomes (per policy, in trial order).
+fn study(
+    args: &Args,
+    pool: &rayon::ThreadPool,
+    scenario: &Scenario,
+    policies: Vec<PolicySpec>,
+    out: &std::path::Path,
+    built: std::time::Duration,
+) -> Result<(StudyResult, Vec<Vec<ergoscan_core::sim::TrialOutcome>>), CliError> {
+    let steps = steps_of(args, scenario)?;
     std::fs::create_dir_all(out)
         .map_err(|e| CliError::new(format!("{}: cannot create the folder: {e}", out.display())))?;
     let config = StudyConfig {
@@ -215,7 +377,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         policies,
         bce_clamp: args.bce_clamp,
     };
-    config.check(&scenario).map_err(err)?;
+    config.check(scenario).map_err(err)?;
     let total = (config.trials * config.policies.len()) as u64;
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = indicatif::ProgressBar::new(total);
@@ -230,9 +392,10 @@ pub fn run(args: Args) -> Result<(), CliError> {
         indicatif::ProgressBar::hidden()
     };
     let run_started = Instant::now();
-    let result = pool
-        .install(|| run_study(&scenario, &config, &|| bar.inc(1)))
+    let outcomes = pool
+        .install(|| run_outcomes(scenario, &config, &|| bar.inc(1)))
         .map_err(err)?;
+    let result = summarise(scenario, &config, &outcomes);
     bar.finish_and_clear();
     let ran = run_started.elapsed();
 
@@ -255,28 +418,31 @@ pub fn run(args: Args) -> Result<(), CliError> {
             pool.current_num_threads(),
             built.as_secs_f64()
         );
-        for p in &result.policies {
-            let paper = p.paper.map_or(String::new(), |f| {
-                format!("   (paper {:.3} / {:.3})", f.anomalous, f.all)
-            });
-            println!(
-                "  {:<22} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
-                p.label, p.anomalous.mean, p.anomalous.se, p.all.mean, p.all.se, paper
-            );
-            let t = p.diagnostics.totals;
-            if t.chain_fallbacks > 0 {
-                println!(
-                    "  {:<22} {} of {} chain designs failed and fell back to Metropolis-Hastings",
-                    "", t.chain_fallbacks, t.chain_designs
-                );
-            }
-        }
-        println!(
-            "wrote {}/tables.md, study.json, bce_by_step.png",
-            out.display()
-        );
     }
-    Ok(())
+    Ok((result, outcomes))
+}
+
+fn print_summary(result: &StudyResult, out: &std::path::Path) {
+    for p in &result.policies {
+        let paper = p.paper.map_or(String::new(), |f| {
+            format!("   (paper {:.3} / {:.3})", f.anomalous, f.all)
+        });
+        println!(
+            "  {:<22} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
+            p.label, p.anomalous.mean, p.anomalous.se, p.all.mean, p.all.se, paper
+        );
+        let t = p.diagnostics.totals;
+        if t.chain_fallbacks > 0 {
+            println!(
+                "  {:<22} {} of {} chain designs failed and fell back to Metropolis-Hastings",
+                "", t.chain_fallbacks, t.chain_designs
+            );
+        }
+    }
+    println!(
+        "wrote {}/tables.md, study.json, bce_by_step.png",
+        out.display()
+    );
 }
 
 fn err(e: impl std::fmt::Display) -> CliError {
@@ -339,6 +505,9 @@ fn plot_bce_by_step(result: &StudyResult) -> Result<Vec<u8>, CliError> {
             RGBColor(44, 160, 44),
             RGBColor(148, 103, 189),
             RGBColor(255, 127, 14),
+            RGBColor(140, 86, 75),
+            RGBColor(227, 119, 194),
+            RGBColor(23, 190, 207),
         ];
         for (k, panel) in panels.iter().enumerate() {
             let pick = |s: &ergoscan_core::sim::study::StepSummary| {

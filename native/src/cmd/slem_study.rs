@@ -38,6 +38,10 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Sampled walks per design for the running-average error ‖x̂_k − w‖ after 10, 20 and 50
+    /// visits (0: skip it).
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub walks: usize,
 }
 
 pub fn run(args: Args) -> Result<(), CliError> {
@@ -57,6 +61,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             solver: args.solver.choice(),
             ..DesignOptions::default()
         },
+        walks: args.walks,
         ..SlemStudyConfig::default()
     };
     let bar = if std::io::stderr().is_terminal() {
@@ -124,6 +129,30 @@ pub fn run(args: Args) -> Result<(), CliError> {
                 (f, r) => format!("  ({f} failed, {r} reducible)"),
             }
         );
+    }
+    if study.config.walks > 0 {
+        let ks = &study.config.error_visits;
+        let _ = writeln!(
+            t,
+            "running-average error ‖x̂_k − w‖ of a walk's visit frequencies (mean over {} walks per design, uniform start):",
+            study.config.walks
+        );
+        let heads: Vec<String> = ks.iter().map(|k| format!("k = {k}")).collect();
+        let _ = writeln!(t, "{:<11} {:<24} {}", "graph", "method", heads.join("   "));
+        for graph in StudyGraph::ALL {
+            for &method in &study.config.methods {
+                if let Some(e) = study.walk_errors(graph, method) {
+                    let cells: Vec<String> = e.iter().map(|v| format!("{v:.4}")).collect();
+                    let _ = writeln!(
+                        t,
+                        "{:<11} {:<24} {}",
+                        graph.name(),
+                        method.long_name(),
+                        cells.join("   ")
+                    );
+                }
+            }
+        }
     }
     let failures = study.failures();
     if let Some(first) = failures.first() {
@@ -208,10 +237,25 @@ fn summary_json(study: &SlemStudy, seconds: f64) -> serde_json::Value {
         "undirected_fmrmc_vs_ub": pair(StudyGraph::Undirected, f, u, 1e-9),
         "directed_mub_vs_fmrmc": pair(StudyGraph::Directed, m, f, 1e-9),
     });
+    let mut errors = serde_json::Map::new();
+    for graph in StudyGraph::ALL {
+        let mut methods = serde_json::Map::new();
+        for &method in &study.config.methods {
+            if let Some(e) = study.walk_errors(graph, method) {
+                methods.insert(method.short_name().into(), serde_json::json!(e));
+            }
+        }
+        errors.insert(graph.name().into(), methods.into());
+    }
     serde_json::json!({
         "trials": study.config.trials,
         "seed": study.config.seed,
         "seconds": seconds,
+        "walk_error": {
+            "walks": study.config.walks,
+            "visits": study.config.error_visits,
+            "mean": errors,
+        },
         "slem": graphs,
         "solvers": study
             .solver_counts()

@@ -27,8 +27,7 @@
 //! which the study reports; with `fallback: None` the trial fails with the solver's message.
 
 use super::super::backend::{
-    ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, target_distribution,
-    tv_distance,
+    ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, tv_distance,
 };
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
 use crate::sim::error::ScenarioError;
@@ -194,6 +193,9 @@ pub enum Planner {
     Rollouts,
     /// The sequencer's exact TV-optimal search.
     Exact,
+    /// No plan: the next region is drawn from the chain's column of the current region, and the
+    /// chain is redesigned every `horizon` moves (the seed authors' code).
+    Chain,
 }
 
 /// The entropy-ergodic policy.
@@ -204,6 +206,8 @@ pub struct ErgodicPolicy {
     plan: Option<(PlanRecord, usize)>,
     /// The last chain designed and its target.
     chain: Option<(Vec<f64>, DMatrix<f64>, f64)>,
+    /// Whether the last chain was designed for "every region known" (the uniform target).
+    chain_all_known: bool,
     stats: PolicyStats,
 }
 
@@ -214,8 +218,54 @@ impl ErgodicPolicy {
             planner,
             plan: None,
             chain: None,
+            chain_all_known: false,
             stats: PolicyStats::default(),
         }
+    }
+
+    /// The target for this view: the planner's target of the region weights, or uniform when every
+    /// region is known (counted).
+    fn target(&mut self, view: &PolicyView<'_>) -> (Vec<f64>, bool) {
+        let n = view.graph.len();
+        match view.planner.target(view.region_weight, self.options.w_min) {
+            Ok(w) => (w, false),
+            Err(_) => {
+                self.stats.all_known += 1;
+                (vec![1.0 / n as f64; n], true)
+            }
+        }
+    }
+
+    /// Makes `self.chain` the chain for `w`: reused when `w` is the last design's (and reuse is
+    /// on), else designed, falling back to `options.fallback` when the design fails (counted).
+    fn design(&mut self, view: &PolicyView<'_>, w: &[f64]) -> Result<(), PolicyError> {
+        let reuse =
+            self.options.reuse_chain && self.chain.as_ref().is_some_and(|(last, _, _)| last == w);
+        if reuse {
+            self.stats.chain_reuses += 1;
+            return Ok(());
+        }
+        let opts = DesignOptions::default();
+        self.stats.chain_designs += 1;
+        let chain = match design_chain(view.graph, w, self.options.method.method(), &opts) {
+            Ok(chain) => chain,
+            Err(first) => {
+                let fail = |e: String| PolicyError(format!("chain design for w = {w:?}: {e}"));
+                let Some(fallback) = self.options.fallback.filter(|f| *f != self.options.method)
+                else {
+                    return Err(fail(first.to_string()));
+                };
+                self.stats.chain_fallbacks += 1;
+                design_chain(view.graph, w, fallback.method(), &opts).map_err(|e| {
+                    fail(format!(
+                        "{first}; then the fallback {}: {e}",
+                        fallback.name()
+                    ))
+                })?
+            }
+        };
+        self.chain = Some((w.to_vec(), chain.p, chain.slem));
+        Ok(())
     }
 
     fn replan(
@@ -223,14 +273,7 @@ impl ErgodicPolicy {
         view: &PolicyView<'_>,
         rng: &mut ChaCha8Rng,
     ) -> Result<PlanRecord, PolicyError> {
-        let n = view.graph.len();
-        let (w, all_known) = match target_distribution(view.region_entropy, self.options.w_min) {
-            Ok(w) => (w, false),
-            Err(_) => (vec![1.0 / n as f64; n], true),
-        };
-        if all_known {
-            self.stats.all_known += 1;
-        }
+        let (w, all_known) = self.target(view);
         let horizon = self.options.horizon;
         self.stats.plans += 1;
         let scored = if self.options.memory {
@@ -239,39 +282,8 @@ impl ErgodicPolicy {
             w.clone()
         };
         match self.planner {
-            Planner::Rollouts => {
-                let reuse = self.options.reuse_chain
-                    && self.chain.as_ref().is_some_and(|(last, _, _)| *last == w);
-                if reuse {
-                    self.stats.chain_reuses += 1;
-                } else {
-                    let opts = DesignOptions::default();
-                    self.stats.chain_designs += 1;
-                    let chain =
-                        match design_chain(view.graph, &w, self.options.method.method(), &opts) {
-                            Ok(chain) => chain,
-                            Err(first) => {
-                                let fail = |e: String| {
-                                    PolicyError(format!("chain design for w = {w:?}: {e}"))
-                                };
-                                let Some(fallback) =
-                                    self.options.fallback.filter(|f| *f != self.options.method)
-                                else {
-                                    return Err(fail(first.to_string()));
-                                };
-                                self.stats.chain_fallbacks += 1;
-                                design_chain(view.graph, &w, fallback.method(), &opts).map_err(
-                                    |e| {
-                                        fail(format!(
-                                            "{first}; then the fallback {}: {e}",
-                                            fallback.name()
-                                        ))
-                                    },
-                                )?
-                            }
-                        };
-                    self.chain = Some((w.clone(), chain.p, chain.slem));
-                }
+            Planner::Rollouts | Planner::Chain => {
+                self.design(view, &w)?;
                 let Some((_, p, slem)) = self.chain.as_ref() else {
                     return Err(PolicyError("no chain".into()));
                 };
@@ -313,6 +325,38 @@ impl ErgodicPolicy {
             }
         }
     }
+
+    /// `ergodic-chain`: the next region is drawn from the chain's column of the current region; the
+    /// chain is redesigned for the current target every `horizon` moves (at moves 0, K, 2K, ...).
+    fn sample_chain(
+        &mut self,
+        view: &PolicyView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Choice, PolicyError> {
+        let due = self.chain.is_none() || view.moves_made % self.options.horizon == 0;
+        if due {
+            let (w, all_known) = self.target(view);
+            self.design(view, &w)?;
+            self.chain_all_known = all_known;
+        }
+        let Some((w, p, slem)) = self.chain.as_ref() else {
+            return Err(PolicyError("no chain".into()));
+        };
+        let step = rollout_plan(p, w, view.current, 2, 1, rng);
+        let next = step.sequence.get(1).copied().unwrap_or(view.current);
+        Ok(Choice {
+            next,
+            plan: Some(PlanRecord {
+                target_w: w.clone(),
+                chain: Some(p.clone()),
+                slem: slem.is_finite().then_some(*slem),
+                tv: step.tv,
+                sequence: step.sequence,
+                all_known: self.chain_all_known,
+                replanned: due,
+            }),
+        })
+    }
 }
 
 /// The target a plan is scored against when it remembers the trial so far: with `c` the visits so
@@ -335,6 +379,7 @@ impl Policy for ErgodicPolicy {
     fn label(&self) -> String {
         let base = match self.planner {
             Planner::Rollouts => format!("ergodic-{}", self.options.method.name()),
+            Planner::Chain => format!("ergodic-chain-{}", self.options.method.name()),
             Planner::Exact => "ergodic-exact".into(),
         };
         if self.options.memory {
@@ -349,6 +394,9 @@ impl Policy for ErgodicPolicy {
         view: &PolicyView<'_>,
         rng: &mut ChaCha8Rng,
     ) -> Result<Choice, PolicyError> {
+        if self.planner == Planner::Chain {
+            return self.sample_chain(view, rng);
+        }
         // Follow the current plan while it lasts and replanning is not due.
         if let Some((plan, pos)) = self.plan.as_mut() {
             let due = *pos >= self.options.replan_every;

@@ -1,5 +1,7 @@
 //! `greedy` (maximum entropy): the out-neighbour whose region entropy is highest; exact ties are
-//! broken uniformly at random; the robot never stays (SPEC 3.3).
+//! broken uniformly at random; the robot never stays (SPEC 3.3). The score is the region's planning
+//! weight (SPEC: its entropy; the scenario's `planner.region_weight`), and with `planner.stay` the
+//! current region is a candidate too (the seed code).
 
 use super::{Choice, Policy, PolicyError, PolicyView};
 use rand::RngExt;
@@ -19,15 +21,15 @@ impl Policy for GreedyPolicy {
         view: &PolicyView<'_>,
         rng: &mut ChaCha8Rng,
     ) -> Result<Choice, PolicyError> {
-        let out = view.graph.out_neighbours(view.current);
+        let out = view.candidates();
         let best = out
             .iter()
-            .map(|&j| view.region_entropy[j])
+            .map(|&j| view.region_weight[j])
             .fold(f64::NEG_INFINITY, f64::max);
         let ties: Vec<usize> = out
             .iter()
             .copied()
-            .filter(|&j| view.region_entropy[j] == best)
+            .filter(|&j| view.region_weight[j] == best)
             .collect();
         if ties.is_empty() {
             return Err(PolicyError(format!(

@@ -21,6 +21,7 @@ pub use random::RandomPolicy;
 
 use super::backend::RegionGraph;
 use super::error::ScenarioError;
+use super::planning::PlannerSpec;
 use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -36,10 +37,28 @@ pub struct PolicyView<'a> {
     pub moves_total: usize,
     /// Region entropy `h_i` (nats; max over the region's points).
     pub region_entropy: &'a [f64],
+    /// The planning weight of each region ([`PlannerSpec::region_weight`]; SPEC: `h_i`): greedy's
+    /// score and what the ergodic target is made of.
+    pub region_weight: &'a [f64],
+    /// How the planners read the beliefs (target floor, whether random and greedy may stay).
+    pub planner: PlannerSpec,
     /// Region anomaly probability (max belief over the region's points).
     pub region_probability: &'a [f64],
     /// Observations of each region so far.
     pub visits: &'a [usize],
+}
+
+impl PolicyView<'_> {
+    /// The regions `random` and `greedy` choose among: the out-neighbours, and the current region
+    /// too when [`PlannerSpec::stay`] is on and the graph has self-loops (ascending).
+    pub fn candidates(&self) -> Vec<usize> {
+        let mut out = self.graph.out_neighbours(self.current).to_vec();
+        if self.planner.stay && self.graph.self_loops() {
+            out.push(self.current);
+            out.sort_unstable();
+        }
+        out
+    }
 }
 
 /// What a planner planned when it chose (recorded in episodes).
@@ -136,17 +155,21 @@ pub enum PolicySpec {
     Ergodic(ErgodicOptions),
     /// Entropy-ergodic with the sequencer's exact TV-optimal search instead of a chain and rollouts.
     ErgodicExact(ErgodicOptions),
+    /// Entropy-ergodic as the seed authors' code runs it: no rollouts, the next region drawn from the
+    /// designed chain's column of the current region, the chain redesigned every `horizon` moves.
+    ErgodicChain(ErgodicOptions),
 }
 
 /// The names `--policy` accepts (besides `all` and `paper`); the `-memory` variants are the ergodic
 /// policies with [`ErgodicOptions::memory`] on.
-pub const POLICY_NAMES: [&str; 6] = [
+pub const POLICY_NAMES: [&str; 7] = [
     "random",
     "greedy",
     "ergodic",
     "ergodic-exact",
     "ergodic-memory",
     "ergodic-exact-memory",
+    "ergodic-chain",
 ];
 
 fn memory_suffix(o: &ErgodicOptions) -> &'static str {
@@ -165,6 +188,7 @@ impl PolicySpec {
             PolicySpec::Greedy => "greedy".into(),
             PolicySpec::Ergodic(o) => format!("ergodic-{}{}", o.method.name(), memory_suffix(o)),
             PolicySpec::ErgodicExact(o) => format!("ergodic-exact{}", memory_suffix(o)),
+            PolicySpec::ErgodicChain(o) => format!("ergodic-chain-{}", o.method.name()),
         }
     }
 
@@ -187,6 +211,11 @@ impl PolicySpec {
                     memory_title(o)
                 )
             }
+            PolicySpec::ErgodicChain(o) => format!(
+                "Entropy ergodic, sampling the chain ({}, redesigned every {} moves)",
+                o.method.name().to_uppercase(),
+                o.horizon
+            ),
         }
     }
 
@@ -211,7 +240,8 @@ impl PolicySpec {
     }
 
     /// Parses `--policy`: `all` (every policy), `paper` (random, greedy, ergodic) or a comma-separated
-    /// list of [`POLICY_NAMES`]. Ergodic policies take `options`.
+    /// list of [`POLICY_NAMES`], each optionally with `:METHOD` (e.g. `ergodic-chain:demc`) for its
+    /// own chain design. Ergodic policies take `options`.
     pub fn parse_list(
         text: &str,
         options: &ErgodicOptions,
@@ -229,16 +259,38 @@ impl PolicySpec {
                         out.push(Self::named(n, options).unwrap_or(PolicySpec::Random));
                     }
                 }
-                other => out.push(Self::named(other, options).ok_or_else(|| {
-                    ScenarioError::invalid(
-                        "command line",
-                        "--policy",
-                        format!(
-                            "unknown policy {other:?} (expected all, paper or one of {})",
-                            POLICY_NAMES.join(", ")
-                        ),
-                    )
-                })?),
+                other => {
+                    // `NAME:METHOD` gives one ergodic policy its own chain design.
+                    let (base, method) = match other.split_once(':') {
+                        Some((b, m)) => {
+                            let method = MethodName::parse(m).ok_or_else(|| {
+                                ScenarioError::invalid(
+                                    "command line",
+                                    "--policy",
+                                    format!(
+                                        "{other:?}: unknown chain method {m:?} (expected mh, fmrmc, ub, mub or demc)"
+                                    ),
+                                )
+                            })?;
+                            (b, Some(method))
+                        }
+                        None => (other, None),
+                    };
+                    let with_method = ErgodicOptions {
+                        method: method.unwrap_or(options.method),
+                        ..options.clone()
+                    };
+                    out.push(Self::named(base, &with_method).ok_or_else(|| {
+                        ScenarioError::invalid(
+                            "command line",
+                            "--policy",
+                            format!(
+                                "unknown policy {other:?} (expected all, paper or one of {}, optionally with :METHOD)",
+                                POLICY_NAMES.join(", ")
+                            ),
+                        )
+                    })?)
+                }
             }
         }
         if out.is_empty() {
@@ -272,6 +324,10 @@ impl PolicySpec {
                 memory: true,
                 ..options.clone()
             }),
+            "ergodic-chain" => PolicySpec::ErgodicChain(ErgodicOptions {
+                memory: false,
+                ..options.clone()
+            }),
             _ => return None,
         })
     }
@@ -281,7 +337,7 @@ impl PolicySpec {
         match self {
             PolicySpec::Random | PolicySpec::Greedy => Ok(()),
             PolicySpec::Ergodic(o) => o.check(regions, true),
-            PolicySpec::ErgodicExact(o) => o.check(regions, false),
+            PolicySpec::ErgodicExact(o) | PolicySpec::ErgodicChain(o) => o.check(regions, false),
         }
     }
 
@@ -292,6 +348,7 @@ impl PolicySpec {
             PolicySpec::Greedy => Box::new(GreedyPolicy),
             PolicySpec::Ergodic(o) => Box::new(ErgodicPolicy::new(o.clone(), Planner::Rollouts)),
             PolicySpec::ErgodicExact(o) => Box::new(ErgodicPolicy::new(o.clone(), Planner::Exact)),
+            PolicySpec::ErgodicChain(o) => Box::new(ErgodicPolicy::new(o.clone(), Planner::Chain)),
         }
     }
 }

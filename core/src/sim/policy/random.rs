@@ -1,4 +1,5 @@
-//! `random`: a uniformly random out-neighbour; the robot never stays (SPEC 3.3).
+//! `random`: a uniformly random out-neighbour; the robot never stays (SPEC 3.3), unless the
+//! scenario's `planner.stay` lets it pick the current region too (the seed code).
 
 use super::{Choice, Policy, PolicyError, PolicyView};
 use rand::RngExt;
@@ -18,7 +19,7 @@ impl Policy for RandomPolicy {
         view: &PolicyView<'_>,
         rng: &mut ChaCha8Rng,
     ) -> Result<Choice, PolicyError> {
-        let out = view.graph.out_neighbours(view.current);
+        let out = view.candidates();
         if out.is_empty() {
             return Err(PolicyError(format!(
                 "region {} has no out-neighbours",

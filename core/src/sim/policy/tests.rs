@@ -16,6 +16,8 @@ fn view<'a>(
         moves_made: 0,
         moves_total: 20,
         region_entropy: entropy,
+        region_weight: entropy,
+        planner: crate::sim::planning::PlannerSpec::default(),
         region_probability: entropy,
         visits,
     }
@@ -314,4 +316,108 @@ fn every_policy_name_has_its_own_label_and_title() {
         "{}",
         specs[4].title()
     );
+}
+
+fn with_planner<'a>(mut v: PolicyView<'a>, weight: &'a [f64], stay: bool) -> PolicyView<'a> {
+    v.region_weight = weight;
+    v.planner.stay = stay;
+    v
+}
+
+#[test]
+fn with_stay_random_and_greedy_consider_the_current_region() {
+    let g = RegionGraph::tank_grid(false);
+    let h = [0.1, 0.3, 0.2, 0.6, 0.69, 0.5, 0.0, 0.65, 0.4];
+    let v = vec![0; 9];
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    // Greedy stays where the current region's weight is the highest (the seed code's self-loop).
+    let view_stay = with_planner(view(&g, 4, &h, &v), &h, true);
+    assert_eq!(GreedyPolicy.choose(&view_stay, &mut rng).unwrap().next, 4);
+    // Random: uniform over {1, 3, 4, 5, 7}, 1000 each of 5000 (sd ~28).
+    let mut counts = [0usize; 9];
+    for _ in 0..5000 {
+        counts[RandomPolicy.choose(&view_stay, &mut rng).unwrap().next] += 1;
+    }
+    for r in 0..9 {
+        if [1, 3, 4, 5, 7].contains(&r) {
+            assert!((counts[r] as f64 - 1000.0).abs() < 120.0, "{counts:?}");
+        } else {
+            assert_eq!(counts[r], 0);
+        }
+    }
+    // Greedy scores the planning weight, not the entropy: with weights favouring 1 it goes to 1.
+    let w = [0.0, 9.0, 0.0, 1.0, 2.0, 1.0, 0.0, 1.0, 0.0];
+    let by_weight = with_planner(view(&g, 4, &h, &v), &w, false);
+    assert_eq!(GreedyPolicy.choose(&by_weight, &mut rng).unwrap().next, 1);
+    // Without self-loops staying is never a candidate.
+    let loopless = RegionGraph::new(2, &[(0, 1), (1, 0)], false).unwrap();
+    let (h2, v2) = ([0.6, 0.1], [0usize; 2]);
+    let no_loops = with_planner(view(&loopless, 0, &h2, &v2), &h2, true);
+    assert_eq!(no_loops.candidates(), vec![1]);
+}
+
+#[test]
+fn ergodic_chain_samples_the_column_and_redesigns_every_horizon_moves() {
+    let g = RegionGraph::tank_grid(false);
+    let h = [0.2, 0.3, 0.4, 0.5, 0.6, 0.2, 0.3, 0.4, 0.5];
+    let h2 = [0.6, 0.3, 0.4, 0.5, 0.1, 0.2, 0.3, 0.4, 0.5];
+    let v = vec![0; 9];
+    let options = ErgodicOptions {
+        method: MethodName::Demc,
+        horizon: 3,
+        ..ErgodicOptions::default()
+    };
+    let spec = PolicySpec::ErgodicChain(options.clone());
+    assert_eq!(spec.label(), "ergodic-chain-demc");
+    let mut p = spec.build();
+    assert_eq!(p.label(), "ergodic-chain-demc");
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut at = |p: &mut Box<dyn Policy>, moves: usize, current: usize, h: &[f64]| {
+        let mut vw = view(&g, current, h, &v);
+        vw.moves_made = moves;
+        p.choose(&vw, &mut rng).unwrap()
+    };
+    let c0 = at(&mut p, 0, 4, &h);
+    let plan = c0.plan.clone().unwrap();
+    assert!(plan.replanned);
+    assert_eq!(plan.sequence, vec![4, c0.next]);
+    let chain = plan.chain.clone().unwrap();
+    assert!(chain[(c0.next, 4)] > 0.0, "a move the chain allows");
+    // Moves 1 and 2 keep the chain even though the target changed; move 3 redesigns it.
+    let c1 = at(&mut p, 1, c0.next, &h2);
+    assert!(!c1.plan.as_ref().unwrap().replanned);
+    assert_eq!(c1.plan.as_ref().unwrap().chain.as_ref().unwrap(), &chain);
+    let c3 = at(&mut p, 3, c1.next, &h2);
+    assert!(c3.plan.as_ref().unwrap().replanned);
+    assert_ne!(c3.plan.as_ref().unwrap().chain.as_ref().unwrap(), &chain);
+    assert_eq!(p.stats().chain_designs, 2);
+    // The next region follows the column: from region 4 over many draws, frequencies ≈ P[·][4].
+    let mut p = PolicySpec::ErgodicChain(ErgodicOptions {
+        horizon: 1000,
+        ..options
+    })
+    .build();
+    let mut counts = [0usize; 9];
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for k in 0..4000 {
+        let mut vw = view(&g, 4, &h, &v);
+        vw.moves_made = k + 1;
+        counts[p.choose(&vw, &mut rng).unwrap().next] += 1;
+    }
+    let mut vw = view(&g, 4, &h, &v);
+    vw.moves_made = 1;
+    let column = p
+        .choose(&vw, &mut rng)
+        .unwrap()
+        .plan
+        .unwrap()
+        .chain
+        .unwrap();
+    for r in 0..9 {
+        let want = 4000.0 * column[(r, 4)];
+        assert!(
+            (counts[r] as f64 - want).abs() < 5.0 * want.max(1.0).sqrt() + 1.0,
+            "{counts:?} vs {want}"
+        );
+    }
 }

@@ -106,6 +106,7 @@ pub fn paper_tank(directed: bool) -> ScenarioFile {
             skip_bottom: true,
         },
         trial: TrialSpec::default(),
+        planner: Default::default(),
         start: 0,
         steps: 20,
     }

@@ -4,6 +4,7 @@
 
 use super::super::error::ScenarioError;
 use super::super::geometry::IBeam;
+use super::super::planning::PlannerSpec;
 use crate::detector::DetectorParams;
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +37,10 @@ pub struct ScenarioFile {
     pub anomaly: AnomalySpec,
     #[serde(default)]
     pub trial: TrialSpec,
+    /// How the planners read the beliefs (region weight, target floor, whether random and greedy
+    /// may stay); SPEC's defaults, left out of the file when unchanged.
+    #[serde(default, skip_serializing_if = "PlannerSpec::is_default")]
+    pub planner: PlannerSpec,
     /// The region the robot starts in (SPEC: 0).
     #[serde(default)]
     pub start: usize,

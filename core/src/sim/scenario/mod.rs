@@ -137,6 +137,8 @@ pub struct Scenario {
     pub edges: Vec<(usize, usize)>,
     pub self_loops: bool,
     pub detector: DetectorParams,
+    /// How the planners read the beliefs (see [`crate::sim::planning`]).
+    pub planner: crate::sim::planning::PlannerSpec,
     pub sensor: Sensor,
     /// Per region, its possible anomalies (empty: never anomalous).
     pub candidates: Vec<Vec<Candidate>>,
@@ -363,6 +365,7 @@ impl Scenario {
             edges,
             self_loops: file.graph.self_loops,
             detector,
+            planner: file.planner,
             sensor,
             candidates,
             presence,
