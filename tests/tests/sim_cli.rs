@@ -409,3 +409,109 @@ fn mesh_scenarios_read_their_mesh_and_name_an_empty_region() {
         empty.stderr
     );
 }
+
+/// `--reading`: one folder per reading and `readings.md`; the `paper` reading is the plain study
+/// byte for byte (defaults unchanged); `authors-code` turns on the seed code's options (its dumped
+/// scenario says so) and changes the numbers; the flags work alone too.
+#[test]
+fn readings_run_side_by_side_and_the_paper_reading_is_the_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let policies = [
+        "--policy",
+        "random,greedy,ergodic,ergodic-chain:demc",
+        "--steps",
+        "4",
+    ];
+    let plain = study(dir.path(), "plain", &policies);
+    assert_eq!(plain.code, Some(0), "{}", plain.stderr);
+    let mut args = policies.to_vec();
+    args.extend(["--reading", "paper,authors-code"]);
+    let both = study(dir.path(), "readings", &args);
+    assert_eq!(both.code, Some(0), "{}", both.stderr);
+    let read = |p: &str| std::fs::read(dir.path().join(p)).unwrap();
+    assert_eq!(read("plain/study.json"), read("readings/paper/study.json"));
+    let code: serde_json::Value =
+        serde_json::from_slice(&read("readings/authors-code/study.json")).unwrap();
+    let paper: serde_json::Value =
+        serde_json::from_slice(&read("readings/paper/study.json")).unwrap();
+    assert_ne!(code["policies"][0]["all"], paper["policies"][0]["all"]);
+    assert_eq!(code["policies"][3]["label"], "ergodic-chain-demc");
+    let md = String::from_utf8(read("readings/readings.md")).unwrap();
+    assert!(
+        md.contains("| policy | paper (SPEC) | authors' code (1-4) |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| authors' code (1-4) | ergodic-chain-demc |"),
+        "{md}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&read("readings/readings.json")).unwrap();
+    assert_eq!(json["readings"].as_array().unwrap().len(), 2);
+    // (FAST's --method mh makes `ergodic` ergodic-mh.) Margins are paired differences: table II's
+    // margin of the paper reading's ergodic row is
+    // its mean minus the better baseline's.
+    let r0 = &json["readings"][0];
+    let m = r0["margins"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["policy"] == "ergodic-mh")
+        .unwrap();
+    let mean = |label: &str| {
+        r0["study"]["policies"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["label"] == label)
+            .unwrap()["all"]["mean"]
+            .as_f64()
+            .unwrap()
+    };
+    let base = m["baseline_all"].as_str().unwrap();
+    let want = mean("ergodic-mh") - mean(base);
+    assert!((m["all"]["mean"].as_f64().unwrap() - want).abs() < 1e-12);
+    assert!(mean(base) <= mean("random").min(mean("greedy")) + 1e-15);
+    // The reading's scenario options, as a dumped scenario file.
+    let dump = run_ergoscan(
+        dir.path(),
+        &[
+            "simulate",
+            "--reading",
+            "authors-code",
+            "--dump-scenario",
+            "code.json",
+        ],
+    );
+    assert_eq!(dump.code, Some(0), "{}", dump.stderr);
+    let f: serde_json::Value = serde_json::from_slice(&read("code.json")).unwrap();
+    assert_eq!(f["detector"]["neighbourhood"], "reference");
+    assert_eq!(f["detector"]["tail"], "normal");
+    assert_eq!(
+        f["planner"],
+        serde_json::json!({"region_weight": "sum", "target_floor": "add", "stay": true})
+    );
+    // The same options as flags on a plain run give the authors-code numbers.
+    let mut flags = policies.to_vec();
+    flags.extend([
+        "--neighbourhood",
+        "reference",
+        "--tail",
+        "normal",
+        "--region-weight",
+        "sum",
+        "--target-floor",
+        "add",
+        "--stay",
+    ]);
+    let by_flags = study(dir.path(), "flags", &flags);
+    assert_eq!(by_flags.code, Some(0), "{}", by_flags.stderr);
+    let flagged: serde_json::Value = serde_json::from_slice(&read("flags/study.json")).unwrap();
+    assert_eq!(flagged["policies"], code["policies"]);
+    let bad = study(dir.path(), "bad", &["--reading", "paper,code"]);
+    assert_eq!(bad.code, Some(2));
+    assert!(
+        bad.stderr.contains("unknown reading \"code\""),
+        "{}",
+        bad.stderr
+    );
+}

@@ -164,6 +164,7 @@ fn every_policy() -> Vec<PolicySpec> {
         MethodName::Fmrmc,
         MethodName::Ub,
         MethodName::Mub,
+        MethodName::Demc,
     ] {
         let options = ErgodicOptions {
             method,
@@ -241,9 +242,11 @@ fn step_to_the_end(mut recorder: Recorder<'_>, full: &[u8]) -> Vec<u8> {
 fn a_live_episode_equals_the_recorded_one_for_every_policy() {
     let s = paper_tank();
     let policies = every_policy();
+    // random, greedy, ergodic-exact(-memory), and per chain design ergodic, ergodic-memory and
+    // ergodic-chain.
     assert_eq!(
         policies.len(),
-        12,
+        4 + 3 * 5,
         "{:?}",
         policies.iter().map(|p| p.label()).collect::<Vec<_>>()
     );
