@@ -29,7 +29,7 @@ enum Command {
     /// The paper's SLEM study (figures 3 and 4).
     SlemStudy(cmd::slem_study::Args),
     /// Simulate inspections: the paper's study (tables I and II) or one recorded episode.
-    Simulate(cmd::simulate::Args),
+    Simulate(Box<cmd::simulate::Args>),
     /// Render beliefs, a scenario or an episode offscreen to PNG.
     Render(cmd::render::Args),
     /// The interactive viewer: episodes, live simulations and belief clouds in a window.
@@ -44,7 +44,7 @@ fn main() -> ExitCode {
         Command::Chain(args) => cmd::chain::run(args),
         Command::Plan(args) => cmd::plan::run(args),
         Command::SlemStudy(args) => cmd::slem_study::run(args),
-        Command::Simulate(args) => cmd::simulate::run(args),
+        Command::Simulate(args) => cmd::simulate::run(*args),
         Command::Render(args) => cmd::render::run(args),
         Command::View(args) => cmd::view::run(args),
     };

@@ -270,7 +270,7 @@ mod tests {
         // Python's math.erfc (ln(½ erfc(z/√2))); z = 40 from the asymptotic series, where
         // linear space underflows.
         let cases = [
-            (0.0, -0.6931471805599453),
+            (0.0, -std::f64::consts::LN_2),
             (1.0, -1.8410216450092634),
             (-1.0, -0.1727537790234499),
             (3.0, -6.607726221510348),

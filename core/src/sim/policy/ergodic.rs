@@ -333,7 +333,7 @@ impl ErgodicPolicy {
         view: &PolicyView<'_>,
         rng: &mut ChaCha8Rng,
     ) -> Result<Choice, PolicyError> {
-        let due = self.chain.is_none() || view.moves_made % self.options.horizon == 0;
+        let due = self.chain.is_none() || view.moves_made.is_multiple_of(self.options.horizon);
         if due {
             let (w, all_known) = self.target(view);
             self.design(view, &w)?;
