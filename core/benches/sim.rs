@@ -3,7 +3,8 @@
 //! the paper's study. The whole study (3 policies × 500 trials × 20 moves, the ergodic policy solving
 //! an SDP at every step: 10,000 solves with `reuse_chain` off) is too long for criterion's repetitions:
 //! `SIM_BENCH_FULL=1 cargo bench -p ergoscan-core --bench sim` times it once (both with and without
-//! chain reuse) and prints the figures before the criterion runs.
+//! chain reuse), and the whole authors'-reading study (8 policies, 500 trials), and prints the
+//! figures before the criterion runs.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ergoscan_core::detector::{Detector, Scan, ScanCovariance};
@@ -13,7 +14,9 @@ use ergoscan_core::sequencer::{
 use ergoscan_core::sim::policy::PolicySpec;
 use ergoscan_core::sim::scenario::{Scenario, paper_tank};
 use ergoscan_core::sim::seeds::{Stream, rng};
-use ergoscan_core::sim::{ErgodicOptions, StudyConfig, TrialOptions, run_study, run_trial};
+use ergoscan_core::sim::{
+    ErgodicOptions, Reading, StudyConfig, TrialOptions, run_study, run_trial,
+};
 use rand::SeedableRng;
 use std::hint::black_box;
 use std::time::Instant;
@@ -59,6 +62,27 @@ fn full_study_once() {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         );
     }
+    // The whole authors'-reading study (issue 11): the seed code's options on the paper's tank,
+    // every policy of the readings table (8), 500 trials. Target: 30 s on the 2-core machine.
+    let mut file = paper_tank(false);
+    Reading::AuthorsCode.apply(&mut file);
+    let s = Scenario::build(&file, "builtin:paper-tank", None).expect("the paper's tank");
+    let list = "random,greedy,ergodic,ergodic:demc,ergodic-chain,ergodic-chain:demc,\
+                ergodic-memory,ergodic-memory:demc";
+    let config = StudyConfig {
+        trials: 500,
+        steps: 20,
+        seed: 1,
+        policies: PolicySpec::parse_list(list, &ErgodicOptions::default()).expect("policies"),
+        bce_clamp: 1e-12,
+    };
+    let t = Instant::now();
+    run_study(&s, &config, &|| {}).expect("the study runs");
+    println!(
+        "sim/study/authors-code (8 policies x 500 trials x 20 moves): {:.2} s on {} threads",
+        t.elapsed().as_secs_f64(),
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
 }
 
 fn benches(c: &mut Criterion) {
