@@ -7,11 +7,12 @@ use ergoscan_core::sim::scenario::BUILTIN_NAMES;
 use super::UiOutput;
 use crate::state::{Action, AppState, ColourBy, Preset};
 
-const METHODS: [MethodName; 4] = [
+const METHODS: [MethodName; 5] = [
     MethodName::Mh,
     MethodName::Fmrmc,
     MethodName::Ub,
     MethodName::Mub,
+    MethodName::Demc,
 ];
 
 pub fn panel(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {

@@ -60,10 +60,10 @@ struct Options {
     #[arg(long, value_name = "FILE.ply", requires = "reference")]
     save_beliefs: Option<PathBuf>,
     /// The live run's policy (random, greedy, ergodic, ergodic-exact, ergodic-memory,
-    /// ergodic-exact-memory).
+    /// ergodic-exact-memory, ergodic-chain).
     #[arg(long, default_value = "ergodic")]
     policy: String,
-    /// The chain design of the ergodic policies: mh, fmrmc, ub, mub.
+    /// The chain design of the ergodic policies: mh, fmrmc, ub, mub, demc.
     #[arg(long, default_value = "mub", value_parser = parse_method)]
     method: MethodName,
     /// The seed the trial is drawn from (as `ergoscan simulate --seed`).
