@@ -754,6 +754,19 @@ fn default_screenshot_name() -> String {
     format!("ergoscan-screenshot-{n}.png")
 }
 
+/// winit's web backend gives every finger its own device (the pointer id), so egui, which pinches
+/// with the fingers of one device, never saw two: all touches are put on one device here.
+#[cfg(target_arch = "wasm32")]
+fn one_touch_device(event: WindowEvent) -> WindowEvent {
+    match event {
+        WindowEvent::Touch(mut t) => {
+            t.device_id = winit::event::DeviceId::dummy();
+            WindowEvent::Touch(t)
+        }
+        e => e,
+    }
+}
+
 /// Reads the mesh a scenario file names, relative to the scenario's folder.
 #[cfg(not(target_arch = "wasm32"))]
 fn native_mesh_loader(
@@ -801,6 +814,8 @@ impl ApplicationHandler<UserEvent> for App {
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        #[cfg(target_arch = "wasm32")]
+        let event = one_touch_device(event);
         if let (Some(w), Some(s)) = (&self.window, &mut self.egui_state) {
             let r = s.on_window_event(w, &event);
             if r.repaint {
