@@ -161,6 +161,8 @@ pub struct ViewOptions {
     /// The graphics backend to use: `webgpu`, `webgl2` (web), `vulkan`, `gl` (native); `None`:
     /// the best there is (`WGPU_BACKEND` natively).
     pub backend: Option<String>,
+    /// Files to fetch and open together at start (web: `?open=URL,URL`, same-origin paths).
+    pub fetch: Vec<String>,
     /// The `<canvas>` element's id (web).
     pub canvas_id: String,
     /// Present with vsync (off for benchmarks).
@@ -192,6 +194,7 @@ impl Default for ViewOptions {
             edl: None,
             drop_after: Vec::new(),
             backend: None,
+            fetch: Vec::new(),
             canvas_id: "ergoscan".into(),
             vsync: true,
             initial_error: None,

@@ -12,6 +12,10 @@
 //! - `budget=N`: points drawn at most while the camera moves (`0`: all);
 //! - `edl=S`: eye-dome lighting strength (`0`: off); `moving_ms=T`: the frame time moving frames
 //!   are kept under by the point budget (`0`: a fixed budget);
+//! - `open=URL[,URL...]`: files on the page's host (e.g. `open=data/beliefs.ply`, or a mesh with
+//!   its scans) fetched and opened together instead of the scenario;
+//! - `bench=N`: orbit the camera N frames, then write the frame times (`median X ms, p95 Y ms`,
+//!   as `ergoscan view --bench-frames`) in the canvas's `data-bench` attribute;
 //! - `sigma=VX,VY,VZ`, `points=N`, `epsilon=E`: the detector's settings for a mesh and scans
 //!   dropped on the page (as `ergoscan detect`'s flags);
 //! - `screenshot=1`: once the view settles (the step reached, playing done), write a PNG of it as
@@ -80,7 +84,8 @@ pub fn encode(s: &str) -> String {
 pub const DEFAULT_SCENARIO: &str = "paper-tank";
 
 /// Keys the page reads and keeps in the URL as they were given (not part of the view's state).
-const KEPT: [&str; 10] = [
+const KEPT: [&str; 11] = [
+    "open",
     "backend",
     "panels",
     "speed",
@@ -185,6 +190,10 @@ pub fn parse_query(query: &str) -> PageQuery {
                 Ok(e) if e.is_finite() && e > 0.0 => o.detect.params.epsilon = e,
                 _ => expected(&mut errors, &k, &v, "the anomaly height ε in model units (> 0)"),
             },
+            "bench" => match v.parse::<usize>() {
+                Ok(n) if n > 0 => o.bench_frames = Some(n),
+                _ => expected(&mut errors, &k, &v, "a number of frames to orbit (>= 1)"),
+            },
             "moving_ms" => match v.parse::<f64>() {
                 Ok(t) if t.is_finite() && t >= 0.0 => o.moving_frame_ms = (t > 0.0).then_some(t),
                 _ => expected(&mut errors, &k, &v, "a frame time in ms (0: a fixed budget)"),
@@ -203,8 +212,9 @@ pub fn parse_query(query: &str) -> PageQuery {
                 None => expected(&mut errors, &k, &v, "WIDTHxHEIGHT"),
             },
             "canvas" => o.canvas_id = v,
+            "open" => o.fetch = v.split(',').filter(|u| !u.is_empty()).map(String::from).collect(),
             _ => errors.push(format!(
-                "URL: unknown key {k:?} (expected scenario, policy, method, seed, trial, steps, step, play, speed, panels, backend, budget, edl, screenshot, shot)"
+                "URL: unknown key {k:?} (expected scenario, policy, method, seed, trial, steps, step, play, speed, panels, backend, budget, moving_ms, edl, screenshot, shot, open, bench, sigma, points, epsilon)"
             )),
         }
     }
@@ -224,6 +234,11 @@ pub fn options_from_query(query: &str) -> ViewOptions {
         mut options,
         mut errors,
     } = parse_query(query);
+    if !options.fetch.is_empty() {
+        // Files from the page's host instead of the built-in scenario.
+        options.initial_error = errors.into_iter().next();
+        return options;
+    }
     match crate::state::open::builtin_scenario(&scenario) {
         Some(Ok(s)) => options.open = Some(OpenRequest::Scenario(s)),
         Some(Err(e)) => errors.push(e.to_string()),

@@ -269,7 +269,10 @@ impl App {
         }
         self.gpu = Some(gpu);
         #[cfg(target_arch = "wasm32")]
-        self.page.set("data-backend", &self.status.backend);
+        {
+            self.page.set("data-backend", &self.status.backend);
+            web::fetch_files(std::mem::take(&mut self.options.fetch), &self.proxy);
+        }
         self.request_redraw();
     }
 
@@ -599,6 +602,10 @@ impl App {
                 self.budget.current,
                 self.view_px,
             ));
+            #[cfg(target_arch = "wasm32")]
+            if let Some(lines) = &self.outcome.bench {
+                self.page.set("data-bench", lines);
+            }
             if self.script.screenshot.is_none() {
                 self.finish(event_loop);
             }

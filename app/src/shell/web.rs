@@ -76,6 +76,44 @@ fn send_files(files: Option<web_sys::FileList>, proxy: &EventLoopProxy<UserEvent
     });
 }
 
+/// Fetches each URL (paths on the page's host) and sends them to the app to open together.
+pub fn fetch_files(urls: Vec<String>, proxy: &EventLoopProxy<UserEvent>) {
+    if urls.is_empty() {
+        return;
+    }
+    let proxy = proxy.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let mut read = Vec::with_capacity(urls.len());
+        for url in urls {
+            match fetch_bytes(&url).await {
+                Ok(bytes) => read.push(NamedBytes { name: url, bytes }),
+                Err(e) => {
+                    let _ = proxy.send_event(UserEvent::Error(format!("{url}: cannot fetch: {e}")));
+                    return;
+                }
+            }
+        }
+        let _ = proxy.send_event(UserEvent::Open(read));
+    });
+}
+
+async fn fetch_bytes(url: &str) -> Result<Vec<u8>, String> {
+    let js = |e: wasm_bindgen::JsValue| e.as_string().unwrap_or_else(|| format!("{e:?}"));
+    let window = web_sys::window().ok_or("no window")?;
+    let response = wasm_bindgen_futures::JsFuture::from(window.fetch_with_str(url))
+        .await
+        .map_err(js)?
+        .dyn_into::<web_sys::Response>()
+        .map_err(js)?;
+    if !response.ok() {
+        return Err(format!("HTTP {}", response.status()));
+    }
+    let buffer = wasm_bindgen_futures::JsFuture::from(response.array_buffer().map_err(js)?)
+        .await
+        .map_err(js)?;
+    Ok(js_sys::Uint8Array::new(&buffer).to_vec())
+}
+
 /// Adds `f` as the listener of `event` on `target` for the page's lifetime.
 fn listen<E: wasm_bindgen::convert::FromWasmAbi + 'static>(
     target: &web_sys::EventTarget,

@@ -9,9 +9,14 @@ pub const MOUSE: &[(&str, &str)] = &[
     ("left drag", "orbit (0.5° per pixel)"),
     ("right or middle drag, shift + left drag", "pan"),
     ("wheel, pinch", "zoom (×1.15 per notch)"),
+    ("one finger", "orbit (touch)"),
+    ("two fingers", "pinch: zoom, move together: pan (touch)"),
     ("click", "pick a point or a region"),
     ("double click", "frame all"),
-    ("drop a file", "open it"),
+    (
+        "drop files",
+        "open them (a mesh with its scans: run the detector)",
+    ),
 ];
 
 /// Key bindings.
