@@ -111,10 +111,11 @@ pub struct App {
 }
 
 impl App {
-    pub fn new(options: ViewOptions, proxy: EventLoopProxy<UserEvent>) -> Self {
+    pub fn new(mut options: ViewOptions, proxy: EventLoopProxy<UserEvent>) -> Self {
         let mut state = AppState::new(&options);
         let budget = MovingBudget::new(options.point_budget, options.moving_frame_ms);
-        if let Some(request) = options.open.clone() {
+        // Taken, not cloned: a belief cloud's bytes are not kept twice.
+        if let Some(request) = options.open.take() {
             state.open(request, &native_mesh_loader(None));
         }
         if let Some(e) = &options.initial_error {
