@@ -16,9 +16,12 @@ fn vs(@builtin(vertex_index) i: u32) -> Out {
 }
 
 @group(0) @binding(0) var view: texture_2d<f32>;
-@group(0) @binding(1) var nearest: sampler;
 
+// The nearest texel, read with textureLoad (no sampler: the renderer's shaders keep to uniform
+// blocks and sampled textures, as WebGL2 allows).
 @fragment
 fn fs(in: Out) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(view, nearest, in.uv).rgb, 1.0);
+    let size = vec2<f32>(textureDimensions(view));
+    let texel = vec2<i32>(clamp(floor(in.uv * size), vec2<f32>(0.0), size - 1.0));
+    return vec4<f32>(textureLoad(view, texel, 0).rgb, 1.0);
 }

@@ -64,23 +64,31 @@ pub fn default_pixel_radius(n: usize, h: u32) -> f32 {
 /// The default splat of a belief cloud: [`super::simulation::SPLAT_PER_SPACING`] of its median
 /// spacing in scene units (closed surfaces, as eye-dome lighting needs them), or
 /// [`default_pixel_radius`] when the spacing is not known (one point, all coincident).
+///
+/// A cloud of more than [`SPACING_SAMPLE`] points is measured on every `n / SPACING_SAMPLE`-th point
+/// and the spacing scaled by `sqrt(sample / n)` (points on a surface: the spacing goes as one over the
+/// square root of the density), so a 10M-point cloud is not indexed twice just to size its splats.
 fn default_belief_size(cloud: &crate::io::BeliefCloud, image_height: u32) -> PointSize {
     let n = cloud.points.len();
-    // Only the spacing is asked of the index: missing normals can be anything.
-    let normals = if cloud.normals.len() == n {
-        cloud.normals.clone()
-    } else {
-        vec![[0.0, 0.0, 1.0]; n]
-    };
+    let step = n.div_ceil(SPACING_SAMPLE).max(1);
+    let points: Vec<[f64; 3]> = cloud.points.iter().step_by(step).copied().collect();
+    let m = points.len();
+    // Only the spacing is asked of the index: the normals can be anything.
     let index = crate::detector::ReferenceIndex::new(crate::detector::ReferenceModel {
-        points: cloud.points.clone(),
-        normals,
+        normals: vec![[0.0, 0.0, 1.0]; m],
+        points,
     });
     match index.map(|i| super::simulation::reference_point_size(&i)) {
+        Ok(PointSize::World(r)) if step > 1 => {
+            PointSize::World(r * (m as f64 / n as f64).sqrt() as f32)
+        }
         Ok(size @ PointSize::World(_)) => size,
         _ => PointSize::Pixels(default_pixel_radius(n, image_height)),
     }
 }
+
+/// Points a belief cloud's spacing is measured on at most (see `default_belief_size`).
+pub const SPACING_SAMPLE: usize = 250_000;
 
 /// The scene of a belief PLY and its optional graph, regions, chain and plan.
 pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
@@ -275,6 +283,41 @@ pub fn parse_chain(text: &str, name: &str, n: usize) -> Result<DMatrix<f64>, Ren
 mod tests {
     use super::*;
     use crate::io::{BeliefCloud, PlyEncoding, write_belief_ply};
+
+    #[test]
+    fn a_big_clouds_spacing_measured_on_a_sample_is_the_whole_clouds() {
+        // 600,000 points uniformly at random on a 10 x 10 square (SplitMix64), as a sampled mesh.
+        let n = 600_000;
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let points: Vec<[f64; 3]> = (0..n)
+            .map(|_| [10.0 * next(), 10.0 * next(), 0.0])
+            .collect();
+        let cloud = BeliefCloud {
+            normals: vec![[0.0, 0.0, 1.0]; n],
+            beliefs: vec![0.5; n],
+            entropies: vec![0.69; n],
+            points,
+        };
+        let PointSize::World(sampled) = default_belief_size(&cloud, 400) else {
+            panic!("no spacing")
+        };
+        let index = crate::detector::ReferenceIndex::new(crate::detector::ReferenceModel {
+            points: cloud.points.clone(),
+            normals: cloud.normals.clone(),
+        })
+        .unwrap();
+        let PointSize::World(whole) = super::super::simulation::reference_point_size(&index) else {
+            panic!("no spacing")
+        };
+        assert!((sampled / whole - 1.0).abs() < 0.05, "{sampled} vs {whole}");
+    }
 
     fn ply() -> Vec<u8> {
         let cloud = BeliefCloud {

@@ -4,7 +4,7 @@
 //! egui could show the texture as an image, but its shader converts every pixel between sRGB and
 //! linear (the view's bytes are sRGB already), and on a CPU rasteriser that conversion of a
 //! 1280x720 image cost more than drawing the scene (measured: about 100 ms of a 130 ms frame on
-//! lavapipe). This pass samples the texture and writes it unchanged, scaled with the nearest texel
+//! lavapipe). This pass reads the texture and writes it unchanged, scaled with the nearest texel
 //! when the view is drawn at reduced resolution while the camera moves.
 
 /// WGSL: a triangle covering the viewport, sampling the view with texture coordinates 0..1.
@@ -14,7 +14,6 @@ pub const VIEW_WGSL: &str = include_str!("../../../shaders/view.wgsl");
 pub struct ViewBlit {
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
-    sampler: wgpu::Sampler,
     group: Option<wgpu::BindGroup>,
 }
 
@@ -26,24 +25,16 @@ impl ViewBlit {
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ergoscan view blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
                 },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
+                count: None,
+            }],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ergoscan view blit"),
@@ -75,16 +66,9 @@ impl ViewBlit {
             multiview_mask: None,
             cache: None,
         });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("ergoscan view blit"),
-            mag_filter: wgpu::FilterMode::Nearest,
-            min_filter: wgpu::FilterMode::Nearest,
-            ..Default::default()
-        });
         Self {
             pipeline,
             layout,
-            sampler,
             group: None,
         }
     }
@@ -94,16 +78,10 @@ impl ViewBlit {
         self.group = Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ergoscan view blit"),
             layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
-            ],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(view),
+            }],
         }));
     }
 
