@@ -82,14 +82,12 @@ fn detection(
         }
     });
     if !d.finished() {
-        ui.horizontal(|ui| {
-            ui.spinner();
-            ui.label(format!(
-                "{} of {} scans folded",
-                d.scans.len(),
-                d.scans_total()
-            ));
-        });
+        let total = d.scans_total().max(1);
+        ui.add(
+            egui::ProgressBar::new(d.scans.len() as f32 / total as f32)
+                .text(format!("{} of {} scans folded", d.scans.len(), total))
+                .animate(true),
+        );
     }
     let beliefs = d.beliefs(state.timeline.step);
     let above = beliefs.iter().filter(|&&p| p > 0.5).count();
