@@ -84,6 +84,9 @@ pub struct App {
     scene: Option<Scene>,
     scene_key: Option<SceneKey>,
     drawn: Option<Drawn>,
+    /// The scene key whose points are on the GPU. Once uploaded, the shell's copy of the scene
+    /// keeps no point data (the renderer draws from its buffers; a new key rebuilds the scene).
+    uploaded: Option<SceneKey>,
     /// The point budget of moving frames, and what the last one drew (drawn, total) to time it.
     budget: MovingBudget,
     timed: Option<(u64, u64)>,
@@ -144,6 +147,7 @@ impl App {
             scene: None,
             scene_key: None,
             drawn: None,
+            uploaded: None,
             budget,
             timed: None,
             dropped: Vec::new(),
@@ -413,7 +417,7 @@ impl App {
         if self.drawn.as_ref() == Some(&signature) && !bench {
             return;
         }
-        let upload = self.drawn.as_ref().is_none_or(|d| d.key != signature.key);
+        let upload = self.uploaded.as_ref() != Some(&signature.key);
         gpu.scene.set_point_budget(budget);
         match gpu.draw_view(scene, upload) {
             Ok(info) => {
@@ -426,6 +430,10 @@ impl App {
                 self.status.points_total = gpu.scene.points_uploaded();
                 self.status.subsampled = self.status.points_drawn < self.status.points_total;
                 self.timed = moving.then_some((self.status.points_drawn, self.status.points_total));
+                if upload {
+                    self.uploaded = Some(signature.key.clone());
+                    release_points(scene);
+                }
                 self.drawn = Some(signature);
             }
             Err(e) => self.state.error = Some(e.to_string()),
@@ -760,6 +768,18 @@ fn default_screenshot_name() -> String {
     static N: AtomicUsize = AtomicUsize::new(0);
     let n = N.fetch_add(1, Ordering::Relaxed);
     format!("ergoscan-screenshot-{n}.png")
+}
+
+/// Drops a drawn scene's point data (positions, normals, beliefs), keeping what each frame still
+/// reads (labels, sizes, colour kinds, the graph, the camera): a 10M-point cloud is not held twice.
+fn release_points(scene: &mut Scene) {
+    for layer in &mut scene.points {
+        layer.positions = Vec::new();
+        layer.normals = layer.normals.as_ref().map(|_| Vec::new());
+        if let ergoscan_core::render::PointColour::Belief(b) = &mut layer.colour {
+            *b = Vec::new();
+        }
+    }
 }
 
 /// winit's web backend gives every finger its own device (the pointer id), so egui, which pinches

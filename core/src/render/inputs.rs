@@ -103,8 +103,21 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
     let size = inputs
         .point_size
         .unwrap_or_else(|| default_belief_size(&cloud, inputs.image_height));
+    // The cloud's arrays move into the layer (a big cloud is not held twice); what follows reads
+    // them there.
+    let crate::io::BeliefCloud {
+        points,
+        normals,
+        beliefs,
+        ..
+    } = cloud;
+    let has_normals = normals.len() == points.len();
+    let mut layer = PointLayer::beliefs("beliefs", points, beliefs, size);
+    if has_normals {
+        layer = layer.with_normals(normals);
+    }
     let mut scene = Scene {
-        points: vec![adapters::belief_layer("beliefs", &cloud, size)],
+        points: vec![layer],
         ..Default::default()
     };
     scene.title = Some(name.rsplit(['/', '\\']).next().unwrap_or(name).to_string());
@@ -121,6 +134,11 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
             scan_size,
         ));
     }
+    let cloud_points: &[[f64; 3]] = &scene.points[0].positions;
+    let cloud_beliefs: &[f64] = match &scene.points[0].colour {
+        super::PointColour::Belief(b) => b,
+        super::PointColour::Solid(_) => &[],
+    };
     let Some(g) = inputs.graph else {
         if inputs.regions.is_some()
             || inputs.chain.is_some()
@@ -143,14 +161,14 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
     let members = match inputs.regions {
         Some(r) => {
             let defs = regions::parse_regions(r.data, r.name)?;
-            let members = regions::region_members(&defs, &cloud.points, r.name)?;
+            let members = regions::region_members(&defs, cloud_points, r.name)?;
             Some(match_regions(&graph, &defs, members, r.name)?)
         }
         None => None,
     };
     let centroids = members
         .as_ref()
-        .map(|m| adapters::region_centroids(&cloud.points, m));
+        .map(|m| adapters::region_centroids(cloud_points, m));
     let mut positions = Vec::with_capacity(n);
     for i in 0..n {
         let p = graph
@@ -170,7 +188,7 @@ pub fn belief_scene(inputs: &BeliefInputs<'_>) -> Result<Scene, RenderError> {
         layer.float_above(b);
     }
     if let Some(m) = &members {
-        layer.set_entropies(&adapters::region_entropies(&cloud.beliefs, m));
+        layer.set_entropies(&adapters::region_entropies(cloud_beliefs, m));
     }
     if let Some(c) = inputs.chain {
         adapters::set_chain(&mut layer, &parse_chain(c.data, c.name, n)?);

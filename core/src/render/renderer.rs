@@ -43,6 +43,9 @@ pub const POINTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// their order.
 pub const SHUFFLE_MIN_POINTS: usize = 100_000;
 
+/// Points built and written to the GPU at a time (one vertex buffer each): 16 MB of instances.
+pub const UPLOAD_CHUNK_POINTS: usize = 1 << 20;
+
 /// The most a subsampled layer's splats grow (`sqrt(points / drawn)`, capped here) to keep its
 /// surfaces closed.
 pub const MAX_SPLAT_GROWTH: f32 = 3.0;
@@ -512,10 +515,9 @@ impl Renderer {
         } else {
             (0..n).collect()
         };
-        let instances: Vec<PointInstance> = order
-            .into_iter()
-            .map(|i| (i, &layer.positions[i]))
-            .map(|(i, p)| PointInstance {
+        let instance = |i: usize| {
+            let p = &layer.positions[i];
+            PointInstance {
                 position: [
                     (p[0] - o[0]) as f32,
                     (p[1] - o[1]) as f32,
@@ -530,16 +532,19 @@ impl Renderer {
                     let index = beliefs.map(|b| viridis_index(b[i]) as u8).unwrap_or(0);
                     [x, y, z, index]
                 },
-            })
-            .collect();
-        let chunks = instances
-            .chunks(max_per_buffer)
-            .map(|chunk| {
+            }
+        };
+        // Built and uploaded a chunk at a time, so a 10M-point layer never exists twice in memory.
+        let per_chunk = max_per_buffer.min(UPLOAD_CHUNK_POINTS);
+        let chunks = order
+            .chunks(per_chunk)
+            .map(|ids| {
+                let chunk: Vec<PointInstance> = ids.iter().map(|&i| instance(i)).collect();
                 let buffer = self
                     .device
                     .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some("ergoscan points"),
-                        contents: bytemuck::cast_slice(chunk),
+                        contents: bytemuck::cast_slice(&chunk),
                         usage: wgpu::BufferUsages::VERTEX,
                     });
                 (buffer, chunk.len() as u32)
