@@ -102,6 +102,10 @@ pub struct AppState {
     pub run_draft: RunSettings,
     pub panels: bool,
     pub help: bool,
+    /// A mesh opened alone, waiting for its scans.
+    pub pending_reference: Option<NamedBytes>,
+    /// What the app did that the user should know (one line in the status bar).
+    pub notice: Option<String>,
     /// The last error, one line, shown until dismissed or replaced.
     pub error: Option<String>,
     pub picked: Option<Picked>,
@@ -132,6 +136,8 @@ impl AppState {
             run_draft: options.run.clone(),
             panels: !options.hide_panels,
             help: false,
+            pending_reference: None,
+            notice: None,
             error: None,
             picked: None,
             resolved: None,
@@ -599,7 +605,29 @@ impl AppState {
 
     /// Opens files given together (one drop or pick): a mesh with its scans runs the detector,
     /// other files open one by one (see [`open::group`]).
-    pub fn open_files(&mut self, files: Vec<NamedBytes>, mesh: MeshLoader<'_>) {
+    ///
+    /// A mesh opened on its own (an Open dialog picks one file at a time) waits for its scans: the
+    /// next scans opened fold into it.
+    pub fn open_files(&mut self, mut files: Vec<NamedBytes>, mesh: MeshLoader<'_>) {
+        let kinds: Vec<_> = files
+            .iter()
+            .map(|f| open::kind_of(&f.name, &f.bytes))
+            .collect();
+        let is = |k: open::FileKind| kinds.contains(&Some(k));
+        use open::FileKind::{Cloud, Manifest, Mesh};
+        if let [Some(Mesh)] = kinds.as_slice() {
+            let name = files[0].name.clone();
+            self.pending_reference = files.pop();
+            self.notice = Some(format!("{name}: the reference; now open its scans"));
+            return;
+        }
+        if !is(Mesh)
+            && (is(Cloud) || is(Manifest))
+            && let Some(r) = self.pending_reference.take()
+        {
+            files.insert(0, r);
+        }
+        self.notice = None;
         for request in open::group(files) {
             match request {
                 Ok(r) => self.open(r, mesh),

@@ -262,6 +262,26 @@ fn a_mesh_dropped_with_its_scans_runs_the_detector_as_detect_does() {
 }
 
 #[test]
+fn a_mesh_opened_alone_waits_for_its_scans_opened_next() {
+    let mut s = state();
+    s.detect.points = 3000;
+    s.detect.sigma = Some([40.0; 3]);
+    s.open_files(vec![example("beam.stl")], &|_| Err("none".into()));
+    assert_eq!(s.error, None);
+    assert!(matches!(s.content, Content::Empty));
+    assert!(s.notice.as_deref().unwrap().contains("now open its scans"));
+    s.open_files(vec![example("beam-scan-1.ply")], &|_| Err("none".into()));
+    let start = std::time::Instant::now();
+    while s.is_running() && start.elapsed().as_secs() < 60 {
+        s.poll_live();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert_eq!(s.error, None);
+    assert_eq!(s.detection().expect("a detection").scans.len(), 1);
+    assert!(s.pending_reference.is_none());
+}
+
+#[test]
 fn scans_without_their_mesh_and_a_manifest_without_its_cloud_are_refused_in_one_line() {
     let mut s = state();
     s.open_files(vec![example("beam-scan-1.ply")], &|_| Err("none".into()));

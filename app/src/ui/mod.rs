@@ -114,7 +114,7 @@ fn status_line(ui: &mut egui::Ui, state: &AppState, s: &FrameStatus) {
                 ui.spinner();
                 ui.label(running_label(state));
             }
-            if let Some(n) = &s.notice {
+            for n in [&s.notice, &state.notice].into_iter().flatten() {
                 ui.separator();
                 ui.label(n);
             }
