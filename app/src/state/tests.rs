@@ -27,20 +27,22 @@ fn a_bad_file_keeps_what_was_open_and_shows_one_line() {
     assert_eq!(s.content.source(), Some("builtin:paper-tank"));
 }
 
+/// Polls until what runs (a live trial, the detector) has finished, for at most a minute.
+fn finish(s: &mut AppState, what: &str) {
+    let start = std::time::Instant::now();
+    while s.is_running() {
+        s.poll_live();
+        assert!(start.elapsed().as_secs() < 60, "{what} did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    s.poll_live();
+}
+
 fn live_state(settings: RunSettings) -> AppState {
     let mut s = state();
     s.run_draft = settings;
     s.apply(Action::OpenBuiltin("paper-tank".into()));
-    let start = std::time::Instant::now();
-    while s.is_running() {
-        s.poll_live();
-        assert!(
-            start.elapsed().as_secs() < 60,
-            "the live run did not finish"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    s.poll_live();
+    finish(&mut s, "the live run");
     s
 }
 
@@ -197,15 +199,7 @@ fn detect_state() -> AppState {
         Err("none".into())
     });
     assert_eq!(s.error, None);
-    let start = std::time::Instant::now();
-    while s.is_running() {
-        s.poll_live();
-        assert!(
-            start.elapsed().as_secs() < 60,
-            "the detector did not finish"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    finish(&mut s, "the detector");
     s
 }
 
@@ -271,11 +265,7 @@ fn a_mesh_opened_alone_waits_for_its_scans_opened_next() {
     assert!(matches!(s.content, Content::Empty));
     assert!(s.notice.as_deref().unwrap().contains("now open its scans"));
     s.open_files(vec![example("beam-scan-1.ply")], &|_| Err("none".into()));
-    let start = std::time::Instant::now();
-    while s.is_running() && start.elapsed().as_secs() < 60 {
-        s.poll_live();
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    finish(&mut s, "the detector");
     assert_eq!(s.error, None);
     assert_eq!(s.detection().expect("a detection").scans.len(), 1);
     assert!(s.pending_reference.is_none());
@@ -297,11 +287,7 @@ fn scans_without_their_mesh_and_a_manifest_without_its_cloud_are_refused_in_one_
         vec![example("beam.stl"), example("beam-scan-2.json")],
         &|_| Err("none".into()),
     );
-    let start = std::time::Instant::now();
-    while s.is_running() && start.elapsed().as_secs() < 60 {
-        s.poll_live();
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    finish(&mut s, "the detector");
     let e = s.error.clone().unwrap();
     assert_eq!(
         e,

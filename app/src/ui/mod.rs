@@ -175,29 +175,21 @@ fn view_area(ui: &mut egui::Ui, state: &AppState, out: &mut UiOutput) {
     let rect = ui.available_rect_before_wrap();
     out.view_rect = Some(rect);
     let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-    if matches!(state.content, crate::state::Content::Empty) {
+    let hint = match state.content {
+        crate::state::Content::Empty => Some(
+            "Drop an episode (.jsonl), a scenario (.json), a belief cloud (.ply) or a mesh with its scans here, or press O",
+        ),
+        crate::state::Content::DetectStarting { .. } => {
+            Some("reading and sampling the reference model…")
+        }
+        crate::state::Content::Starting { .. } => Some("simulating the first step…"),
+        _ => None,
+    };
+    if let Some(text) = hint {
         ui.painter().text(
             rect.center(),
             egui::Align2::CENTER_CENTER,
-            "Drop an episode (.jsonl), a scenario (.json) or a belief cloud (.ply) here, or press O",
-            egui::FontId::proportional(16.0),
-            ui.visuals().text_color(),
-        );
-    }
-    if matches!(state.content, crate::state::Content::DetectStarting { .. }) {
-        ui.painter().text(
-            rect.center(),
-            egui::Align2::CENTER_CENTER,
-            "reading and sampling the reference model…",
-            egui::FontId::proportional(16.0),
-            ui.visuals().text_color(),
-        );
-    }
-    if matches!(state.content, crate::state::Content::Starting { .. }) {
-        ui.painter().text(
-            rect.center(),
-            egui::Align2::CENTER_CENTER,
-            "simulating the first step…",
+            text,
             egui::FontId::proportional(16.0),
             ui.visuals().text_color(),
         );

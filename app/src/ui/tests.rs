@@ -47,8 +47,14 @@ fn pointer(x: f32, y: f32, pressed: Option<bool>) -> Vec<egui::Event> {
     v
 }
 
-/// A frame with the fingers still: egui starts a gesture once it knows where the pointer is.
-fn hold(ctx: &egui::Context, state: &AppState) {
+/// Two fingers put down at (300, 300) and (500, 300), then a frame with them still: egui starts a
+/// gesture once it knows where the pointer is.
+fn two_fingers_down(ctx: &egui::Context, state: &AppState) {
+    use egui::TouchPhase::Start;
+    frame(ctx, state, vec![]);
+    let mut start = vec![touch(0, Start, 300.0, 300.0), touch(1, Start, 500.0, 300.0)];
+    start.extend(pointer(300.0, 300.0, Some(true)));
+    frame(ctx, state, start);
     frame(ctx, state, vec![]);
 }
 
@@ -61,13 +67,9 @@ fn hidden_panels() -> AppState {
 
 #[test]
 fn two_fingers_spreading_zoom_in_by_their_ratio_and_do_not_orbit() {
-    use egui::TouchPhase::{Move, Start};
+    use egui::TouchPhase::Move;
     let (ctx, state) = (egui::Context::default(), hidden_panels());
-    frame(&ctx, &state, vec![]);
-    let mut start = vec![touch(0, Start, 300.0, 300.0), touch(1, Start, 500.0, 300.0)];
-    start.extend(pointer(300.0, 300.0, Some(true)));
-    frame(&ctx, &state, start);
-    hold(&ctx, &state);
+    two_fingers_down(&ctx, &state);
     let mut spread = vec![touch(0, Move, 250.0, 300.0), touch(1, Move, 550.0, 300.0)];
     spread.extend(pointer(250.0, 300.0, None));
     let out = frame(&ctx, &state, spread);
@@ -95,11 +97,7 @@ fn two_fingers_spreading_zoom_in_by_their_ratio_and_do_not_orbit() {
 fn two_fingers_moving_together_pan_and_one_finger_orbits() {
     use egui::TouchPhase::{End, Move, Start};
     let (ctx, state) = (egui::Context::default(), hidden_panels());
-    frame(&ctx, &state, vec![]);
-    let mut start = vec![touch(0, Start, 300.0, 300.0), touch(1, Start, 500.0, 300.0)];
-    start.extend(pointer(300.0, 300.0, Some(true)));
-    frame(&ctx, &state, start);
-    hold(&ctx, &state);
+    two_fingers_down(&ctx, &state);
     let mut slide = vec![touch(0, Move, 300.0, 340.0), touch(1, Move, 500.0, 340.0)];
     slide.extend(pointer(300.0, 340.0, None));
     let out = frame(&ctx, &state, slide);

@@ -7,6 +7,8 @@
 //! the starts; [`visit_frequency_error`] the mean over sampled walks.
 
 use nalgebra::{DMatrix, DVector};
+
+use super::walk::ColumnSampler;
 use rand::{Rng, RngExt};
 
 /// Mean over `walks` sampled walks (uniform start) of `‖x̂_k − w‖₂` for each `k` of `visits`
@@ -25,20 +27,7 @@ pub fn visit_frequency_error(
     if n == 0 || walks == 0 || longest == 0 {
         return totals;
     }
-    let columns: Vec<(Vec<usize>, Vec<f64>)> = (0..n)
-        .map(|j| {
-            let (mut rows, mut cum, mut total) = (Vec::new(), Vec::new(), 0.0);
-            for i in 0..n {
-                let v = p[(i, j)];
-                if v > 0.0 && v.is_finite() {
-                    total += v;
-                    rows.push(i);
-                    cum.push(total);
-                }
-            }
-            (rows, cum)
-        })
-        .collect();
+    let columns = ColumnSampler::new(p);
     let mut counts = vec![0usize; n];
     for _ in 0..walks {
         counts.iter_mut().for_each(|c| *c = 0);
@@ -48,10 +37,8 @@ pub fn visit_frequency_error(
             for (slot, _) in visits.iter().enumerate().filter(|(_, v)| **v == k) {
                 totals[slot] += error(&counts, k, w);
             }
-            let (rows, cum) = &columns[cur];
-            if let Some(&total) = cum.last() {
-                let x = rng.random::<f64>() * total;
-                cur = rows[cum.partition_point(|&c| c <= x).min(rows.len() - 1)];
+            if !columns.is_stuck(cur) {
+                cur = columns.step(cur, rng.random::<f64>());
             }
         }
     }

@@ -15,6 +15,7 @@ pub mod plan;
 pub mod sdp;
 pub mod slem;
 pub mod study;
+mod walk;
 
 pub use chain::{
     Chain, ChainError, ChainMethod, CleanupTolerances, DesignOptions, Formulation, SolverChoice,

@@ -1,6 +1,7 @@
 //! Seeded rollouts of a chain (SPEC 2.4; the paper calls it Monte Carlo tree search).
 
 use super::{Plan, tv_distance};
+use crate::sequencer::walk::ColumnSampler;
 use nalgebra::DMatrix;
 use rand::{Rng, RngExt};
 
@@ -27,23 +28,7 @@ pub fn rollout_plan(
     assert!(p.is_square(), "rollout_plan: P must be square");
     assert!(from < n, "rollout_plan: region {from} outside 0..{n}");
     let horizon = horizon.max(1);
-    // Per column: the positive entries and their cumulative sums.
-    let columns: Vec<(Vec<usize>, Vec<f64>)> = (0..n)
-        .map(|j| {
-            let mut rows = Vec::new();
-            let mut cum = Vec::new();
-            let mut total = 0.0;
-            for i in 0..n {
-                let v = p[(i, j)];
-                if v > 0.0 && v.is_finite() {
-                    total += v;
-                    rows.push(i);
-                    cum.push(total);
-                }
-            }
-            (rows, cum)
-        })
-        .collect();
+    let columns = ColumnSampler::new(p);
     let mut best: Option<Plan> = None;
     let mut sequence = Vec::with_capacity(horizon);
     for _ in 0..rollouts.max(1) {
@@ -51,13 +36,8 @@ pub fn rollout_plan(
         sequence.push(from);
         let mut cur = from;
         for _ in 1..horizon {
-            let (rows, cum) = &columns[cur];
             let u: f64 = rng.random();
-            if let Some(&total) = cum.last() {
-                let x = u * total;
-                let k = cum.partition_point(|&c| c <= x).min(rows.len() - 1);
-                cur = rows[k];
-            }
+            cur = columns.step(cur, u);
             sequence.push(cur);
         }
         let tv = tv_distance(&sequence, w);
