@@ -11,11 +11,19 @@
 //! `d̄ = Σ(d_i/s_i) / Σ(1/s_i)` with variance `S = 1 / Σ(1/s_i)`. The hypotheses test `d̄`
 //! ([`hypothesis_distances`](super::halfspace::hypothesis_distances)) and the likelihoods are
 //! `P(χ²_1 > D)` (the pooled offset is one number: one degree of freedom). Each reference
-//! point that gathered any point gets one smoothed Bayes update per scan (SPEC 1.4).
+//! point whose support the scan covers gets one smoothed Bayes update per scan (SPEC 1.4).
 //!
 //! Coverage: every reference point within `r` of some observed point's foot gets evidence, so
 //! a reference point that is no point's nearest (17 % of them in issue 13's case) still learns
-//! from the points around it.
+//! from the points around it — but only where the scan covers its support: the feet the scan
+//! touched within `r` of `m` must be centred where the model's points within `r` are (their
+//! centroids at most [`MAX_SUPPORT_OFFSET`]` · r` apart). Without that, a reference point just
+//! beyond the edge of a scan's coverage (still within `r` of the last feet) pooled only the few
+//! points at the edge, as few as one, whose noise then decided its belief: on the bundled beam a
+//! web point 24 mm past the end of the first scan took a support of one point 3σ out and was
+//! flagged (issue 13). A fully covered support has both centroids together (to noise); at an
+//! edge of the model both move alike; a reference point on the coverage edge itself (half its
+//! disc observed) is `4r/(3π) ≈ 0.42 r` off, one beyond it farther.
 //!
 //! Sizing by the data ([`SupportSizing`]): unless a radius is given, each scan's radius holds
 //! about `n* = (2 z σ / ε)²` of its points (`z` = [`SIZING_Z`], `σ²` the median variance along
@@ -54,8 +62,13 @@ const SAMPLE_LEAVES: usize = 512;
 /// often on the far face, its offset along that face's normal off by the wall's thickness; such
 /// feet must not bias the near face's supports.
 pub const MAX_NORMAL_ANGLE_COS: f64 = 0.5;
+/// The most a support's observed centroid may lie from its model centroid, in radii (see the
+/// module notes): a reference point on the edge of a scan's coverage sits at `4/(3π) ≈ 0.42`.
+pub const MAX_SUPPORT_OFFSET: f64 = 0.5;
 /// Points per parallel task of the per-point offsets.
 const CHUNK: usize = LEAF * 256;
+/// Reference points per parallel task of the coverage check.
+const COVER_CHUNK: usize = 1024;
 
 /// Inverse-variance sums of signed offsets: one scan's support of one reference point, or
 /// everything a reference point has gathered so far.
@@ -192,7 +205,7 @@ impl SupportState {
     }
 
     /// Folds one validated scan into `beliefs` (model order): one update per reference point
-    /// that gathered any point, in ascending model order.
+    /// whose support the scan covers, in ascending model order.
     pub fn update(
         &mut self,
         index: &ReferenceIndex,
@@ -290,10 +303,10 @@ fn observe_feet(
     }
 }
 
-/// The pooled offsets of every reference point (tree position) within `radius` of some foot,
-/// ascending by tree position. Each foot's points are summed first (in the scan tree's order),
-/// then each foot's sums go to the reference points around it, feet in ascending order: the
-/// same bits on any thread count.
+/// The pooled offsets of every reference point (tree position) within `radius` of some foot
+/// whose support the scan covers ([`covered`]), ascending by tree position. Each foot's points
+/// are summed first (in the scan tree's order), then each foot's sums go to the reference points
+/// around it, feet in ascending order: the same bits on any thread count.
 fn gather(index: &ReferenceIndex, feet: &[Foot], radius: f64) -> Vec<(u32, PooledOffset)> {
     let reference = index.tree();
     let mut by_foot = vec![PooledOffset::default(); reference.len()];
@@ -307,12 +320,14 @@ fn gather(index: &ReferenceIndex, feet: &[Foot], radius: f64) -> Vec<(u32, Poole
     }
     touched.sort_unstable();
     let mut pooled = vec![PooledOffset::default(); reference.len()];
+    let mut seen = vec![Centroid::default(); reference.len()];
     let mut reached = Vec::new();
     let r2 = radius * radius;
     for &a in &touched {
         let sums = by_foot[a as usize];
+        let pa = reference.point(a as usize);
         let na = index.surface(a).normal;
-        for m in reference.within(&reference.point(a as usize), r2) {
+        for m in reference.within(&pa, r2) {
             if !same_side(&na, &index.surface(m as u32).normal) {
                 continue;
             }
@@ -320,13 +335,61 @@ fn gather(index: &ReferenceIndex, feet: &[Foot], radius: f64) -> Vec<(u32, Poole
                 reached.push(m as u32);
             }
             pooled[m].merge(&sums);
+            seen[m].add(&pa);
         }
     }
     reached.sort_unstable();
+    let mut keep = vec![false; reached.len()];
+    for_each_chunk(&mut keep, COVER_CHUNK, |start, chunk| {
+        for (j, k) in chunk.iter_mut().enumerate() {
+            let m = reached[start + j] as usize;
+            *k = covered(index, m, &seen[m], radius);
+        }
+    });
     reached
         .into_iter()
-        .map(|m| (m, pooled[m as usize]))
+        .zip(keep)
+        .filter(|&(_, k)| k)
+        .map(|(m, _)| (m, pooled[m as usize]))
         .collect()
+}
+
+/// A sum of positions and their count.
+#[derive(Debug, Clone, Copy, Default)]
+struct Centroid {
+    sum: [f64; 3],
+    count: u32,
+}
+
+impl Centroid {
+    fn add(&mut self, p: &[f64; 3]) {
+        for (s, v) in self.sum.iter_mut().zip(p) {
+            *s += v;
+        }
+        self.count += 1;
+    }
+
+    fn mean(&self) -> [f64; 3] {
+        let n = f64::from(self.count.max(1));
+        self.sum.map(|s| s / n)
+    }
+}
+
+/// Whether the scan covers the support of reference point `m` (tree position): the centroid of
+/// the touched feet within `radius` of it (`seen`) lies within [`MAX_SUPPORT_OFFSET`]` · radius`
+/// of the centroid of all the reference points within `radius` on its side (the model's
+/// surface there).
+fn covered(index: &ReferenceIndex, m: usize, seen: &Centroid, radius: f64) -> bool {
+    let reference = index.tree();
+    let nm = index.surface(m as u32).normal;
+    let mut model = Centroid::default();
+    for a in reference.within(&reference.point(m), radius * radius) {
+        if same_side(&nm, &index.surface(a as u32).normal) {
+            model.add(&reference.point(a));
+        }
+    }
+    let limit = MAX_SUPPORT_OFFSET * radius;
+    dist2(&seen.mean(), &model.mean()) <= limit * limit
 }
 
 /// Whether a foot with normal `a` may pool into a reference point with normal `b` (unit

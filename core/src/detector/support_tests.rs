@@ -7,7 +7,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::*;
-use crate::detector::{Detector, Neighbourhood, ReferenceModel, ScanCovariance, ln_chi2_sf};
+use crate::detector::{
+    Detector, Neighbourhood, ReferenceModel, SUPPORT_SMOOTHING, ScanCovariance, ln_chi2_sf,
+};
 
 fn params(epsilon: f64, radius: Option<f64>, hypothesis: Hypothesis) -> DetectorParams {
     DetectorParams {
@@ -100,6 +102,31 @@ fn support_points_follow_the_noise_and_epsilon() {
     assert_eq!(support_points(0.005, 1e-5), MAX_SUPPORT_POINTS);
 }
 
+/// The coverage rule written out: the centroid of the distinct feet within `radius` of
+/// reference point `m` (on its side) lies within `MAX_SUPPORT_OFFSET · radius` of the centroid of
+/// all the reference points there.
+fn covered_brute(model: &ReferenceModel, feet: &[usize], m: usize, radius: f64) -> bool {
+    let mu = model.points[m];
+    let near = |a: usize| {
+        let p = model.points[a];
+        let facing: f64 = (0..3)
+            .map(|r| model.normals[a][r] * model.normals[m][r])
+            .sum();
+        (0..3).map(|r| (p[r] - mu[r]).powi(2)).sum::<f64>() <= radius * radius && facing >= 0.5
+    };
+    let centroid = |set: &[usize]| {
+        let n = set.len() as f64;
+        [0, 1, 2].map(|r| set.iter().map(|&a| model.points[a][r]).sum::<f64>() / n)
+    };
+    let mut seen: Vec<usize> = feet.iter().copied().filter(|&a| near(a)).collect();
+    seen.sort_unstable();
+    seen.dedup();
+    let all: Vec<usize> = (0..model.points.len()).filter(|&a| near(a)).collect();
+    let (c, w) = (centroid(&seen), centroid(&all));
+    let off2: f64 = (0..3).map(|r| (c[r] - w[r]).powi(2)).sum();
+    off2 <= (MAX_SUPPORT_OFFSET * radius).powi(2)
+}
+
 /// The support mode written out directly, O(n²).
 fn brute_force(
     model: &ReferenceModel,
@@ -112,6 +139,7 @@ fn brute_force(
         (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
     };
     let mut pooled = vec![PooledOffset::default(); model.points.len()];
+    let mut feet = Vec::new();
     for (i, q) in scan.points.iter().enumerate() {
         let a = (0..model.points.len())
             .min_by(|&x, &y| {
@@ -120,6 +148,7 @@ fn brute_force(
                     .then(x.cmp(&y))
             })
             .unwrap();
+        feet.push(a);
         let (mu, n) = (model.points[a], model.normals[a]);
         let c = scan.covariance.of(i);
         let s: f64 = (0..3)
@@ -132,6 +161,11 @@ fn brute_force(
             if d2(&model.points[m], &mu) <= radius * radius && facing >= 0.5 {
                 pm.add(d, s);
             }
+        }
+    }
+    for (m, pm) in pooled.iter_mut().enumerate() {
+        if pm.count > 0 && !covered_brute(model, &feet, m, radius) {
+            *pm = PooledOffset::default();
         }
     }
     let mut b = priors.to_vec();
@@ -262,18 +296,27 @@ fn every_reference_point_within_the_support_of_a_foot_gets_evidence() {
     // The coverage property, against the feet found by brute force.
     let feet: Vec<usize> = points.iter().map(|q| index.nearest(q)).collect();
     for (m, mu) in model.points.iter().enumerate() {
-        let covered = feet.iter().any(|&a| {
+        let reached = feet.iter().any(|&a| {
             let f = model.points[a];
             (f[0] - mu[0]).powi(2) + (f[1] - mu[1]).powi(2) <= radius * radius
         });
+        let covered = reached && covered_brute(&model, &feet, m, radius);
         assert_eq!(
             report.updated.binary_search(&m).is_ok(),
             covered,
             "reference point {m}"
         );
         // Half a radius inside the scanned square a support disc holds about 25 feet on
-        // average; on the boundary itself only half as many, and some discs there are empty.
+        // average, all around its reference point; on the boundary itself only half as many,
+        // off to one side, and beyond it the scan does not cover the support.
         let margin = 0.5 * radius;
+        let outside = mu
+            .iter()
+            .take(2)
+            .any(|&c| !(0.2 - margin..=0.8 + margin).contains(&c));
+        if outside {
+            assert!(!covered, "reference point {m} beyond the scan got evidence");
+        }
         let inside = mu
             .iter()
             .take(2)
@@ -302,6 +345,57 @@ fn every_reference_point_within_the_support_of_a_foot_gets_evidence() {
         old.updated.len(),
         report.updated.len()
     );
+}
+
+#[test]
+fn a_reference_point_beyond_the_edge_of_a_scan_takes_no_support_from_its_last_points() {
+    // Issue 13's false flag on the bundled beam, on a grid of spacing 1: a scan covers x ≤ 10
+    // with points 0.25 apart on the surface, and one last point stands 3σ out above the
+    // reference point (11, 10). The reference points at x = 13 are within the radius 2.5 of that
+    // foot and of no other: their support is that one point (D0 = 9, D1 = 0), which alone
+    // would flag them (belief 0.988 from 0.5 with c = 0.01). The scan does not cover their
+    // supports (the one foot is 2 off their centre, more than r/2), so they keep the prior; the
+    // covered points around, the outlier's own foot included, stay low.
+    let model = grid(21, 1.0);
+    let index = Arc::new(ReferenceIndex::new(model.clone()).unwrap());
+    let mut points: Vec<[f64; 3]> = (0..=40)
+        .flat_map(|i| (0..=80).map(move |j| [i as f64 * 0.25, j as f64 * 0.25, 0.0]))
+        .collect();
+    points.push([11.0, 10.0, 3.0]);
+    let scan = Scan::new(points, ScanCovariance::isotropic(1.0));
+    let p = DetectorParams {
+        smoothing: SUPPORT_SMOOTHING,
+        ..params(3.0, Some(2.5), Hypothesis::Outward)
+    };
+    let mut d = Detector::with_prior(index, 0.5, p).unwrap();
+    let report = d.update(&scan).unwrap();
+    let at = |x: f64, y: f64| (x as usize) * 21 + y as usize;
+    assert_eq!(model.points[at(13.0, 10.0)], [13.0, 10.0, 0.0]);
+    for y in [9.0, 10.0, 11.0] {
+        let m = at(13.0, y);
+        assert!(
+            report.updated.binary_search(&m).is_err(),
+            "(13, {y}) updated"
+        );
+        assert_eq!(d.beliefs()[m], 0.5);
+        assert_eq!(d.change().unwrap()[m], 0.0);
+    }
+    // What one point alone would have done to them.
+    let tail = ChiSquareTail::new(1.0).unwrap();
+    let ll =
+        pooled_log_likelihoods(&pooled_at(3.0, 1.0, 1), 3.0, Hypothesis::Outward, &tail).unwrap();
+    let alone = crate::detector::bayes_update(0.5, ll.ln_l0, ll.ln_l1, SUPPORT_SMOOTHING);
+    assert!(alone > 0.98, "{alone}");
+    // Everything the scan covers is updated and unflagged: x ≤ 10, and the outlier's own foot.
+    for (m, q) in model.points.iter().enumerate() {
+        if q[0] <= 10.0 || m == at(11.0, 10.0) {
+            assert!(
+                report.updated.binary_search(&m).is_ok(),
+                "{q:?} not updated"
+            );
+        }
+        assert!(d.beliefs()[m] < 0.9, "{q:?}: {}", d.beliefs()[m]);
+    }
 }
 
 #[test]
@@ -436,8 +530,10 @@ fn a_reset_forgets_the_gathered_change() {
         Detector::with_prior(index, 0.5, params(0.5, Some(1.5), Hypothesis::Outward)).unwrap();
     let ok = Scan::new(vec![[1.0, 1.0, 0.3]], ScanCovariance::isotropic(0.1));
     let report = d.update(&ok).unwrap();
-    // The foot (1, 1) and its 8 neighbours within 1.5 (the diagonals at √2).
-    assert_eq!(report.updated, vec![0, 1, 2, 5, 6, 7, 10, 11, 12]);
+    // The foot (1, 1) reaches its 8 neighbours within 1.5 (the diagonals at √2), but covers
+    // only the supports centred within 0.75 of it: its own (centroid (1, 1)), those of (0, 1)
+    // and (1, 0) (centroids 0.5 off) and of the corner (0, 0) (centroid (0.5, 0.5)).
+    assert_eq!(report.updated, vec![0, 1, 5, 6]);
     let change = d.change().unwrap();
     assert!((change[6] - 0.3).abs() < 1e-15 && change[24] == 0.0);
     assert_eq!(d.support_sizing().unwrap().radius, 1.5);
