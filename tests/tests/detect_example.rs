@@ -79,13 +79,10 @@ fn detect_on_the_example_finds_the_cube() {
             "examples/beam-scan-2.json",
             "--sigma",
             "40,40,40",
-            // The paper's mode, which this test's counts describe. Issue 13's default (support)
-            // flags two web-face points next to the flange, 250 mm from the cube (x ≈ 1227,
-            // y = −7.5, z ≈ 197 mm; belief 0.979 with a pooled change of only +3.6 mm, so one
-            // scan's support must have read more than ε/2: open); until that is understood the
-            // test pins the mode it was written for.
-            "--neighbourhood",
-            "scan",
+            // detect's default, the support neighbourhood (issue 13). It once flagged two web
+            // points 24 mm past the end of the first scan (x ≈ 1224 mm): their supports held the
+            // one or two points at the scan's edge, one of them 3σ out. A scan now updates a
+            // reference point only where it covers its support (core/src/detector/support.rs).
             "--regions",
             "examples/beam-regions.json",
             "--out",
