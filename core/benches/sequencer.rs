@@ -13,15 +13,16 @@
 //!   double-bottom`, 50 × 10 × 2 and 500 × 10 × 2 cells; targets ≤ 10 s and ≤ 120 s). The 10,000-region
 //!   group takes criterion's 10 samples, so about 10 × its time: run it alone
 //!   (`-- first-order/fmrmc/10000`).
-//! - `plan-sparse/rollouts/10000`: M = 1000 rollouts of K = 10 from the 10,000-region FMRMC chain (the
-//!   receding-horizon step; target ≤ 0.1 s).
+//! - `plan-sparse/rollouts/{1000,10000}`: one receding-horizon step, M = 1000 rollouts of K = 10 from
+//!   the FMRMC chain of the 1,000- and 10,000-cell double bottoms (target ≤ 0.1 s at 10,000). Each
+//!   designs its chain once, when the filter selects it (about 10 s and 100 s of CPU).
 //!
 //! Targets are fixed-seed, so every run times the same programmes.
 //! `cargo bench -p ergoscan-core --bench sequencer` (filter: `-- mub-grid`).
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ergoscan_core::sequencer::graph::DoubleBottom;
-use ergoscan_core::sequencer::sparse::{FirstOrderOptions, design_sparse};
+use ergoscan_core::sequencer::sparse::{FirstOrderOptions, SparseChain, design_sparse};
 use ergoscan_core::sequencer::study::{SlemStudyConfig, run_slem_study};
 use ergoscan_core::sequencer::{
     ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain, exact_plan, rollout_plan,
@@ -29,6 +30,7 @@ use ergoscan_core::sequencer::{
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::cell::OnceCell;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -184,21 +186,43 @@ fn ship_scale(c: &mut Criterion) {
         );
     }
     g.finish();
+}
 
-    let (graph, w) = ship(500);
+/// The receding-horizon step on a double bottom of `bays × 10 × 2` cells: the FMRMC design's sparse
+/// chain (what `plan --solver first-order` samples) and the normalised target.
+fn rollout_setup(bays: usize) -> (SparseChain, Vec<f64>) {
+    let (graph, w) = ship(bays);
     let sum: f64 = w.iter().sum();
     let w: Vec<f64> = w.iter().map(|v| v / sum).collect();
-    let design = design_sparse(&graph, &w, ChainMethod::Fmrmc, &opts).unwrap();
+    let design = design_sparse(&graph, &w, ChainMethod::Fmrmc, &FirstOrderOptions::default())
+        .expect("the generated double bottom has a first-order FMRMC design");
+    (design.chain, w)
+}
+
+fn sparse_rollouts(c: &mut Criterion) {
     let mut g = c.benchmark_group("plan-sparse");
     g.sample_size(30);
-    g.bench_function("rollouts/10000", |b| {
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
-        b.iter(|| rollout_plan_sparse(black_box(&design.chain), &w, 0, 10, 1000, &mut rng))
-    });
+    for bays in [50usize, 500] {
+        // The design is made once, and only when the filter selects this benchmark (it takes
+        // minutes at 10,000 cells).
+        let setup = OnceCell::new();
+        g.bench_function(BenchmarkId::new("rollouts", bays * 20), |b| {
+            let (chain, w) = setup.get_or_init(|| rollout_setup(bays));
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            b.iter(|| rollout_plan_sparse(black_box(chain), w, 0, 10, 1000, &mut rng))
+        });
+    }
     g.finish();
 }
 
 criterion_group!(
-    benches, designs, scaling, plans, study, crossover, ship_scale
+    benches,
+    designs,
+    scaling,
+    plans,
+    study,
+    crossover,
+    ship_scale,
+    sparse_rollouts
 );
 criterion_main!(benches);
