@@ -194,8 +194,13 @@ fn rollout_setup(bays: usize) -> (SparseChain, Vec<f64>) {
     let (graph, w) = ship(bays);
     let sum: f64 = w.iter().sum();
     let w: Vec<f64> = w.iter().map(|v| v / sum).collect();
-    let design = design_sparse(&graph, &w, ChainMethod::Fmrmc, &FirstOrderOptions::default())
-        .expect("the generated double bottom has a first-order FMRMC design");
+    let design = design_sparse(
+        &graph,
+        &w,
+        ChainMethod::Fmrmc,
+        &FirstOrderOptions::default(),
+    )
+    .expect("the generated double bottom has a first-order FMRMC design");
     (design.chain, w)
 }
 
