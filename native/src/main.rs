@@ -40,6 +40,9 @@ enum Command {
 
 fn main() -> ExitCode {
     blas::ensure_safe_kernels();
+    // a malformed LAS/LAZ/E57 file may panic inside its reader crate: that panic becomes the one
+    // error line below, without the default hook's message above it
+    ergoscan_core::io::guard::install_quiet_panic_hook();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Detect(args) => cmd::detect::run(args),

@@ -385,6 +385,8 @@ fn read_e57(bytes: &[u8], name: &str) -> Result<usize, IoError> {
 
 #[test]
 fn scanner_readers_never_panic_on_mutated_files() {
+    // a panic the readers catch prints nothing, as in the binary
+    io::guard::install_quiet_panic_hook();
     let belief = io::BeliefCloud {
         points: vec![[0.0, 1.0, 2.0], [3.0, -4.0, 5.5], [1e3, 0.0, -1e3]],
         normals: vec![[0.0, 0.0, 1.0]; 3],

@@ -16,6 +16,7 @@
 use std::io::{Read, Seek};
 
 use super::error::{IoError, Location};
+use super::guard::guarded;
 use crate::detector::Pose3;
 
 /// Whether a name is an E57 file.
@@ -90,17 +91,6 @@ fn e57_error(name: &str, what: &str, e: impl std::fmt::Display) -> IoError {
     IoError::malformed(name, Location::File, format!("{what}: {msg}"))
 }
 
-/// Runs a call into the `e57` crate, turning a panic on a malformed file into a one-line error.
-fn guarded<T>(name: &str, f: impl FnOnce() -> T) -> Result<T, IoError> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| {
-        IoError::malformed(
-            name,
-            Location::File,
-            "not a valid E57 file (the reader gave up)",
-        )
-    })
-}
-
 /// An open E57 file: its scans and their poses.
 pub struct E57File<R: Read + Seek> {
     reader: e57::E57Reader<R>,
@@ -114,7 +104,7 @@ impl<R: Read + Seek> E57File<R> {
     /// unit length to 1e-3, finite translation) and that it has Cartesian or spherical
     /// coordinates.
     pub fn new(source: R, name: &str) -> Result<Self, IoError> {
-        let reader = guarded(name, || e57::E57Reader::new(source))?
+        let reader = guarded(name, "E57", || e57::E57Reader::new(source))?
             .map_err(|e| e57_error(name, "not a valid E57 file", e))?;
         let clouds = reader.pointclouds();
         let mut scans = Vec::with_capacity(clouds.len());
@@ -204,7 +194,7 @@ impl<R: Read + Seek> E57File<R> {
         let scan = self.scans[index].clone();
         let pc = &self.clouds[index];
         let name = self.name.clone();
-        let mut points = guarded(&name, || self.reader.pointcloud_simple(pc))?
+        let mut points = guarded(&name, "E57", || self.reader.pointcloud_simple(pc))?
             .map_err(|e| e57_error(&name, &scan.label(), e))?;
         points.apply_pose(false);
         points.intensity_to_color(false);
@@ -251,7 +241,7 @@ impl<R: Read + Seek> E57Chunks<'_, R> {
         out.clear();
         let max = max.max(1);
         while out.len() < max {
-            let next = guarded(&self.name, || self.points.next())?;
+            let next = guarded(&self.name, "E57", || self.points.next())?;
             let Some(point) = next else { break };
             let point = point.map_err(|e| e57_error(&self.name, &self.scan.label(), e))?;
             self.read += 1;

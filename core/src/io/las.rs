@@ -17,6 +17,7 @@ use std::io::{Cursor, Read, Seek};
 
 use super::cloud::PointCloud;
 use super::error::{IoError, Location};
+use super::guard::guarded;
 use super::ply::BeliefCloud;
 
 /// Points per chunk of [`read_las`] (the reader's buffer is reused between chunks).
@@ -63,7 +64,7 @@ impl LasChunks {
             .and_then(|l| source.rewind().map(|_| l))
             .map_err(|e| IoError::malformed(name, Location::File, format!("cannot seek: {e}")))?;
         check_laz_chunk_table(&mut source, len, name)?;
-        let reader = guarded(name, || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
+        let reader = guarded(name, "LAS/LAZ", || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
         let header = reader.header();
         let total = header.number_of_points();
         let format = header.point_format();
@@ -131,7 +132,7 @@ impl LasChunks {
         let name = self.name.clone();
         let (reader, data) = (&mut self.reader, &mut self.data);
         let at = self.read;
-        let got = guarded(&name, || reader.fill_points(want, data))?.map_err(|e| match e {
+        let got = guarded(&name, "LAS/LAZ", || reader.fill_points(want, data))?.map_err(|e| match e {
             las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
                 IoError::truncated(
                     &name,
@@ -215,18 +216,6 @@ fn laz_chunk_count<R: Read + Seek>(src: &mut R, len: u64) -> Option<u32> {
     let mut n = [0u8; 4];
     src.read_exact(&mut n).ok()?;
     Some(u32::from_le_bytes(n))
-}
-
-/// Runs a call into the `las` crate, turning a panic on a malformed file (none is known; the
-/// mutation tests look for them) into a one-line error rather than a crash.
-fn guarded<T>(name: &str, f: impl FnOnce() -> T) -> Result<T, IoError> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|_| {
-        IoError::malformed(
-            name,
-            Location::File,
-            "not a valid LAS/LAZ file (the reader gave up)",
-        )
-    })
 }
 
 /// Reads a whole LAS/LAZ file into a point cloud (positions only).
@@ -346,7 +335,7 @@ pub fn write_belief_las(cloud: &BeliefCloud) -> Result<Vec<u8>, IoError> {
 pub fn read_belief_las(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError> {
     let mut source = Cursor::new(bytes.to_vec());
     check_laz_chunk_table(&mut source, bytes.len() as u64, name)?;
-    let mut reader = guarded(name, || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
+    let mut reader = guarded(name, "LAS/LAZ", || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
     let extra_len: usize = EXTRA.iter().map(|e| e.2).sum();
     if usize::from(reader.header().point_format().extra_bytes) != extra_len {
         return Err(IoError::MissingProperty {
@@ -375,7 +364,7 @@ pub fn read_belief_las(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError>
     let mut read = 0u64;
     while read < total {
         let want = (total - read).min(CHUNK as u64);
-        let got = guarded(name, || reader.fill_points(want, &mut data))?
+        let got = guarded(name, "LAS/LAZ", || reader.fill_points(want, &mut data))?
             .map_err(|e| las_error(name, e))?;
         if got == 0 {
             return Err(IoError::truncated(

@@ -20,6 +20,8 @@ pub mod cloud;
 #[cfg(feature = "lidar")]
 pub mod e57;
 pub mod error;
+#[cfg(feature = "lidar")]
+pub mod guard;
 pub mod inputs;
 #[cfg(feature = "lidar")]
 pub mod las;

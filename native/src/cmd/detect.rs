@@ -7,15 +7,14 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::Instant;
 
 use ergoscan_core::detector::{
     Detector, DetectorParams, Hypothesis, Neighbourhood, ReferenceIndex, ReferenceModel,
-    ReferenceTail, SUPPORT_SMOOTHING,
+    ReferenceTail, SUPPORT_SMOOTHING, SupportSizing,
 };
 use ergoscan_core::io::{
     self, PlyEncoding,
-    regions::{parse_regions, region_members, summarise_regions},
+    regions::{Region, parse_regions, region_members, summarise_regions},
     summary::{
         DetectSummary, ReferenceSummary, SUMMARY_FORMAT, SUMMARY_VERSION, ScanSummary,
         belief_summary, typical_spacing,
@@ -25,6 +24,7 @@ use ergoscan_core::io::{
 use super::detect_scans::{self, ScanOptions};
 use super::error::CliError;
 use super::output::write_atomic;
+use super::stages::Stages;
 
 const DEFAULT_POINTS: usize = 100_000;
 
@@ -167,6 +167,11 @@ pub struct Flags {
     /// Print the run summary as JSON on stdout instead of the human summary.
     #[arg(long)]
     json: bool,
+
+    /// Print on stderr where the wall time went: reading and sampling the reference, its tree,
+    /// reading the scans, the detector's updates, the summary, writing.
+    #[arg(long)]
+    timings: bool,
 }
 
 fn parse_sigma(s: &str) -> Result<[f64; 3], String> {
@@ -329,32 +334,121 @@ fn read_reference(a: &Flags) -> Result<(ReferenceModel, ReferenceSummary), CliEr
 
 pub fn run(args: Args) -> Result<(), CliError> {
     let args = *args.flags;
-    let start = Instant::now();
+    let mut stages = Stages::start();
     let (params, sigma) = check_flags(&args)?;
     // The region file is checked before the heavy work, so a typo fails fast.
-    let regions = match &args.regions {
-        None => None,
-        Some(p) => {
-            let name = show(p);
-            let text = String::from_utf8(read(p)?)
-                .map_err(|_| CliError::new(format!("{name}: a region file must be UTF-8 JSON")))?;
-            Some((parse_regions(&text, &name).map_err(io_err)?, name))
-        }
-    };
+    let regions = read_regions(&args)?;
     let (model, reference) = read_reference(&args)?;
+    stages.lap("reference read and sampled");
     let index = Arc::new(
         ReferenceIndex::new(model)
             .map_err(|e| CliError::new(format!("{}: {e}", reference.file)))?,
     );
+    stages.lap("reference tree");
     let members = match &regions {
         None => None,
         Some((r, name)) => Some(region_members(r, &index.model().points, name).map_err(io_err)?),
     };
     let mut detector = Detector::with_prior(Arc::clone(&index), args.prior, params)
         .map_err(|e| CliError::new(format!("{}: {e}", show(&args.reference))))?;
-    let mut observed = vec![false; index.len()];
-    let mut scans = Vec::new();
-    let mut supports = Vec::new();
+    let folds = fold_scans(&mut detector, &args, sigma)?;
+    let read_s: f64 = folds.scans.iter().map(|s| s.read_seconds).sum();
+    let update_s: f64 = folds.scans.iter().map(|s| s.update_seconds).sum();
+    stages.lap_parts(
+        "regions and detector set-up",
+        &[("scans read", read_s), ("detector updates", update_s)],
+    );
+    let beliefs = detector.beliefs().to_vec();
+    if let Some(i) = beliefs.iter().position(|b| !(0.0..=1.0).contains(b)) {
+        // Never expected: the detector guarantees beliefs in [0, 1]. Refuse to write nonsense.
+        return Err(CliError::new(format!(
+            "internal error: belief of reference point {i} is {} (not in [0, 1]); nothing written",
+            beliefs[i]
+        )));
+    }
+    let observed = folds.observed.iter().filter(|&&o| o).count();
+    let summary = DetectSummary {
+        format: SUMMARY_FORMAT.into(),
+        version: SUMMARY_VERSION,
+        reference,
+        params,
+        prior: args.prior,
+        scans: folds.scans,
+        // Median nearest-neighbour distance ≈ half the mean spacing: link flagged points ~3
+        // spacings apart.
+        beliefs: belief_summary(
+            &index,
+            &beliefs,
+            observed,
+            args.flag_threshold,
+            6.0 * typical_spacing(&index),
+        ),
+        regions: match (&regions, &members) {
+            (Some((r, _)), Some(m)) => summarise_regions(r, m, &beliefs, args.flag_threshold),
+            _ => Vec::new(),
+        },
+        output: show(&args.out),
+    };
+    let model = index.model();
+    let cloud = io::BeliefCloud {
+        points: model.points.clone(),
+        normals: model.normals.clone(),
+        entropies: detector.entropies(),
+        beliefs,
+    };
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
+    stages.lap("summary");
+    write_outputs(&args, &cloud, detector.change().as_deref(), &json, &mut stages)?;
+    if args.timings {
+        eprintln!("{}", stages.line());
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        for (file, z) in &folds.supports {
+            println!(
+                "support of {file}: radius {:.4} (density {:.4e} points per unit area, σ {:.3e} \
+                 along the normals)",
+                z.radius, z.density, z.sigma
+            );
+        }
+        print_human(&summary, args.summary.as_deref(), stages.seconds());
+    }
+    Ok(())
+}
+
+/// The region file of `--regions`, parsed, with its name.
+fn read_regions(args: &Flags) -> Result<Option<(Vec<Region>, String)>, CliError> {
+    let Some(p) = &args.regions else {
+        return Ok(None);
+    };
+    let name = show(p);
+    let text = String::from_utf8(read(p)?)
+        .map_err(|_| CliError::new(format!("{name}: a region file must be UTF-8 JSON")))?;
+    Ok(Some((parse_regions(&text, &name).map_err(io_err)?, name)))
+}
+
+/// What folding every scan left beside the beliefs.
+struct Folds {
+    scans: Vec<ScanSummary>,
+    /// Per scan of the support neighbourhood: its file and the radius sizing.
+    supports: Vec<(String, SupportSizing)>,
+    /// Per reference point: whether any scan updated it.
+    observed: Vec<bool>,
+}
+
+/// Folds every scan of `--scan` into the detector, in order.
+fn fold_scans(
+    detector: &mut Detector,
+    args: &Flags,
+    sigma: Option<Covariance>,
+) -> Result<Folds, CliError> {
+    let mut out = Folds {
+        scans: Vec::new(),
+        supports: Vec::new(),
+        observed: vec![false; detector.beliefs().len()],
+    };
     let scan_options = ScanOptions {
         sigma,
         chunk: args.chunk,
@@ -362,14 +456,14 @@ pub fn run(args: Args) -> Result<(), CliError> {
         progress: !args.json && detect_scans::stderr_is_terminal(),
     };
     for path in &args.scan {
-        for folded in detect_scans::fold_file(&mut detector, path, &scan_options)? {
+        for folded in detect_scans::fold_file(detector, path, &scan_options)? {
             for &i in &folded.report.updated {
-                observed[i] = true;
+                out.observed[i] = true;
             }
             if let Some(z) = detector.support_sizing() {
-                supports.push((folded.file.clone(), z));
+                out.supports.push((folded.file.clone(), z));
             }
-            scans.push(ScanSummary {
+            out.scans.push(ScanSummary {
                 file: folded.file,
                 frame: folded.frame,
                 points: folded.points,
@@ -380,78 +474,32 @@ pub fn run(args: Args) -> Result<(), CliError> {
             });
         }
     }
-    let beliefs = detector.beliefs().to_vec();
-    if let Some(i) = beliefs.iter().position(|b| !(0.0..=1.0).contains(b)) {
-        // Never expected: the detector guarantees beliefs in [0, 1]. Refuse to write nonsense.
-        return Err(CliError::new(format!(
-            "internal error: belief of reference point {i} is {} (not in [0, 1]); nothing written",
-            beliefs[i]
-        )));
-    }
-    let entropies = detector.entropies();
-    // Median nearest-neighbour distance ≈ half the mean spacing: link flagged points ~3 spacings apart.
-    let link = 6.0 * typical_spacing(&index);
-    let belief_stats = belief_summary(
-        &index,
-        &beliefs,
-        observed.iter().filter(|&&o| o).count(),
-        args.flag_threshold,
-        link,
-    );
-    let region_stats = match (&regions, &members) {
-        (Some((r, _)), Some(m)) => summarise_regions(r, m, &beliefs, args.flag_threshold),
-        _ => Vec::new(),
-    };
-    let summary = DetectSummary {
-        format: SUMMARY_FORMAT.into(),
-        version: SUMMARY_VERSION,
-        reference,
-        params,
-        prior: args.prior,
-        scans,
-        beliefs: belief_stats,
-        regions: region_stats,
-        output: show(&args.out),
-    };
-    let model = index.model();
-    let cloud = io::BeliefCloud {
-        points: model.points.clone(),
-        normals: model.normals.clone(),
-        beliefs,
-        entropies,
-    };
+    Ok(out)
+}
+
+/// The belief PLY, and the LAS and the summary where asked, each written atomically.
+fn write_outputs(
+    args: &Flags,
+    cloud: &io::BeliefCloud,
+    change: Option<&[f64]>,
+    json: &str,
+    stages: &mut Stages,
+) -> Result<(), CliError> {
     let encoding = if args.ascii {
         PlyEncoding::Ascii
     } else {
         PlyEncoding::BinaryLittleEndian
     };
-    let json = serde_json::to_string_pretty(&summary)
-        .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
-    let change = detector.change();
-    let ply = io::ply::write_belief_ply_with_change(&cloud, change.as_deref(), encoding);
+    let ply = io::ply::write_belief_ply_with_change(cloud, change, encoding);
+    stages.lap("belief PLY encoded");
     write_atomic(&args.out, &ply)?;
     if let Some(p) = &args.out_las {
-        write_atomic(p, &io::las::write_belief_las(&cloud).map_err(io_err)?)?;
+        write_atomic(p, &io::las::write_belief_las(cloud).map_err(io_err)?)?;
     }
     if let Some(p) = &args.summary {
         write_atomic(p, format!("{json}\n").as_bytes())?;
     }
-    if args.json {
-        println!("{json}");
-    } else {
-        for (file, z) in &supports {
-            println!(
-                "support of {file}: radius {:.4} (density {:.4e} points per unit area, σ {:.3e} \
-                 along the normals)",
-                z.radius, z.density, z.sigma
-            );
-        }
-        print_human(
-            &summary,
-            args.summary.as_deref(),
-            start.elapsed().as_secs_f64(),
-        );
-    }
+    stages.lap("files written");
     Ok(())
 }
 

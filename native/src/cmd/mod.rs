@@ -11,4 +11,5 @@ pub mod render;
 pub mod scenario_arg;
 pub mod simulate;
 pub mod slem_study;
+mod stages;
 pub mod view;
