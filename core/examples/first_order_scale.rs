@@ -9,7 +9,9 @@
 //! - `ship BAYS [METHOD]`: a double bottom of `BAYS × 10 × 2` cells (seed 1), a random target
 //!   (seed 5): time, SLEM, Metropolis-Hastings's SLEM, the certificate;
 //! - `geometric N`: the same on a random geometric graph of `N` regions (degree 6, seed 1);
-//! - `rollouts BAYS`: the receding-horizon step (1000 rollouts of 10) from the FMRMC chain.
+//! - `rollouts BAYS`: the receding-horizon step (1000 rollouts of 10) from the FMRMC chain;
+//! - `crossover BAYS...`: FMRMC on double bottoms of `BAYS × 10 × 2` cells by both solvers (time,
+//!   SLEM each; what `--solver auto`'s crossover is measured from).
 
 use ergoscan_core::sequencer::graph::{DoubleBottom, RandomGeometric};
 use ergoscan_core::sequencer::sparse::{
@@ -74,8 +76,9 @@ fn header() {
     println!("|---|---|---|---|---|---|---|---|---|---|");
 }
 
-/// The defaults, with `FO_STEPS`, `FO_PAIRS`, `FO_ITERS`, `FO_WORK`, `FO_FINAL` overriding
-/// `krylov_steps`, `ritz_pairs`, `max_iterations`, `work` and `final_steps` (for trying settings).
+/// The defaults, with `FO_STEPS`, `FO_PAIRS`, `FO_ITERS`, `FO_WORK`, `FO_FINAL`, `FO_DEGREE`
+/// overriding `krylov_steps`, `ritz_pairs`, `max_iterations`, `work`, `final_steps` and
+/// `filter_degree` (for trying settings).
 fn options_from_env() -> FirstOrderOptions {
     let get = |name: &str| {
         std::env::var(name)
@@ -89,6 +92,7 @@ fn options_from_env() -> FirstOrderOptions {
         max_iterations: get("FO_ITERS").unwrap_or(d.max_iterations),
         work: get("FO_WORK").unwrap_or(d.work),
         final_steps: get("FO_FINAL").unwrap_or(d.final_steps),
+        filter_degree: get("FO_DEGREE").unwrap_or(d.filter_degree),
         ..d
     }
 }
@@ -161,6 +165,33 @@ fn main() {
             header();
             report(&name, &graph, &d, t.elapsed().as_secs_f64());
         }
+        "crossover" => {
+            println!(
+                "| cells | dense time | first-order time | dense SLEM | first-order SLEM | MH SLEM | (fo − dense)/(1 − dense) | evaluations |"
+            );
+            println!("|---|---|---|---|---|---|---|---|");
+            let bays: Vec<usize> = args[1..].iter().filter_map(|s| s.parse().ok()).collect();
+            for b in bays {
+                let graph = ship(b);
+                let w = target(graph.len(), 5);
+                let t = Instant::now();
+                let fo = design_sparse(&graph, &w, ChainMethod::Fmrmc, &opts).expect("first-order");
+                let tf = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let dense = design_chain(&graph, &w, ChainMethod::Fmrmc, &DesignOptions::default())
+                    .expect("dense FMRMC");
+                let td = t.elapsed().as_secs_f64();
+                println!(
+                    "| {} | {td:.2} s | {tf:.2} s | {:.6} | {:.6} | {:.6} | {:.2e} | {} |",
+                    graph.len(),
+                    dense.slem,
+                    fo.slem,
+                    fo.metropolis_slem,
+                    (fo.slem - dense.slem) / (1.0 - dense.slem),
+                    fo.iterations
+                );
+            }
+        }
         "rollouts" => {
             let graph = ship(number(1, 500));
             let w = target(graph.len(), 5);
@@ -180,7 +211,9 @@ fn main() {
             );
         }
         other => {
-            eprintln!("unknown {other:?}: grids | ship BAYS [METHOD] | geometric N | rollouts BAYS")
+            eprintln!(
+                "unknown {other:?}: grids | ship BAYS [METHOD] | geometric N | rollouts BAYS | crossover BAYS..."
+            )
         }
     }
 }

@@ -148,3 +148,50 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
     .unwrap_err();
     assert!(err.to_string().contains("self-loops"), "{err}");
 }
+
+/// The even cycle of 300 regions with a uniform target: Metropolis-Hastings moves with
+/// probability ½ each way and never stays, so it is periodic (SLEM 1); the fastest reversible
+/// chain (by the rotations' symmetry, the same `p` on every edge, eigenvalues
+/// `1 − 2p + 2p cos(2πk/n)`) balances the second eigenvalue against `1 − 4p`:
+/// `p = 1/(3 − c)`, SLEM `(1 + c)/(3 − c)` with `c = cos(2π/n)` (Boyd, Diaconis and Xiao 2004),
+/// a gap `1 − SLEM` of 2.2e-4. Both ends of the spectrum bind and their eigenvalues come in
+/// pairs, as at ship scale.
+#[test]
+fn the_even_cycle_reaches_its_closed_form() {
+    let n = 300;
+    let graph = RegionGraph::cycle(n).unwrap();
+    let fo = design_sparse(
+        &graph,
+        &vec![1.0; n],
+        ChainMethod::Fmrmc,
+        &FirstOrderOptions::default(),
+    )
+    .unwrap();
+    let c = (2.0 * std::f64::consts::PI / n as f64).cos();
+    let optimum = (1.0 + c) / (3.0 - c);
+    assert!(
+        (fo.metropolis_slem - 1.0).abs() < 1e-9,
+        "{}",
+        fo.metropolis_slem
+    );
+    assert!(!fo.fell_back);
+    let rel = (fo.slem - optimum) / (1.0 - optimum);
+    assert!(
+        rel < CYCLE_TOLERANCE,
+        "{} vs {optimum}: {rel:.2e} of the gap",
+        fo.slem
+    );
+    assert!(
+        fo.slem >= optimum - 1e-9,
+        "{} below the optimum {optimum}",
+        fo.slem
+    );
+    let Certificate::LowerBound { bound } = fo.certificate else {
+        panic!("{:?}", fo.certificate)
+    };
+    assert!(
+        bound <= optimum + 1e-12,
+        "bound {bound} above the optimum {optimum}"
+    );
+    check_sparse_chain(ChainMethod::Fmrmc, &graph, &fo.target, &fo.chain, 1e-9).unwrap();
+}

@@ -7,6 +7,16 @@
 //! of long Lanczos runs; its cost `O(n · B²)` for a basis of `B` vectors is what bounds `B` (a few
 //! dozen in the first-order solver). A block rather than one vector because the optimal chains have
 //! repeated extreme eigenvalues, which single-vector Krylov methods find one copy of at a time.
+//!
+//! At ship scale the wanted eigenvalues are within 1e-4 of each other and of 1, and a space of a
+//! few dozen vectors of `A` does not separate them. [`extreme_ritz_pairs_filtered`] then builds the
+//! block Krylov space of a Chebyshev polynomial `T_d(B)`, `B = (2A − (high + low)) / (high − low)`,
+//! instead of `A`: `|T_d| ≤ 1` on `[low, high]` and it grows like `e^{d·acosh|x|}` outside, so each
+//! block product is worth `d` products of `A` at the ends of the spectrum while the basis (whose
+//! orthogonalisation, `O(n · B²)`, is what costs) stays as short. A product of `A` costs `O(edges)`,
+//! about 1/30 of one vector's orthogonalisation against a 128-vector basis, so `d = 10` adds about a
+//! third to an evaluation's time. Rayleigh-Ritz is still on `A` (the images `A v` are the first
+//! step of the Chebyshev recurrence), so the Ritz values keep their meaning.
 
 use crate::sequencer::sdp::dense::linalg::symmetric_eigen;
 use nalgebra::DMatrix;
@@ -76,8 +86,74 @@ pub fn extreme_ritz_pairs(
     keep_low: usize,
     keep_high: usize,
 ) -> Ritz {
+    extreme_ritz_pairs_filtered(n, apply, deflate, start, size, None, keep_low, keep_high)
+}
+
+/// A Chebyshev filter that damps `[low, high]` (see the module's notes): `degree` products of `A`
+/// per block product.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Filter {
+    pub low: f64,
+    pub high: f64,
+    pub degree: usize,
+}
+
+impl Filter {
+    /// Whether it does anything: an interval of positive width and a degree above 1.
+    fn active(&self) -> bool {
+        self.degree > 1 && self.high > self.low && (self.high - self.low).is_finite()
+    }
+
+    /// `T_d(B) v` from `v` and `av = A v` (the recurrence `y_{k+1} = 2 B y_k − y_{k−1}`), each step
+    /// rescaled to unit size (only the direction matters) so nothing overflows.
+    fn apply(&self, apply: &mut dyn FnMut(&[f64], &mut [f64]), v: &[f64], av: &[f64]) -> Vec<f64> {
+        let alpha = 2.0 / (self.high - self.low);
+        let beta = -(self.high + self.low) / (self.high - self.low);
+        let mut prev = v.to_vec();
+        let mut cur: Vec<f64> = v
+            .iter()
+            .zip(av)
+            .map(|(x, ax)| alpha * ax + beta * x)
+            .collect();
+        let mut work = vec![0.0; v.len()];
+        for _ in 1..self.degree {
+            apply(&cur, &mut work);
+            let mut next: Vec<f64> = work
+                .iter()
+                .zip(&cur)
+                .zip(&prev)
+                .map(|((aw, c), p)| 2.0 * (alpha * aw + beta * c) - p)
+                .collect();
+            let scale = dot(&next, &next).sqrt();
+            if scale == 0.0 || !scale.is_finite() {
+                break;
+            }
+            next.iter_mut().for_each(|x| *x /= scale);
+            cur.iter_mut().for_each(|x| *x /= scale);
+            prev = std::mem::replace(&mut cur, next);
+        }
+        cur
+    }
+}
+
+/// [`extreme_ritz_pairs`] on the block Krylov space of `filter`'s polynomial of `A` (none, or an
+/// inactive one: of `A`). The filter is not used when the space fills the whole complement of
+/// `deflate` (Rayleigh-Ritz is then exact anyway, and a polynomial that maps two eigenvalues to
+/// the same value would stop the space short of it).
+#[allow(clippy::too_many_arguments)]
+pub fn extreme_ritz_pairs_filtered(
+    n: usize,
+    apply: &mut dyn FnMut(&[f64], &mut [f64]),
+    deflate: &[&[f64]],
+    start: &[Vec<f64>],
+    size: KrylovSize,
+    filter: Option<Filter>,
+    keep_low: usize,
+    keep_high: usize,
+) -> Ritz {
     let room = n.saturating_sub(deflate.len());
     let max_basis = (size.block * (size.steps + 1)).min(room);
+    let filter = filter.filter(|f| f.active() && max_basis < room);
     let mut basis: Vec<Vec<f64>> = Vec::with_capacity(max_basis);
     let mut images: Vec<Vec<f64>> = Vec::with_capacity(max_basis);
     let mut rng = ChaCha8Rng::seed_from_u64(0x005e_ed14);
@@ -97,7 +173,10 @@ pub fn extreme_ritz_pairs(
             };
             let mut av = vec![0.0; n];
             apply(&v, &mut av);
-            next.push(av.clone());
+            next.push(match &filter {
+                Some(f) => f.apply(apply, &v, &av),
+                None => av.clone(),
+            });
             basis.push(v);
             images.push(av);
         }

@@ -23,7 +23,7 @@ use super::RegionGraph;
 use super::chain::fmrmc::require_two_way_connected;
 use super::chain::{ChainError, ChainMethod, normalise_target};
 use reversible::ReversibleSpace;
-use smoothing::{Sides, evaluate, minimise};
+use smoothing::{Krylov, Sides, evaluate, minimise};
 
 /// `--solver auto` takes the first-order solver above this many regions and the dense
 /// interior-point solver up to it. Measured (docs/RESULTS.md, "Chain designs at ship scale"): the
@@ -121,7 +121,7 @@ pub fn design_sparse(
     let (s, iterations, bound, warm) = if method == ChainMethod::MetropolisHastings || n <= 2 {
         (mh.clone(), 0, None, mh_ev.ritz.vectors.clone())
     } else {
-        let sol = minimise(&space, mh.clone(), sides, opts);
+        let sol = minimise(&space, mh.clone(), &mh_ev.ritz.vectors, sides, opts);
         (sol.s, sol.iterations, Some(sol.bound), sol.vectors)
     };
     let ev = accurate_evaluation(&space, &s, &warm, opts);
@@ -166,25 +166,10 @@ fn accurate_evaluation(
     warm: &[Vec<f64>],
     opts: &FirstOrderOptions,
 ) -> smoothing::Evaluation {
-    let mut ev = evaluate(
-        space,
-        s,
-        Sides::Both,
-        1.0,
-        warm,
-        opts.ritz_pairs,
-        opts.final_steps,
-    );
+    let krylov = Krylov::of(opts, opts.final_steps);
+    let mut ev = evaluate(space, s, Sides::Both, 1.0, warm, krylov);
     for _ in 1..FINAL_ROUNDS {
-        let next = evaluate(
-            space,
-            s,
-            Sides::Both,
-            1.0,
-            &ev.ritz.vectors,
-            opts.ritz_pairs,
-            opts.final_steps,
-        );
+        let next = evaluate(space, s, Sides::Both, 1.0, &ev.ritz.vectors, krylov);
         let settled = (next.value - ev.value).abs() <= 1e-12;
         ev = next;
         if settled {

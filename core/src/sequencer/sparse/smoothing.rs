@@ -17,7 +17,7 @@
 //! `min_F ⟨Y, M(s)⟩ ≤ min_F f` by LP duality ([`ReversibleSpace::dual_bound`]); the best bound is
 //! kept and the method stops once it certifies the requested relative gap.
 
-use super::krylov::{KrylovSize, Ritz, extreme_ritz_pairs};
+use super::krylov::{Filter, KrylovSize, Ritz, extreme_ritz_pairs_filtered};
 use super::projection::project;
 use super::reversible::ReversibleSpace;
 use crate::math;
@@ -47,6 +47,9 @@ pub struct FirstOrderOptions {
     pub ritz_pairs: usize,
     /// Block products per evaluation (the Krylov space holds `block × (steps + 1)` vectors).
     pub krylov_steps: usize,
+    /// Degree of the Chebyshev filter of each block product once there is a warm start (1: none;
+    /// see [`super::krylov`]): products of `M(s)` per block product.
+    pub filter_degree: usize,
     /// Steps per smoothing stage (`μ` halves after each).
     pub stage: usize,
     /// First and smallest `μ`, relative to `1 − f`.
@@ -65,6 +68,7 @@ impl Default for FirstOrderOptions {
             tolerance: 1e-4,
             ritz_pairs: 4,
             krylov_steps: 15,
+            filter_degree: 10,
             stage: 100,
             mu_start: 0.05,
             mu_min: 2e-5,
@@ -84,6 +88,25 @@ pub(crate) struct Evaluation {
     pub weights: Vec<f64>,
 }
 
+/// How an evaluation's Krylov space is built: `pairs` Ritz pairs at each end, `steps` block
+/// products, each filtered with a Chebyshev polynomial of `degree` (1: none).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Krylov {
+    pub pairs: usize,
+    pub steps: usize,
+    pub degree: usize,
+}
+
+impl Krylov {
+    pub fn of(opts: &FirstOrderOptions, steps: usize) -> Self {
+        Self {
+            pairs: opts.ritz_pairs,
+            steps,
+            degree: opts.filter_degree,
+        }
+    }
+}
+
 /// The Ritz pairs of `M(s)` on `q⊥` and the smoothed objective with parameter `mu`.
 pub(crate) fn evaluate(
     space: &ReversibleSpace,
@@ -91,23 +114,36 @@ pub(crate) fn evaluate(
     sides: Sides,
     mu: f64,
     warm: &[Vec<f64>],
-    pairs: usize,
-    steps: usize,
+    krylov: Krylov,
 ) -> Evaluation {
     let n = space.n();
+    let pairs = krylov.pairs;
     let diag = space.linear_diagonal(s);
     let mut apply = |x: &[f64], y: &mut [f64]| space.apply(s, &diag, x, y);
     let (low, block) = match sides {
         Sides::Both => (pairs, 2 * pairs),
         Sides::Top => (0, pairs.max(2)),
     };
+    let filter = if krylov.degree > 1 {
+        filter_interval(space, s, &diag, warm, sides, pairs).map(|(lo, hi)| Filter {
+            low: lo,
+            high: hi,
+            degree: krylov.degree,
+        })
+    } else {
+        None
+    };
     let q = space.q.as_slice();
-    let ritz = extreme_ritz_pairs(
+    let ritz = extreme_ritz_pairs_filtered(
         n,
         &mut apply,
         &[q],
         warm,
-        KrylovSize { block, steps },
+        KrylovSize {
+            block,
+            steps: krylov.steps,
+        },
+        filter,
         low,
         pairs,
     );
@@ -118,6 +154,55 @@ pub(crate) fn evaluate(
         ritz,
         weights,
     }
+}
+
+/// The interval the Chebyshev filter damps, from the warm start (the last evaluation's Ritz
+/// vectors, ascending): their Rayleigh quotients at `s`, sorted; above the `pairs`-th largest and
+/// (both ends) below the `pairs`-th smallest is what is wanted. For the top end only, the lower end
+/// is Gershgorin's bound on the spectrum of `A(s)` (rows of `W^{-1/2} A W^{1/2}`, which has the
+/// same eigenvalues). `None` without a warm start of a block's size, or an empty interval.
+fn filter_interval(
+    space: &ReversibleSpace,
+    s: &[f64],
+    diag: &[f64],
+    warm: &[Vec<f64>],
+    sides: Sides,
+    pairs: usize,
+) -> Option<(f64, f64)> {
+    let wanted = match sides {
+        Sides::Both => 2 * pairs,
+        Sides::Top => pairs,
+    };
+    if pairs == 0 || warm.len() < wanted {
+        return None;
+    }
+    let mut image = vec![0.0; space.n()];
+    let mut quotients: Vec<f64> = warm
+        .iter()
+        .map(|u| {
+            space.apply(s, diag, u, &mut image);
+            let uu: f64 = u.iter().map(|x| x * x).sum();
+            u.iter().zip(&image).map(|(a, b)| a * b).sum::<f64>() / uu
+        })
+        .collect();
+    if quotients.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    quotients.sort_by(f64::total_cmp);
+    let high = quotients[quotients.len() - pairs];
+    let low = match sides {
+        Sides::Both => quotients[pairs - 1],
+        Sides::Top => (0..space.n())
+            .map(|j| {
+                let off: f64 = space
+                    .neighbours(j)
+                    .map(|(o, e)| s[e].abs() * space.coefficient(j, o))
+                    .sum();
+                diag[j] - off
+            })
+            .fold(f64::INFINITY, f64::min),
+    };
+    (high > low).then_some((low, high))
 }
 
 /// `(f, f_μ, ω)` from the Ritz values. No Ritz values (the Krylov space was empty: a point with
@@ -168,31 +253,32 @@ pub(crate) struct Solution {
     pub vectors: Vec<Vec<f64>>,
 }
 
-/// Minimises `f` over `F` from the feasible point `start`.
+/// How a point ranks as a candidate: `f` plus the largest Ritz residual (an eigenvalue lies within
+/// it of each Ritz value). The Ritz value alone underestimates `f`, the more so the less converged
+/// the space: at 1,000 regions a first, cold evaluation read 0.99426 for a chain whose SLEM was
+/// 0.9996, was kept as the best point, and the solve returned Metropolis-Hastings's chain.
+fn score(ev: &Evaluation) -> f64 {
+    ev.value + ev.ritz.residuals.iter().copied().fold(0.0, f64::max)
+}
+
+/// Minimises `f` over `F` from the feasible point `start`, its Ritz vectors `warm` (if known) the
+/// first Krylov space's start.
 pub(crate) fn minimise(
     space: &ReversibleSpace,
     start: Vec<f64>,
+    warm: &[Vec<f64>],
     sides: Sides,
     opts: &FirstOrderOptions,
 ) -> Solution {
-    let eval = |s: &[f64], mu: f64, warm: &[Vec<f64>]| {
-        evaluate(
-            space,
-            s,
-            sides,
-            mu,
-            warm,
-            opts.ritz_pairs,
-            opts.krylov_steps,
-        )
-    };
+    let krylov = Krylov::of(opts, opts.krylov_steps);
+    let eval = |s: &[f64], mu: f64, warm: &[Vec<f64>]| evaluate(space, s, sides, mu, warm, krylov);
     let max_evaluations = opts
         .max_iterations
         .min((opts.work / space.n().max(1)).max(300));
     let mut lambda = vec![0.0; space.n()];
     let mut rel_mu = opts.mu_start;
     let mut x = start;
-    let first = eval(&x, 1.0, &[]);
+    let first = eval(&x, 1.0, warm);
     let mut mu = rel_mu * (1.0 - first.value).max(1e-12);
     let mut ev_x = resmooth(first, sides, mu);
     let mut best = Solution {
@@ -202,13 +288,17 @@ pub(crate) fn minimise(
         iterations: 0,
         vectors: ev_x.ritz.vectors.clone(),
     };
-    // The step starts at the worst-case `μ / L²` and adapts to the local curvature.
-    let mut tau = mu / space.lipschitz_squared();
+    // The step adapts to the local curvature (backtracking, growth) from a start at the scale of
+    // the problem: a step that moves the largest entry by a tenth of the largest `s`. (The
+    // worst-case `μ / L²` is 10⁸–10¹⁰ times too small at ship scale, where the gradient's entries
+    // are products of eigenvectors spread over thousands of regions: growing from there took the
+    // whole budget of evaluations.)
+    let mut tau = initial_step(space, &x, &ev_x).max(mu / space.lipschitz_squared());
     let mut y = x.clone();
     let mut t = 1.0f64;
     let mut warm = ev_x.ritz.vectors.clone();
     let (mut evaluations, mut steps) = (1usize, 0usize);
-    let mut best_residual = ev_x.ritz.residuals.iter().copied().fold(0.0, f64::max);
+    let mut best_score = score(&ev_x);
     'outer: while evaluations < max_evaluations {
         // Gradient at the extrapolated point (not always a chain: `f` is defined on all of R^m).
         let ev_y = eval(&y, mu, &warm);
@@ -221,9 +311,9 @@ pub(crate) fn minimise(
             let x_new = project(space, &target, &mut lambda);
             let ev_new = eval(&x_new, mu, &warm);
             evaluations += 1;
-            if ev_new.value < best.value {
+            if score(&ev_new) < best_score {
+                best_score = score(&ev_new);
                 best.value = ev_new.value;
-                best_residual = ev_new.ritz.residuals.iter().copied().fold(0.0, f64::max);
                 best.s = x_new.clone();
                 best.vectors = ev_new.ritz.vectors.clone();
             }
@@ -262,10 +352,16 @@ pub(crate) fn minimise(
         warm = ev_new.ritz.vectors.clone();
         ev_x = ev_new;
         tau *= 1.25;
+        if std::env::var_os("FO_TRACE").is_some() {
+            eprintln!(
+                "TRACE evals {evaluations} steps {steps} f {:.8} fmu {:.8} best {:.8} bound {:.6} tau {tau:.3e} mu {mu:.2e} score {:.8}",
+                ev_x.value, ev_x.smoothed, best.value, best.bound, best_score
+            );
+        }
         // The Ritz value underestimates f; adding the largest residual makes the stop stricter
         // (an eigenvalue lies within it of each Ritz value, though not always the extreme one,
         // so this is not a certified upper estimate; the returned chain's SLEM is re-evaluated).
-        let upper = best.value + best_residual;
+        let upper = best_score;
         if upper - best.bound <= opts.tolerance * (1.0 - upper) {
             break 'outer;
         }
@@ -284,6 +380,14 @@ pub(crate) fn minimise(
     best.bound = best.bound.max(best_bound(space, at_best, sides));
     best.iterations = evaluations;
     best
+}
+
+/// `0.1 max|s| / max|∇f_μ|` at the start (0 where either is 0 or not finite).
+fn initial_step(space: &ReversibleSpace, s: &[f64], ev: &Evaluation) -> f64 {
+    let (_, g) = space.pairing(&ev.weights, &ev.ritz.vectors);
+    let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let step = 0.1 * largest(s) / largest(&g);
+    if step.is_finite() { step } else { 0.0 }
 }
 
 /// The best of the dual bounds from the Ritz pairs of `ev` weighted by the smoothing at
