@@ -100,6 +100,10 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
         ..FirstOrderOptions::default()
     };
     let fmrmc = design_sparse(&graph, &w, ChainMethod::Fmrmc, &opts).unwrap();
+    eprintln!(
+        "DB slem {} mh {} fell {} cert {:?}",
+        fmrmc.slem, fmrmc.metropolis_slem, fmrmc.fell_back, fmrmc.certificate
+    );
     assert!(
         fmrmc.slem <= fmrmc.metropolis_slem + 1e-12,
         "{} vs {}",

@@ -26,11 +26,12 @@ use reversible::ReversibleSpace;
 use smoothing::{Krylov, Sides, evaluate, minimise};
 
 /// `--solver auto` takes the first-order solver above this many regions and the dense
-/// interior-point solver up to it. Measured (docs/RESULTS.md, "Chain designs at ship scale"): the
-/// dense solver is faster at every size timed (9 to 144 regions: 10× at 144) and grows like
-/// `n^2.8`, the first-order one about linearly in `n` per evaluation; the two extrapolate to meet
-/// near 500–600 regions.
-pub const FIRST_ORDER_CROSSOVER: usize = 500;
+/// interior-point solver up to it. Measured (docs/RESULTS.md, "Chain designs at ship scale"), FMRMC
+/// on double bottoms, release build: the dense solver is faster at 200 cells (12.8 s against
+/// 19.8 s), the first-order one at 300 (30.4 s against 41.5 s; both within 2.5e-4 of the gap
+/// `1 − SLEM` of each other); the two growth rates (`n^2.9` and `n^1.1` between them) cross near
+/// 250.
+pub const FIRST_ORDER_CROSSOVER: usize = 250;
 
 /// What the first-order solver proved about the returned chain.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,16 +119,27 @@ pub fn design_sparse(
     };
     let mh = space.metropolis();
     let mh_ev = accurate_evaluation(&space, &mh, &[], opts);
-    let (s, iterations, bound, warm) = if method == ChainMethod::MetropolisHastings || n <= 2 {
-        (mh.clone(), 0, None, mh_ev.ritz.vectors.clone())
-    } else {
-        let sol = minimise(&space, mh.clone(), &mh_ev.ritz.vectors, sides, opts);
-        (sol.s, sol.iterations, Some(sol.bound), sol.vectors)
-    };
-    let ev = accurate_evaluation(&space, &s, &warm, opts);
     let objective_of = |ev: &smoothing::Evaluation| match sides {
         Sides::Both => ev.value,
         Sides::Top => ev.ritz.values.last().copied().unwrap_or(f64::INFINITY),
+    };
+    let (s, ev, iterations, bound) = if method == ChainMethod::MetropolisHastings || n <= 2 {
+        (mh.clone(), mh_ev.clone(), 0, None)
+    } else {
+        let sol = minimise(&space, mh.clone(), &mh_ev.ritz.vectors, sides, opts);
+        // The solver's two candidates, evaluated alike; the better one by the objective.
+        let ev = accurate_evaluation(&space, &sol.s, &sol.vectors, opts);
+        let (s, ev) = if sol.last.is_empty() || sol.last == sol.s {
+            (sol.s, ev)
+        } else {
+            let ev_last = accurate_evaluation(&space, &sol.last, &sol.last_vectors, opts);
+            if objective_of(&ev_last) < objective_of(&ev) {
+                (sol.last, ev_last)
+            } else {
+                (sol.s, ev)
+            }
+        };
+        (s, ev, sol.iterations, Some(sol.bound))
     };
     // Never worse than Metropolis-Hastings by the design's own objective (the SLEM for FMRMC and
     // MUB), compared by the same evaluation.
@@ -166,7 +178,7 @@ fn accurate_evaluation(
     warm: &[Vec<f64>],
     opts: &FirstOrderOptions,
 ) -> smoothing::Evaluation {
-    let krylov = Krylov::of(opts, opts.final_steps);
+    let krylov = Krylov::of(opts, opts.final_steps, space.n());
     let mut ev = evaluate(space, s, Sides::Both, 1.0, warm, krylov);
     for _ in 1..FINAL_ROUNDS {
         let next = evaluate(space, s, Sides::Both, 1.0, &ev.ritz.vectors, krylov);

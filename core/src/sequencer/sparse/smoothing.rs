@@ -48,7 +48,10 @@ pub struct FirstOrderOptions {
     /// Block products per evaluation (the Krylov space holds `block × (steps + 1)` vectors).
     pub krylov_steps: usize,
     /// Degree of the Chebyshev filter of each block product once there is a warm start (1: none;
-    /// see [`super::krylov`]): products of `M(s)` per block product.
+    /// see [`super::krylov`]) at up to 1,000 regions: products of `M(s)` per block product. Above
+    /// that it grows like `√(n / 1000)` up to 4× (the wanted eigenvalues' separation shrinks like
+    /// the inverse square of the graph's length, and a Chebyshev polynomial's reach grows with
+    /// its degree): 10 gives 10 at 1,000 regions and 32 at 10,000.
     pub filter_degree: usize,
     /// Steps per smoothing stage (`μ` halves after each).
     pub stage: usize,
@@ -67,7 +70,7 @@ impl Default for FirstOrderOptions {
             work: 300_000,
             tolerance: 1e-4,
             ritz_pairs: 4,
-            krylov_steps: 15,
+            krylov_steps: 8,
             filter_degree: 10,
             stage: 100,
             mu_start: 0.05,
@@ -98,11 +101,13 @@ pub(crate) struct Krylov {
 }
 
 impl Krylov {
-    pub fn of(opts: &FirstOrderOptions, steps: usize) -> Self {
+    pub fn of(opts: &FirstOrderOptions, steps: usize, n: usize) -> Self {
+        let base = opts.filter_degree;
+        let scaled = (base as f64 * (n as f64 / 1000.0).sqrt()).round() as usize;
         Self {
             pairs: opts.ritz_pairs,
             steps,
-            degree: opts.filter_degree,
+            degree: scaled.clamp(base, 4 * base),
         }
     }
 }
@@ -251,6 +256,10 @@ pub(crate) struct Solution {
     pub iterations: usize,
     /// The Ritz vectors at `s` (a warm start for a final evaluation).
     pub vectors: Vec<Vec<f64>>,
+    /// The last iterate and its Ritz vectors: a second candidate (the ranking by [`score`] is
+    /// pessimistic where the residuals are of the order of the differences between points).
+    pub last: Vec<f64>,
+    pub last_vectors: Vec<Vec<f64>>,
 }
 
 /// How a point ranks as a candidate: `f` plus the largest Ritz residual (an eigenvalue lies within
@@ -270,7 +279,7 @@ pub(crate) fn minimise(
     sides: Sides,
     opts: &FirstOrderOptions,
 ) -> Solution {
-    let krylov = Krylov::of(opts, opts.krylov_steps);
+    let krylov = Krylov::of(opts, opts.krylov_steps, space.n());
     let eval = |s: &[f64], mu: f64, warm: &[Vec<f64>]| evaluate(space, s, sides, mu, warm, krylov);
     let max_evaluations = opts
         .max_iterations
@@ -287,6 +296,8 @@ pub(crate) fn minimise(
         bound: f64::NEG_INFINITY,
         iterations: 0,
         vectors: ev_x.ritz.vectors.clone(),
+        last: Vec::new(),
+        last_vectors: Vec::new(),
     };
     // The step adapts to the local curvature (backtracking, growth) from a start at the scale of
     // the problem: a step that moves the largest entry by a tenth of the largest `s`. (The
@@ -352,12 +363,6 @@ pub(crate) fn minimise(
         warm = ev_new.ritz.vectors.clone();
         ev_x = ev_new;
         tau *= 1.25;
-        if std::env::var_os("FO_TRACE").is_some() {
-            eprintln!(
-                "TRACE evals {evaluations} steps {steps} f {:.8} fmu {:.8} best {:.8} bound {:.6} tau {tau:.3e} mu {mu:.2e} score {:.8}",
-                ev_x.value, ev_x.smoothed, best.value, best.bound, best_score
-            );
-        }
         // The Ritz value underestimates f; adding the largest residual makes the stop stricter
         // (an eigenvalue lies within it of each Ritz value, though not always the extreme one,
         // so this is not a certified upper estimate; the returned chain's SLEM is re-evaluated).
@@ -379,6 +384,8 @@ pub(crate) fn minimise(
     let at_best = eval(&best.s, mu, &best.vectors);
     best.bound = best.bound.max(best_bound(space, at_best, sides));
     best.iterations = evaluations;
+    best.last_vectors = ev_x.ritz.vectors;
+    best.last = x;
     best
 }
 
