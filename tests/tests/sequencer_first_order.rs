@@ -180,11 +180,8 @@ fn the_even_cycle_reaches_its_closed_form() {
     );
     assert!(!fo.fell_back);
     let rel = (fo.slem - optimum) / (1.0 - optimum);
-    assert!(
-        rel < CYCLE_TOLERANCE,
-        "{} vs {optimum}: {rel:.2e} of the gap",
-        fo.slem
-    );
+    // Measured: 1.3e-8 of the gap, the bound 1.4e-5 of the gap below (355 evaluations).
+    assert!(rel < 1e-4, "{} vs {optimum}: {rel:.2e} of the gap", fo.slem);
     assert!(
         fo.slem >= optimum - 1e-9,
         "{} below the optimum {optimum}",
@@ -197,5 +194,6 @@ fn the_even_cycle_reaches_its_closed_form() {
         bound <= optimum + 1e-12,
         "bound {bound} above the optimum {optimum}"
     );
+    assert!(fo.relative_gap().unwrap() < 1e-4, "{:?}", fo.relative_gap());
     check_sparse_chain(ChainMethod::Fmrmc, &graph, &fo.target, &fo.chain, 1e-9).unwrap();
 }

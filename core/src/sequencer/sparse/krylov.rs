@@ -313,6 +313,51 @@ mod tests {
     }
 
     #[test]
+    fn a_chebyshev_filter_sharpens_the_ends_for_the_same_basis() {
+        // tridiag(1, 0, 1) of side 3000: the top eigenvalues 2cos(kπ/3001) are 3e-6 apart, as at
+        // ship scale. From the same warm start and a basis of the same size, the space of the
+        // filter damping [second lowest, second highest Ritz value] ends far closer to the top.
+        let n = 3000;
+        let mut op = tridiagonal(n);
+        let top = 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
+        let size = KrylovSize { block: 4, steps: 8 };
+        let cold = extreme_ritz_pairs(n, &mut op, &[], &[], size, 2, 2);
+        let plain = extreme_ritz_pairs(n, &mut op, &[], &cold.vectors, size, 2, 2);
+        let filter = Filter {
+            low: cold.values[1],
+            high: cold.values[2],
+            degree: 10,
+        };
+        let filtered =
+            extreme_ritz_pairs_filtered(n, &mut op, &[], &cold.vectors, size, Some(filter), 2, 2);
+        let (e_plain, e_filtered) = (top - plain.values[3], top - filtered.values[3]);
+        // Ritz values stay inside the spectrum.
+        assert!(e_filtered >= -1e-12 && e_plain >= -1e-12);
+        assert!(
+            e_filtered < 0.1 * e_plain,
+            "{e_filtered:.3e} vs {e_plain:.3e}"
+        );
+        // And the bottom end likewise (the spectrum is symmetric).
+        assert!(filtered.values[0] + top < 0.1 * (plain.values[0] + top));
+        // An inactive filter (empty interval, or degree 1) is no filter: the same bits.
+        for f in [
+            Filter {
+                low: 1.0,
+                high: 1.0,
+                degree: 10,
+            },
+            Filter {
+                degree: 1,
+                ..filter
+            },
+        ] {
+            let same =
+                extreme_ritz_pairs_filtered(n, &mut op, &[], &cold.vectors, size, Some(f), 2, 2);
+            assert_eq!(same, plain);
+        }
+    }
+
+    #[test]
     fn deflation_and_a_full_small_space() {
         // On R^5 with the identity scaled by position, deflating e_4 leaves eigenvalues 0..3.
         let n = 5;
