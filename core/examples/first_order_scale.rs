@@ -59,7 +59,7 @@ fn report(name: &str, graph: &RegionGraph, d: &SparseDesign, seconds: f64) {
         } => format!("not certified (reversible bound {restricted_bound:?})"),
     };
     println!(
-        "| {name} | {} | {pairs} | {} | {seconds:.2} s | {:.6} | {:.6} | {:.2} | {cert} | {} |",
+        "| {name} | {} | {pairs} | {} | {seconds:.2} s | {:.8} | {:.8} | {:.2} | {cert} | {} |",
         graph.len(),
         d.method.short_name(),
         d.slem,
