@@ -80,8 +80,8 @@ fn the_path_reaches_its_closed_form() {
 }
 
 /// A 300-cell double bottom with one-way openings: the chains are valid and never worse than MH
-/// (here FMRMC does not get measurably below MH's SLEM: docs/RESULTS.md, "Chain designs at ship
-/// scale"), the lower bound lies below the returned SLEM, MUB uses no one-way edge and says so;
+/// (FMRMC's gap `1 − SLEM` is 1.38× MH's: 0.993934 against 0.995615, certified within 6.4 % of
+/// its gap), the lower bound lies below the returned SLEM, MUB uses no one-way edge and says so;
 /// the upper bound and graphs without self-loops are refused.
 #[test]
 fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
@@ -100,10 +100,6 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
         ..FirstOrderOptions::default()
     };
     let fmrmc = design_sparse(&graph, &w, ChainMethod::Fmrmc, &opts).unwrap();
-    eprintln!(
-        "DB slem {} mh {} fell {} cert {:?}",
-        fmrmc.slem, fmrmc.metropolis_slem, fmrmc.fell_back, fmrmc.certificate
-    );
     assert!(
         fmrmc.slem <= fmrmc.metropolis_slem + 1e-12,
         "{} vs {}",
@@ -118,6 +114,13 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
         1e-9,
     )
     .unwrap();
+    let ratio = (1.0 - fmrmc.slem) / (1.0 - fmrmc.metropolis_slem);
+    assert!(ratio > 1.3 && !fmrmc.fell_back, "gap ratio {ratio}");
+    assert!(
+        fmrmc.relative_gap().unwrap() < 0.1,
+        "{:?}",
+        fmrmc.relative_gap()
+    );
     let Certificate::LowerBound { bound } = fmrmc.certificate else {
         panic!("{:?}", fmrmc.certificate)
     };
