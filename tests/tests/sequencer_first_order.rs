@@ -80,8 +80,8 @@ fn the_path_reaches_its_closed_form() {
 }
 
 /// A 300-cell double bottom with one-way openings: the chains are valid and never worse than MH
-/// (here FMRMC does not get measurably below MH's SLEM: docs/RESULTS.md, "Chain designs at ship
-/// scale"), the lower bound lies below the returned SLEM, MUB uses no one-way edge and says so;
+/// (FMRMC's gap `1 − SLEM` is 1.38× MH's: 0.993934 against 0.995615, certified within 6.4 % of
+/// its gap), the lower bound lies below the returned SLEM, MUB uses no one-way edge and says so;
 /// the upper bound and graphs without self-loops are refused.
 #[test]
 fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
@@ -114,6 +114,13 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
         1e-9,
     )
     .unwrap();
+    let ratio = (1.0 - fmrmc.slem) / (1.0 - fmrmc.metropolis_slem);
+    assert!(ratio > 1.3 && !fmrmc.fell_back, "gap ratio {ratio}");
+    assert!(
+        fmrmc.relative_gap().unwrap() < 0.1,
+        "{:?}",
+        fmrmc.relative_gap()
+    );
     let Certificate::LowerBound { bound } = fmrmc.certificate else {
         panic!("{:?}", fmrmc.certificate)
     };
@@ -147,4 +154,49 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("self-loops"), "{err}");
+}
+
+/// The even cycle of 300 regions with a uniform target: Metropolis-Hastings moves with
+/// probability ½ each way and never stays, so it is periodic (SLEM 1); the fastest reversible
+/// chain (by the rotations' symmetry, the same `p` on every edge, eigenvalues
+/// `1 − 2p + 2p cos(2πk/n)`) balances the second eigenvalue against `1 − 4p`:
+/// `p = 1/(3 − c)`, SLEM `(1 + c)/(3 − c)` with `c = cos(2π/n)` (Boyd, Diaconis and Xiao 2004),
+/// a gap `1 − SLEM` of 2.2e-4. Both ends of the spectrum bind and their eigenvalues come in
+/// pairs, as at ship scale.
+#[test]
+fn the_even_cycle_reaches_its_closed_form() {
+    let n = 300;
+    let graph = RegionGraph::cycle(n).unwrap();
+    let fo = design_sparse(
+        &graph,
+        &vec![1.0; n],
+        ChainMethod::Fmrmc,
+        &FirstOrderOptions::default(),
+    )
+    .unwrap();
+    let c = (2.0 * std::f64::consts::PI / n as f64).cos();
+    let optimum = (1.0 + c) / (3.0 - c);
+    assert!(
+        (fo.metropolis_slem - 1.0).abs() < 1e-9,
+        "{}",
+        fo.metropolis_slem
+    );
+    assert!(!fo.fell_back);
+    let rel = (fo.slem - optimum) / (1.0 - optimum);
+    // Measured: 1.3e-8 of the gap, the bound 1.4e-5 of the gap below (355 evaluations).
+    assert!(rel < 1e-4, "{} vs {optimum}: {rel:.2e} of the gap", fo.slem);
+    assert!(
+        fo.slem >= optimum - 1e-9,
+        "{} below the optimum {optimum}",
+        fo.slem
+    );
+    let Certificate::LowerBound { bound } = fo.certificate else {
+        panic!("{:?}", fo.certificate)
+    };
+    assert!(
+        bound <= optimum + 1e-12,
+        "bound {bound} above the optimum {optimum}"
+    );
+    assert!(fo.relative_gap().unwrap() < 1e-4, "{:?}", fo.relative_gap());
+    check_sparse_chain(ChainMethod::Fmrmc, &graph, &fo.target, &fo.chain, 1e-9).unwrap();
 }
