@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use super::bayes::{apply_weights, bayes_update, pack_weights, unpack_weights, update_weights};
 use super::chi2::ChiSquareTail;
+use super::kdtree::KdTree;
 use super::likelihood::{
     Distances, Observations, PointEvidence, ReferenceAccumulator, observe, scan_neighbourhood_map,
 };
@@ -126,6 +127,26 @@ impl Detector {
             Some(table) => self.update_reference_mode(&obs, &table),
             None => self.update_scan_mode(&obs),
         }
+    }
+
+    /// [`Self::update`] of a scan the caller gives up: in the support mode its points are
+    /// dropped as soon as the scan's tree holds them, so at scanner scale the points (24 bytes
+    /// each) are not held beside the tree and the feet. The same result as [`Self::update`].
+    pub(crate) fn update_owned(&mut self, scan: Scan) -> Result<UpdateReport, DetectorError> {
+        let Some(support) = self.support.as_mut() else {
+            return self.update(&scan);
+        };
+        scan.validate()?;
+        let Scan { points, covariance } = scan;
+        let tree = KdTree::new(&points);
+        drop(points);
+        support.update_tree(
+            &self.index,
+            &tree,
+            &covariance,
+            &self.params,
+            &mut self.beliefs,
+        )
     }
 
     /// SPEC 1.3 scan mode: one update per observed point, in scan order.

@@ -89,6 +89,16 @@ impl ScanFold<'_> {
         self.seen == 0
     }
 
+    /// Makes room for `points` more points where the fold keeps positions (scan and support
+    /// modes), so a scan whose size is known (a LAS header, an E57 record count) is held in
+    /// exactly its size. A hint: where the memory cannot be had it does nothing, and the fold
+    /// grows as needed.
+    pub fn reserve(&mut self, points: usize) {
+        if self.table.is_none() {
+            let _ = self.points.try_reserve_exact(points);
+        }
+    }
+
     /// Adds the next points of the scan, in scan order. Fails on a non-finite point (named by
     /// its index in the scan) and, in reference mode, on a point whose variance along its
     /// reference normal is not positive.
@@ -147,7 +157,7 @@ impl ScanFold<'_> {
                     Neighbourhood::Reference
                 );
                 let scan = Scan::new(points, ScanCovariance::Shared(self.covariance));
-                self.detector.update(&scan)
+                self.detector.update_owned(scan)
             }
         }
     }

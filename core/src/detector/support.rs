@@ -41,7 +41,9 @@ use super::kdtree::search::Neighbours;
 use super::kdtree::{KdTree, LEAF, dist2};
 use super::likelihood::{LogLikelihoods, offset_and_variance};
 use super::parallel::for_each_chunk;
-use super::{DetectorError, DetectorParams, Hypothesis, ReferenceIndex, Scan, UpdateReport};
+use super::{
+    DetectorError, DetectorParams, Hypothesis, ReferenceIndex, Scan, ScanCovariance, UpdateReport,
+};
 
 /// Standard errors between "no change" and a change of `ε`, halved: the support holds
 /// `(2 z σ / ε)²` points.
@@ -214,18 +216,31 @@ impl SupportState {
         beliefs: &mut [f64],
     ) -> Result<UpdateReport, DetectorError> {
         let tree = KdTree::new(&scan.points);
-        let feet = observe_feet(index, scan, &tree)?;
+        self.update_tree(index, &tree, &scan.covariance, params, beliefs)
+    }
+
+    /// [`Self::update`] of a scan whose points are given as their tree (the points themselves
+    /// may be gone: at scanner scale the fold drops them once the tree holds them).
+    pub fn update_tree(
+        &mut self,
+        index: &ReferenceIndex,
+        tree: &KdTree,
+        covariance: &ScanCovariance,
+        params: &DetectorParams,
+        beliefs: &mut [f64],
+    ) -> Result<UpdateReport, DetectorError> {
+        let sums = foot_sums(index, covariance, tree)?;
         let sizing = match params.radius {
             Some(radius) => SupportSizing {
                 radius,
                 density: 0.0,
-                sigma: median_sd(&feet),
+                sigma: sums.sigma(),
                 target_points: 0.0,
             },
-            None => self.size(&tree, &feet, params.epsilon),
+            None => self.size(tree, sums.sigma(), params.epsilon),
         };
         self.last = Some(sizing);
-        let gathered = gather(index, &feet, sizing.radius);
+        let gathered = gather(index, sums, sizing.radius);
         let reference = index.tree();
         let mut updated: Vec<(usize, PooledOffset)> = gathered
             .into_iter()
@@ -247,8 +262,7 @@ impl SupportState {
     }
 
     /// The radius of one scan from its density and noise (see the module notes).
-    fn size(&self, tree: &KdTree, feet: &[Foot], epsilon: f64) -> SupportSizing {
-        let sigma = median_sd(feet);
+    fn size(&self, tree: &KdTree, sigma: f64, epsilon: f64) -> SupportSizing {
         let target = support_points(sigma, epsilon);
         let density = scan_density(tree);
         let from_density = if density > 0.0 {
@@ -265,60 +279,99 @@ impl SupportState {
     }
 }
 
-/// Every point's foot, offset and variance, in the order of the scan's tree. Fails, naming the
-/// first such point, when a variance along a normal is not finite and positive.
-fn observe_feet(
-    index: &ReferenceIndex,
-    scan: &Scan,
-    tree: &KdTree,
-) -> Result<Vec<Foot>, DetectorError> {
-    let mut feet = vec![Foot::default(); tree.len()];
-    let reference = index.tree();
-    for_each_chunk(&mut feet, CHUNK, |start, chunk| {
-        let mut nb = Neighbours::new(1);
-        for leaf in start / LEAF..(start + chunk.len()).div_ceil(LEAF) {
-            nb.of_leaf(tree, leaf, reference, false);
-            for (j, t) in tree.leaf_range(leaf).enumerate() {
-                let foot = nb.row(j)[0];
-                let surface = index.surface(foot);
-                let (s, d) = offset_and_variance(
-                    surface.point,
-                    surface.normal,
-                    &tree.point(t),
-                    scan.covariance.of(tree.id(t) as usize),
-                );
-                chunk[t - start] = Foot { foot, d, s };
-            }
-        }
-    });
-    let bad = feet
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| !(f.s.is_finite() && f.s > 0.0))
-        .map(|(t, f)| (tree.id(t) as usize, f.s))
-        .min_by_key(|&(i, _)| i);
-    match bad {
-        Some((index, value)) => Err(DetectorError::BadNormalVariance { index, value }),
-        None => Ok(feet),
+/// Points of the scan's tree whose feet are found side by side before they are summed: the
+/// feet of one batch are held at a time, never the whole scan's (24 bytes a point).
+const FOOT_BATCH: usize = 1 << 18;
+
+/// The offsets of the scan's points summed by foot, and the variances [`FootSums::sigma`] samples.
+struct FootSums {
+    /// Per reference tree position: the pooled offsets of the points whose foot it is.
+    by_foot: Vec<PooledOffset>,
+    /// The feet with any point, ascending.
+    touched: Vec<u32>,
+    /// The variance along the normal of every `step`-th point in tree order.
+    sampled: Vec<f64>,
+}
+
+impl FootSums {
+    fn sigma(&self) -> f64 {
+        median(&mut self.sampled.clone()).unwrap_or(0.0).sqrt()
     }
+}
+
+/// Every point's foot, offset and variance, summed by foot in the order of the scan's tree
+/// (the feet found in parallel a batch at a time, summed in order: the same bits on any thread
+/// count and batch size). Fails, naming the first such point, when a variance along a normal
+/// is not finite and positive.
+fn foot_sums(
+    index: &ReferenceIndex,
+    covariance: &ScanCovariance,
+    tree: &KdTree,
+) -> Result<FootSums, DetectorError> {
+    let reference = index.tree();
+    let step = sample_step(tree.len());
+    let mut sums = FootSums {
+        by_foot: vec![PooledOffset::default(); reference.len()],
+        touched: Vec::new(),
+        sampled: Vec::new(),
+    };
+    let mut bad: Option<(usize, f64)> = None;
+    let mut feet = vec![Foot::default(); FOOT_BATCH.min(tree.len())];
+    for first in (0..tree.len()).step_by(FOOT_BATCH) {
+        let batch = &mut feet[..FOOT_BATCH.min(tree.len() - first)];
+        for_each_chunk(batch, CHUNK, |start, chunk| {
+            let start = first + start;
+            let mut nb = Neighbours::new(1);
+            for leaf in start / LEAF..(start + chunk.len()).div_ceil(LEAF) {
+                nb.of_leaf(tree, leaf, reference, false);
+                for (j, t) in tree.leaf_range(leaf).enumerate() {
+                    let foot = nb.row(j)[0];
+                    let surface = index.surface(foot);
+                    let (s, d) = offset_and_variance(
+                        surface.point,
+                        surface.normal,
+                        &tree.point(t),
+                        covariance.of(tree.id(t) as usize),
+                    );
+                    chunk[t - start] = Foot { foot, d, s };
+                }
+            }
+        });
+        for (off, f) in batch.iter().enumerate() {
+            let t = first + off;
+            if !(f.s.is_finite() && f.s > 0.0) {
+                let i = tree.id(t) as usize;
+                if bad.is_none_or(|(b, _)| i < b) {
+                    bad = Some((i, f.s));
+                }
+                continue;
+            }
+            if t % step == 0 {
+                sums.sampled.push(f.s);
+            }
+            let b = &mut sums.by_foot[f.foot as usize];
+            if b.count == 0 {
+                sums.touched.push(f.foot);
+            }
+            b.add(f.d, f.s);
+        }
+    }
+    if let Some((index, value)) = bad {
+        return Err(DetectorError::BadNormalVariance { index, value });
+    }
+    sums.touched.sort_unstable();
+    Ok(sums)
 }
 
 /// The pooled offsets of every reference point (tree position) within `radius` of some foot
 /// whose support the scan covers ([`covered`]), ascending by tree position. Each foot's points
 /// are summed first (in the scan tree's order), then each foot's sums go to the reference points
 /// around it, feet in ascending order: the same bits on any thread count.
-fn gather(index: &ReferenceIndex, feet: &[Foot], radius: f64) -> Vec<(u32, PooledOffset)> {
+fn gather(index: &ReferenceIndex, sums: FootSums, radius: f64) -> Vec<(u32, PooledOffset)> {
     let reference = index.tree();
-    let mut by_foot = vec![PooledOffset::default(); reference.len()];
-    let mut touched = Vec::new();
-    for f in feet {
-        let b = &mut by_foot[f.foot as usize];
-        if b.count == 0 {
-            touched.push(f.foot);
-        }
-        b.add(f.d, f.s);
-    }
-    touched.sort_unstable();
+    let FootSums {
+        by_foot, touched, ..
+    } = sums;
     let mut pooled = vec![PooledOffset::default(); reference.len()];
     let mut seen = vec![Centroid::default(); reference.len()];
     let mut reached = Vec::new();
@@ -451,10 +504,10 @@ fn median_nearest_distance(tree: &KdTree) -> f64 {
 
 /// Median standard deviation along the normals of the sampled feet (every point of a small
 /// scan).
-fn median_sd(feet: &[Foot]) -> f64 {
-    let step = (feet.len() / (SAMPLE_LEAVES * LEAF)).max(1);
-    let mut s: Vec<f64> = feet.iter().step_by(step).map(|f| f.s).collect();
-    median(&mut s).unwrap_or(0.0).sqrt()
+/// Every how many points (in tree order) [`FootSums::sigma`] samples a variance: every point
+/// of a small scan.
+fn sample_step(points: usize) -> usize {
+    (points / (SAMPLE_LEAVES * LEAF)).max(1)
 }
 
 fn median(v: &mut [f64]) -> Option<f64> {

@@ -64,7 +64,8 @@ impl LasChunks {
             .and_then(|l| source.rewind().map(|_| l))
             .map_err(|e| IoError::malformed(name, Location::File, format!("cannot seek: {e}")))?;
         check_laz_chunk_table(&mut source, len, name)?;
-        let reader = guarded(name, "LAS/LAZ", || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
+        let reader = guarded(name, "LAS/LAZ", || las::Reader::new(source))?
+            .map_err(|e| las_error(name, e))?;
         let header = reader.header();
         let total = header.number_of_points();
         let format = header.point_format();
@@ -132,16 +133,17 @@ impl LasChunks {
         let name = self.name.clone();
         let (reader, data) = (&mut self.reader, &mut self.data);
         let at = self.read;
-        let got = guarded(&name, "LAS/LAZ", || reader.fill_points(want, data))?.map_err(|e| match e {
-            las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-                IoError::truncated(
-                    &name,
-                    Location::item("point", at as usize),
-                    format!("the header promises {} points", self.total),
-                )
-            }
-            e => las_error(&name, e),
-        })?;
+        let got =
+            guarded(&name, "LAS/LAZ", || reader.fill_points(want, data))?.map_err(|e| match e {
+                las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+                    IoError::truncated(
+                        &name,
+                        Location::item("point", at as usize),
+                        format!("the header promises {} points", self.total),
+                    )
+                }
+                e => las_error(&name, e),
+            })?;
         if got < want {
             return Err(IoError::truncated(
                 &name,
@@ -335,7 +337,8 @@ pub fn write_belief_las(cloud: &BeliefCloud) -> Result<Vec<u8>, IoError> {
 pub fn read_belief_las(bytes: &[u8], name: &str) -> Result<BeliefCloud, IoError> {
     let mut source = Cursor::new(bytes.to_vec());
     check_laz_chunk_table(&mut source, bytes.len() as u64, name)?;
-    let mut reader = guarded(name, "LAS/LAZ", || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
+    let mut reader =
+        guarded(name, "LAS/LAZ", || las::Reader::new(source))?.map_err(|e| las_error(name, e))?;
     let extra_len: usize = EXTRA.iter().map(|e| e.2).sum();
     if usize::from(reader.header().point_format().extra_bytes) != extra_len {
         return Err(IoError::MissingProperty {

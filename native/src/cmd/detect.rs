@@ -399,7 +399,13 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
     stages.lap("summary");
-    write_outputs(&args, &cloud, detector.change().as_deref(), &json, &mut stages)?;
+    write_outputs(
+        &args,
+        &cloud,
+        detector.change().as_deref(),
+        &json,
+        &mut stages,
+    )?;
     if args.timings {
         eprintln!("{}", stages.line());
     }

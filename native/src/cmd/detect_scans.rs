@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use ergoscan_core::detector::{Detector, Scan, UpdateReport};
 use ergoscan_core::io::{self, IoError, e57::E57File, las::LasChunks};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::error::CliError;
 
@@ -96,7 +96,8 @@ fn need_sigma(name: &str, sigma: Option<Covariance>) -> Result<Covariance, CliEr
 fn progress(show_bar: bool, total: u64, name: &str) -> ProgressBar {
     // Small scans finish before a bar would be read.
     if !show_bar || total < 2_000_000 {
-        return ProgressBar::hidden();
+        // hidden, but it knows the scan's size (the fold reserves it)
+        return ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
     }
     let bar = ProgressBar::new(total);
     if let Ok(style) = ProgressStyle::with_template(
@@ -125,6 +126,9 @@ fn fold_chunks(
     let detector_err =
         |e: ergoscan_core::detector::DetectorError| CliError::new(format!("{file}: {e}"));
     let mut fold = detector.fold(covariance).map_err(detector_err)?;
+    if let Some(points) = bar.length() {
+        fold.reserve(usize::try_from(points).unwrap_or(usize::MAX));
+    }
     let mut buf = Vec::new();
     let mut reading = Duration::ZERO;
     loop {

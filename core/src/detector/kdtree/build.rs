@@ -34,26 +34,30 @@ impl KdTree {
             })
             .collect();
         place(&mut items, depth);
+        // The order placed, then the items go before the blocks are made: at scanner scale
+        // (tens of millions of points) the caller's points, the items and the blocks would
+        // otherwise all be held at once.
+        let ids: Vec<u32> = items.iter().map(|it| it.id).collect();
+        drop(items);
         let mut blocks = vec![LeafBlock::PADDING; n.div_ceil(LEAF)];
         for_each_chunk(&mut blocks, 1024, |start, chunk| {
             for (off, b) in chunk.iter_mut().enumerate() {
                 let j = start + off;
-                for (i, it) in items[j * LEAF..((j + 1) * LEAF).min(n)].iter().enumerate() {
-                    let p = points[it.id as usize];
+                for (i, &id) in ids[j * LEAF..((j + 1) * LEAF).min(n)].iter().enumerate() {
+                    let p = points[id as usize];
                     b.x[i] = p[0];
                     b.y[i] = p[1];
                     b.z[i] = p[2];
-                    b.id[i] = it.id;
+                    b.id[i] = id;
                 }
             }
         });
         let mut tree = KdTree {
             blocks,
-            ids: items.iter().map(|it| it.id).collect(),
+            ids,
             boxes: vec![Aabb::EMPTY; 2 << depth],
             depth,
         };
-        drop(items);
         tree.compute_boxes();
         tree
     }
