@@ -3,11 +3,17 @@
 
 use ergoscan_core::sequencer::graph::DoubleBottom;
 use ergoscan_core::sequencer::sparse::{
-    Certificate, FirstOrderOptions, check_sparse_chain, design_sparse,
+    Certificate, FirstOrderOptions, SparseDesign, check_sparse_chain, design_sparse,
 };
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// FMRMC of the uniform target by the first-order solver with its default options.
+fn fmrmc_uniform(graph: &RegionGraph) -> SparseDesign {
+    let w = vec![1.0; graph.len()];
+    design_sparse(graph, &w, ChainMethod::Fmrmc, &FirstOrderOptions::default()).unwrap()
+}
 
 fn target(n: usize, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -62,13 +68,7 @@ fn fmrmc_matches_the_interior_point_optimum_on_grids() {
 fn the_path_reaches_its_closed_form() {
     let n = 12;
     let graph = RegionGraph::path(n).unwrap();
-    let fo = design_sparse(
-        &graph,
-        &vec![1.0; n],
-        ChainMethod::Fmrmc,
-        &FirstOrderOptions::default(),
-    )
-    .unwrap();
+    let fo = fmrmc_uniform(&graph);
     let optimum = (std::f64::consts::PI / n as f64).cos();
     assert!(
         (fo.slem - optimum) / (1.0 - optimum) < 1e-3,
@@ -167,13 +167,7 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
 fn the_even_cycle_reaches_its_closed_form() {
     let n = 300;
     let graph = RegionGraph::cycle(n).unwrap();
-    let fo = design_sparse(
-        &graph,
-        &vec![1.0; n],
-        ChainMethod::Fmrmc,
-        &FirstOrderOptions::default(),
-    )
-    .unwrap();
+    let fo = fmrmc_uniform(&graph);
     let c = (2.0 * std::f64::consts::PI / n as f64).cos();
     let optimum = (1.0 + c) / (3.0 - c);
     assert!(
