@@ -7,6 +7,11 @@ mod cmd;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// mimalloc, as rerun uses: the detector allocates and frees buffers of tens of megabytes per
+/// scan, which glibc's malloc hands back to the kernel and faults in again (docs/ARCHITECTURE.md).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "ergoscan",

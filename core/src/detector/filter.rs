@@ -287,7 +287,13 @@ impl Detector {
 
     /// The entropy (nats) of every reference point's belief.
     pub fn entropies(&self) -> Vec<f64> {
-        self.beliefs.iter().map(|&b| point_entropy(b)).collect()
+        let mut h = vec![0.0; self.beliefs.len()];
+        for_each_chunk(&mut h, 1 << 14, |start, chunk| {
+            for (off, e) in chunk.iter_mut().enumerate() {
+                *e = point_entropy(self.beliefs[start + off]);
+            }
+        });
+        h
     }
 
     pub fn params(&self) -> &DetectorParams {

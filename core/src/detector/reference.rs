@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::DetectorError;
 use super::kdtree::search::Neighbours;
 use super::kdtree::{KdTree, LEAF};
-use super::parallel::for_each_chunk;
+use super::parallel::{first_index, for_each_chunk};
 
 /// A reference model: points on the CAD surface and the unit normal of the face each came from.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -31,15 +31,16 @@ pub(crate) struct SurfacePoint {
 
 /// A validated [`ReferenceModel`] with its k-d tree. Build once, share with `Arc`.
 ///
-/// Inside, the points and normals are kept a second time in the tree's order, so that a run of
-/// nearby queries reads nearby memory. Every public method speaks in model indices.
+/// Inside, the tree keeps the points a second time in its own order, and the normals are kept in
+/// that order too, so that a run of nearby queries reads nearby memory. Every public method speaks
+/// in model indices.
 pub struct ReferenceIndex {
     /// Shared, so a viewer can keep the points for drawing without a copy.
     model: Arc<ReferenceModel>,
     /// Over the model's points; its ids are model indices.
     tree: KdTree,
-    /// Points and normals in tree order.
-    surface: Vec<SurfacePoint>,
+    /// Normals in tree order (the points in that order are the tree's own).
+    normals: Vec<[f64; 3]>,
     /// `k` nearest reference points of every reference point, per `k` asked for so far
     /// ([`super::Neighbourhood::Reference`] mode).
     self_neighbours: Mutex<Vec<(usize, Arc<[u32]>)>>,
@@ -71,41 +72,43 @@ impl ReferenceIndex {
         if n > u32::MAX as usize {
             return Err(DetectorError::ReferenceTooLarge(n));
         }
-        if let Some(index) = model
-            .points
-            .iter()
-            .position(|p| p.iter().any(|v| !v.is_finite()))
-        {
+        let pts = &model.points;
+        if let Some(index) = first_index(n, |i| pts[i].iter().any(|v| !v.is_finite())) {
             return Err(DetectorError::NonFiniteReferencePoint {
                 index,
                 point: model.points[index],
             });
         }
-        for (index, nrm) in model.normals.iter_mut().enumerate() {
-            let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
-            if !(len.is_finite() && len > 0.0) {
-                return Err(DetectorError::BadReferenceNormal {
-                    index,
-                    normal: *nrm,
-                });
-            }
-            for v in nrm.iter_mut() {
-                *v /= len;
-            }
+        let length = |nrm: &[f64; 3]| (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
+        let nrms = &model.normals;
+        if let Some(index) = first_index(n, |i| {
+            let len = length(&nrms[i]);
+            !(len.is_finite() && len > 0.0)
+        }) {
+            return Err(DetectorError::BadReferenceNormal {
+                index,
+                normal: model.normals[index],
+            });
         }
+        for_each_chunk(&mut model.normals, 1 << 14, |_, chunk| {
+            for nrm in chunk {
+                let len = length(nrm);
+                for v in nrm.iter_mut() {
+                    *v /= len;
+                }
+            }
+        });
         let tree = KdTree::new(&model.points);
-        let surface = tree
-            .ids()
-            .iter()
-            .map(|&m| SurfacePoint {
-                point: model.points[m as usize],
-                normal: model.normals[m as usize],
-            })
-            .collect();
+        let mut normals = vec![[0.0; 3]; n];
+        for_each_chunk(&mut normals, 1 << 14, |start, chunk| {
+            for (off, nrm) in chunk.iter_mut().enumerate() {
+                *nrm = model.normals[tree.id(start + off) as usize];
+            }
+        });
         Ok(ReferenceIndex {
             model: Arc::new(model),
             tree,
-            surface,
+            normals,
             self_neighbours: Mutex::new(Vec::new()),
         })
     }
@@ -113,6 +116,11 @@ impl ReferenceIndex {
     /// The validated model (normals of unit length).
     pub fn model(&self) -> &ReferenceModel {
         &self.model
+    }
+
+    /// The validated model, taken out of the index (no copy when nothing else shares it).
+    pub fn into_model(self) -> ReferenceModel {
+        Arc::try_unwrap(self.model).unwrap_or_else(|shared| (*shared).clone())
     }
 
     /// The validated model, shared (no copy of the points).
@@ -170,8 +178,11 @@ impl ReferenceIndex {
 
     /// The point and normal at tree position `t`.
     #[inline]
-    pub(crate) fn surface(&self, t: u32) -> &SurfacePoint {
-        &self.surface[t as usize]
+    pub(crate) fn surface(&self, t: u32) -> SurfacePoint {
+        SurfacePoint {
+            point: self.tree.point(t as usize),
+            normal: self.normals[t as usize],
+        }
     }
 
     /// The `k` nearest reference points of every reference point (itself first, then the

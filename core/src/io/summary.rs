@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::regions::RegionSummary;
-use crate::detector::{DetectorParams, ReferenceIndex, point_entropy};
+use crate::detector::{DetectorParams, ReferenceIndex};
 
 /// The `format` value of a summary.
 pub const SUMMARY_FORMAT: &str = "ergoscan-detect-summary";
@@ -95,6 +95,7 @@ pub struct Cluster {
 pub fn belief_summary(
     index: &ReferenceIndex,
     beliefs: &[f64],
+    entropies: &[f64],
     observed: usize,
     flag_threshold: f64,
     link: f64,
@@ -107,10 +108,7 @@ pub fn belief_summary(
         min: beliefs.iter().copied().fold(f64::INFINITY, f64::min),
         max: beliefs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         mean: beliefs.iter().sum::<f64>() / n,
-        max_entropy: beliefs
-            .iter()
-            .map(|&b| point_entropy(b))
-            .fold(0.0, f64::max),
+        max_entropy: entropies.iter().copied().fold(0.0, f64::max),
         observed,
         flag_threshold,
         flagged: flagged.len(),
@@ -203,7 +201,7 @@ pub fn typical_spacing(index: &ReferenceIndex) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::detector::ReferenceModel;
+    use crate::detector::{ReferenceModel, point_entropy};
 
     #[test]
     fn flagged_points_cluster_by_proximity() {
@@ -220,7 +218,10 @@ mod tests {
         }
         beliefs[10] = 0.99;
         assert!((typical_spacing(&index) - 1.0).abs() < 1e-12);
-        let s = belief_summary(&index, &beliefs, 20, 0.9, 1.5);
+        let h: Vec<f64> = beliefs.iter().map(|&b| point_entropy(b)).collect();
+        let s = belief_summary(&index, &beliefs, &h, 20, 0.9, 1.5);
+        // the largest entropy is that of the 0.1 beliefs
+        assert_eq!(s.max_entropy, point_entropy(0.1));
         assert_eq!(s.flagged, 4);
         assert_eq!(s.clusters.len(), 2);
         assert_eq!(s.clusters[0].points, 3);
@@ -230,7 +231,7 @@ mod tests {
         assert!((s.mean - (16.0 * 0.1 + 3.0 * 0.95 + 0.99) / 20.0).abs() < 1e-12);
         // A wider link joins them.
         assert_eq!(
-            belief_summary(&index, &beliefs, 20, 0.9, 6.5)
+            belief_summary(&index, &beliefs, &h, 20, 0.9, 6.5)
                 .clusters
                 .len(),
             1

@@ -367,6 +367,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         )));
     }
     let observed = folds.observed.iter().filter(|&&o| o).count();
+    let entropies = detector.entropies();
     let summary = DetectSummary {
         format: SUMMARY_FORMAT.into(),
         version: SUMMARY_VERSION,
@@ -379,6 +380,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         beliefs: belief_summary(
             &index,
             &beliefs,
+            &entropies,
             observed,
             args.flag_threshold,
             6.0 * typical_spacing(&index),
@@ -389,23 +391,12 @@ pub fn run(args: Args) -> Result<(), CliError> {
         },
         output: show(&args.out),
     };
-    let model = index.model();
-    let cloud = io::BeliefCloud {
-        points: model.points.clone(),
-        normals: model.normals.clone(),
-        entropies: detector.entropies(),
-        beliefs,
-    };
+    let change = detector.change();
+    let cloud = belief_cloud(detector, index, beliefs, entropies);
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
     stages.lap("summary");
-    write_outputs(
-        &args,
-        &cloud,
-        detector.change().as_deref(),
-        &json,
-        &mut stages,
-    )?;
+    write_outputs(&args, &cloud, change.as_deref(), &json, &mut stages)?;
     if args.timings {
         eprintln!("{}", stages.line());
     }
@@ -484,6 +475,27 @@ fn fold_scans(
 }
 
 /// The belief PLY, and the LAS and the summary where asked, each written atomically.
+/// The cloud to write, taking the reference model out of the index instead of copying it (at
+/// scanner scale the points and normals are the largest arrays left): the detector and the index
+/// go first, so their memory is free for encoding the outputs.
+fn belief_cloud(
+    detector: Detector,
+    index: Arc<ReferenceIndex>,
+    beliefs: Vec<f64>,
+    entropies: Vec<f64>,
+) -> io::BeliefCloud {
+    drop(detector);
+    let model = Arc::try_unwrap(index)
+        .map(ReferenceIndex::into_model)
+        .unwrap_or_else(|shared| shared.model().clone());
+    io::BeliefCloud {
+        points: model.points,
+        normals: model.normals,
+        entropies,
+        beliefs,
+    }
+}
+
 fn write_outputs(
     args: &Flags,
     cloud: &io::BeliefCloud,

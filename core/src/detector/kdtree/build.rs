@@ -2,7 +2,7 @@
 
 use std::cmp::Ordering;
 
-use super::{Aabb, KdTree, LEAF, LeafBlock};
+use super::{Aabb, KdTree, LEAF, LeafBlock, StoredBox};
 use crate::detector::parallel::for_each_chunk;
 
 /// A point being placed, with its index in the caller's slice. The split positions only
@@ -37,7 +37,9 @@ impl KdTree {
         // The order placed, then the items go before the blocks are made: at scanner scale
         // (tens of millions of points) the caller's points, the items and the blocks would
         // otherwise all be held at once.
-        let ids: Vec<u32> = items.iter().map(|it| it.id).collect();
+        let mut ids: Vec<u32> = Vec::with_capacity(n.div_ceil(LEAF) * LEAF);
+        ids.extend(items.iter().map(|it| it.id));
+        ids.resize(n.div_ceil(LEAF) * LEAF, u32::MAX);
         drop(items);
         let mut blocks = vec![LeafBlock::PADDING; n.div_ceil(LEAF)];
         for_each_chunk(&mut blocks, 1024, |start, chunk| {
@@ -48,45 +50,48 @@ impl KdTree {
                     b.x[i] = p[0];
                     b.y[i] = p[1];
                     b.z[i] = p[2];
-                    b.id[i] = id;
                 }
             }
         });
         let mut tree = KdTree {
             blocks,
             ids,
-            boxes: vec![Aabb::EMPTY; 2 << depth],
+            n,
+            boxes: vec![StoredBox::EMPTY; 2 << depth],
             depth,
         };
         tree.compute_boxes();
         tree
     }
 
+    /// The boxes, leaves first (from their points), then the inner nodes from the deepest level
+    /// up (node i's children are 2i and 2i + 1), each the union of its children's stored boxes
+    /// (so it contains them), all rounded outward as stored.
     fn compute_boxes(&mut self) {
         let first_leaf = 1usize << self.depth;
         let blocks = &self.blocks;
-        let n = self.ids.len();
+        let n = self.n;
         let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
         for_each_chunk(leaves, 1024, |start, chunk| {
             for (off, b) in chunk.iter_mut().enumerate() {
                 let j = start + off;
+                let mut exact = Aabb::EMPTY;
                 for t in j * LEAF..((j + 1) * LEAF).min(n) {
                     let (blk, i) = (&blocks[j], t % LEAF);
-                    b.grow([blk.x[i], blk.y[i], blk.z[i]]);
+                    exact.grow([blk.x[i], blk.y[i], blk.z[i]]);
                 }
+                *b = StoredBox::from_exact(&exact);
             }
         });
-        // Inner nodes from the deepest level up; node i's children are 2i and 2i + 1.
         for i in (1..first_leaf).rev() {
             let child = |c: usize| {
                 if c >= first_leaf {
-                    &leaves[c - first_leaf]
+                    leaves[c - first_leaf].get()
                 } else {
-                    &inner[c]
+                    inner[c].get()
                 }
             };
-            let u = child(2 * i).union(child(2 * i + 1));
-            inner[i] = u;
+            inner[i] = StoredBox::from_exact(&child(2 * i).union(&child(2 * i + 1)));
         }
     }
 }

@@ -20,6 +20,11 @@
 //! Layout: an implicit, left-balanced binary tree over leaves of [`LEAF`] consecutive points in
 //! tree order (a heap: node 1 is the root, node `i` has children `2i`, `2i + 1`, and leaf `j` is
 //! node `2^depth + j`); the points are stored in tree order, coordinates as separate arrays.
+//!
+//! Memory (issue 12: a 50-million-point scan's tree is the largest thing the detector holds): 24
+//! bytes of coordinates and 4 of id a point, and one box of 24 bytes a node. Boxes are stored in
+//! `f32`, each bound rounded **outward** ([`StoredBox`]): a looser box only prunes less, so every
+//! search stays exact, at half the memory of `f64` boxes.
 
 // Points, boxes and query slots are parallel coordinate arrays, indexed together.
 #![allow(clippy::needless_range_loop)]
@@ -105,6 +110,52 @@ impl Aabb {
     }
 }
 
+/// `v` rounded to an `f32` no larger than it (`-∞` stays).
+#[inline]
+fn f32_down(v: f64) -> f32 {
+    let f = v as f32;
+    if f as f64 > v { f.next_down() } else { f }
+}
+
+/// `v` rounded to an `f32` no smaller than it (`+∞` stays).
+#[inline]
+fn f32_up(v: f64) -> f32 {
+    let f = v as f32;
+    if (f as f64) < v { f.next_up() } else { f }
+}
+
+/// A node's box as the tree stores it: the bounds of an [`Aabb`] rounded outward to `f32`, so
+/// that it contains every point the exact box does (the empty box stays empty: `±∞` are exact).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StoredBox {
+    lo: [f32; 3],
+    hi: [f32; 3],
+}
+
+impl StoredBox {
+    pub const EMPTY: StoredBox = StoredBox {
+        lo: [f32::INFINITY; 3],
+        hi: [f32::NEG_INFINITY; 3],
+    };
+
+    #[inline]
+    pub fn from_exact(b: &Aabb) -> StoredBox {
+        StoredBox {
+            lo: b.lo.map(f32_down),
+            hi: b.hi.map(f32_up),
+        }
+    }
+
+    /// The box in `f64` (exactly the stored bounds).
+    #[inline]
+    pub fn get(&self) -> Aabb {
+        Aabb {
+            lo: self.lo.map(f64::from),
+            hi: self.hi.map(f64::from),
+        }
+    }
+}
+
 /// The squared distance every search (and every brute-force check) uses: `(dx² + dy²) + dz²`.
 #[inline]
 pub(crate) fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -115,16 +166,15 @@ pub(crate) fn dist2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 }
 
 /// The points of one leaf, coordinates as separate arrays (three cache lines) so that the
-/// distances from a query to all of them vectorise, then their ids. Slots past the leaf's
-/// length hold NaN coordinates (so their distances are NaN, which every comparison of the
-/// searches rejects) and id `u32::MAX`.
+/// distances from a query to all of them vectorise; their ids are the tree's `ids` of the leaf.
+/// Slots past the leaf's length hold NaN coordinates (so their distances are NaN, which every
+/// comparison of the searches rejects).
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
 pub(crate) struct LeafBlock {
     pub x: [f64; LEAF],
     pub y: [f64; LEAF],
     pub z: [f64; LEAF],
-    pub id: [u32; LEAF],
 }
 
 impl LeafBlock {
@@ -133,7 +183,6 @@ impl LeafBlock {
         x: [f64::NAN; LEAF],
         y: [f64::NAN; LEAF],
         z: [f64::NAN; LEAF],
-        id: [u32::MAX; LEAF],
     };
 
     /// The squared distances ([`dist2`]) from `q` to every slot.
@@ -155,10 +204,13 @@ impl LeafBlock {
 pub(crate) struct KdTree {
     /// The points in tree order, [`LEAF`] per block.
     blocks: Vec<LeafBlock>,
-    /// `ids[t]`: the index (in the caller's slice) of the point at tree position `t`.
+    /// `ids[t]`: the index (in the caller's slice) of the point at tree position `t`; padded
+    /// with `u32::MAX` to a whole number of leaves.
     ids: Vec<u32>,
+    /// Number of points (the unpadded length of `ids`).
+    n: usize,
     /// Node boxes in heap order (index 0 unused); `2^(depth + 1)` of them.
-    boxes: Vec<Aabb>,
+    boxes: Vec<StoredBox>,
     /// Leaves are the nodes at this depth.
     depth: u32,
 }
@@ -167,7 +219,7 @@ impl KdTree {
     /// Number of points.
     #[inline]
     pub fn len(&self) -> usize {
-        self.ids.len()
+        self.n
     }
 
     /// Number of (non-empty) leaves.
@@ -185,7 +237,15 @@ impl KdTree {
     /// The caller's index of every tree position.
     #[inline]
     pub fn ids(&self) -> &[u32] {
-        &self.ids
+        &self.ids[..self.n]
+    }
+
+    /// The ids of leaf `j`'s slots (`u32::MAX` past the leaf's length).
+    #[inline]
+    pub fn leaf_ids(&self, j: usize) -> &[u32; LEAF] {
+        self.ids[j * LEAF..(j + 1) * LEAF]
+            .try_into()
+            .expect("ids are padded to whole leaves")
     }
 
     /// The point at tree position `t`.
@@ -208,9 +268,15 @@ impl KdTree {
         &self.blocks[j]
     }
 
-    /// The bounding box of leaf `j`.
+    /// A bounding box of leaf `j` (its points' box, rounded outward).
     #[inline]
-    pub fn leaf_box(&self, j: usize) -> &Aabb {
-        &self.boxes[(1usize << self.depth) + j]
+    pub fn leaf_box(&self, j: usize) -> Aabb {
+        self.boxes[(1usize << self.depth) + j].get()
+    }
+
+    /// A bounding box of node `i` (heap order), rounded outward.
+    #[inline]
+    pub fn node_box(&self, i: usize) -> Aabb {
+        self.boxes[i].get()
     }
 }

@@ -89,7 +89,7 @@ impl Neighbours {
         if same {
             self.hint = leaf;
         }
-        self.run(queries.leaf_box(leaf), target);
+        self.run(&queries.leaf_box(leaf), target);
     }
 
     /// The neighbours in `target` of up to [`LEAF`] arbitrary points.
@@ -119,7 +119,6 @@ impl Neighbours {
             return;
         }
         let first_leaf = 1usize << target.depth;
-        let boxes = &target.boxes;
         let mut bound = f64::INFINITY;
         let hint = self.hint;
         if hint < target.leaves() {
@@ -127,7 +126,7 @@ impl Neighbours {
             bound = self.bound();
         }
         let mut stack = [(0usize, 0.0f64); STACK];
-        stack[0] = (1, group.dist2_to_box(&boxes[1]));
+        stack[0] = (1, group.dist2_to_box(&target.node_box(1)));
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
@@ -145,7 +144,10 @@ impl Neighbours {
                 continue;
             }
             let (l, r) = (2 * node, 2 * node + 1);
-            let (dl, dr) = (group.dist2_to_box(&boxes[l]), group.dist2_to_box(&boxes[r]));
+            let (dl, dr) = (
+                group.dist2_to_box(&target.node_box(l)),
+                group.dist2_to_box(&target.node_box(r)),
+            );
             // The nearer child goes on top, so it is searched first.
             let (near, dn, far, df) = if dl <= dr {
                 (l, dl, r, dr)
@@ -191,6 +193,7 @@ impl Neighbours {
             *n = b.dist2_to_point(&[self.qx[j], self.qy[j], self.qz[j]]);
         }
         let block = target.leaf_block(leaf);
+        let ids = target.leaf_ids(leaf);
         let first = leaf * LEAF;
         for j in 0..self.m {
             if near[j] > self.worst[j] {
@@ -206,9 +209,9 @@ impl Neighbours {
             }
             if self.c == 1 {
                 // the best slot, then against the best so far
-                let mut best = pack(d[0], block.id[0], first);
+                let mut best = pack(d[0], ids[0], first);
                 for (i, &di) in d.iter().enumerate().skip(1) {
-                    let k = pack(di, block.id[i], first + i);
+                    let k = pack(di, ids[i], first + i);
                     best = if k < best { k } else { best };
                 }
                 if best < self.worst_key[j] {
@@ -219,10 +222,14 @@ impl Neighbours {
                 }
                 continue;
             }
+            // A candidate farther than the worst can never pack below it (and NaN fails the
+            // test too): the cheap float comparison first, the packed one only for the few left.
             for (i, &di) in d.iter().enumerate() {
-                let k = pack(di, block.id[i], first + i);
-                if k < self.worst_key[j] {
-                    self.offer(j, k);
+                if di <= self.worst[j] {
+                    let k = pack(di, ids[i], first + i);
+                    if k < self.worst_key[j] {
+                        self.offer(j, k);
+                    }
                 }
             }
         }
@@ -263,7 +270,7 @@ impl KdTree {
         while sp > 0 {
             sp -= 1;
             let node = stack[sp];
-            if self.boxes[node].dist2_to_point(p) > r2 {
+            if self.node_box(node).dist2_to_point(p) > r2 {
                 continue;
             }
             if node >= first_leaf {

@@ -185,3 +185,52 @@ proptest! {
         check(&pts, &qs, c);
     }
 }
+
+#[test]
+fn stored_boxes_contain_their_points_and_round_outward_by_one_f32_step() {
+    use super::{Aabb, StoredBox};
+    // Coordinates that f32 cannot hold (so every bound rounds), near 0, huge and infinite.
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let pts: Vec<[f64; 3]> = (0..5000)
+        .map(|_| {
+            [
+                rng.random_range(-1.0..1.0) * 1e-30,
+                rng.random_range(-1e6..1e6) + 0.1,
+                rng.random_range(-1e300..1e300),
+            ]
+        })
+        .collect();
+    let tree = KdTree::new(&pts);
+    for j in 0..tree.leaves() {
+        let b = tree.leaf_box(j);
+        for t in tree.leaf_range(j) {
+            let p = tree.point(t);
+            for a in 0..3 {
+                assert!(b.lo[a] <= p[a] && p[a] <= b.hi[a], "leaf {j} axis {a}");
+            }
+        }
+    }
+    // every inner box contains its children's
+    for i in 1..(1usize << tree.depth) {
+        let (b, l, r) = (
+            tree.node_box(i),
+            tree.node_box(2 * i),
+            tree.node_box(2 * i + 1),
+        );
+        for a in 0..3 {
+            assert!(b.lo[a] <= l.lo[a].min(r.lo[a]) && b.hi[a] >= l.hi[a].max(r.hi[a]));
+        }
+    }
+    // outward by at most one f32 step; exact where f32 holds the value; ±∞ kept
+    let exact = Aabb {
+        lo: [0.1, 0.5, f64::NEG_INFINITY],
+        hi: [0.1, 1e300, -1e300],
+    };
+    let s = StoredBox::from_exact(&exact).get();
+    // 0.1 lies strictly between two neighbouring f32 values: lo is the lower, hi the upper
+    assert!(s.lo[0] < 0.1 && f64::from((s.lo[0] as f32).next_up()) > 0.1);
+    assert!(s.hi[0] > 0.1 && f64::from((s.hi[0] as f32).next_down()) < 0.1);
+    assert_eq!((s.lo[1], s.hi[1]), (0.5, f64::INFINITY));
+    assert_eq!((s.lo[2], s.hi[2]), (f64::NEG_INFINITY, -(f32::MAX as f64)));
+    assert_eq!(StoredBox::from_exact(&Aabb::EMPTY).get(), Aabb::EMPTY);
+}
