@@ -6,7 +6,8 @@ use super::bayes::{apply_weights, bayes_update, pack_weights, unpack_weights, up
 use super::chi2::ChiSquareTail;
 use super::kdtree::KdTree;
 use super::likelihood::{
-    Distances, Observations, PointEvidence, ReferenceAccumulator, observe, scan_neighbourhood_map,
+    Distances, Observations, PointEvidence, ReferenceAccumulator, observe, observe_owned,
+    scan_neighbourhood_map,
 };
 use super::parallel::{for_each_chunk, for_each_chunk_pair, threads};
 use super::params::validate_prior;
@@ -111,35 +112,23 @@ impl Detector {
         if let Some(support) = self.support.as_mut() {
             return support.update(&self.index, scan, &self.params, &mut self.beliefs);
         }
-        let k = self.params.k;
-        if self.params.neighbourhood == Neighbourhood::Scan && k > scan.len() {
-            return Err(DetectorError::KLargerThanScan {
-                k,
-                points: scan.len(),
-            });
-        }
-        let distances = match self.params.neighbourhood {
-            Neighbourhood::Reference => Distances::for_tail(self.params.tail),
-            Neighbourhood::Scan | Neighbourhood::Support => Distances::Squared,
-        };
+        let distances = self.distances_for(scan)?;
         let obs = observe(&self.index, scan, self.params.epsilon, distances)?;
-        match self.table.clone() {
-            Some(table) => self.update_reference_mode(&obs, &table),
-            None => self.update_scan_mode(&obs),
-        }
+        self.apply_observations(&obs)
     }
 
-    /// [`Self::update`] of a scan the caller gives up: in the support mode its points are
-    /// dropped as soon as the scan's tree holds them, so at scanner scale the points (24 bytes
-    /// each) are not held beside the tree and the feet. The same result as [`Self::update`].
-    pub(crate) fn update_owned(&mut self, scan: Scan) -> Result<UpdateReport, DetectorError> {
-        let Some(support) = self.support.as_mut() else {
-            return self.update(&scan);
-        };
+    /// [`Self::update`] of a scan the caller gives up: its points (24 bytes each) are dropped
+    /// as soon as the scan's tree holds them, so at scanner scale they are not held beside the
+    /// tree and what is computed from it. The same result as [`Self::update`].
+    pub fn update_owned(&mut self, scan: Scan) -> Result<UpdateReport, DetectorError> {
         scan.validate()?;
+        let Some(support) = self.support.as_mut() else {
+            let distances = self.distances_for(&scan)?;
+            let obs = observe_owned(&self.index, scan, self.params.epsilon, distances)?;
+            return self.apply_observations(&obs);
+        };
         let Scan { points, covariance } = scan;
-        let tree = KdTree::new(&points);
-        drop(points);
+        let tree = KdTree::new_owned(points);
         support.update_tree(
             &self.index,
             &tree,
@@ -147,6 +136,29 @@ impl Detector {
             &self.params,
             &mut self.beliefs,
         )
+    }
+
+    /// The scan and reference modes: checks `k` against a validated scan and picks the
+    /// distances the mode sums.
+    fn distances_for(&self, scan: &Scan) -> Result<Distances, DetectorError> {
+        let k = self.params.k;
+        if self.params.neighbourhood == Neighbourhood::Scan && k > scan.len() {
+            return Err(DetectorError::KLargerThanScan {
+                k,
+                points: scan.len(),
+            });
+        }
+        Ok(match self.params.neighbourhood {
+            Neighbourhood::Reference => Distances::for_tail(self.params.tail),
+            Neighbourhood::Scan | Neighbourhood::Support => Distances::Squared,
+        })
+    }
+
+    fn apply_observations(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
+        match self.table.clone() {
+            Some(table) => self.update_reference_mode(obs, &table),
+            None => self.update_scan_mode(obs),
+        }
     }
 
     /// SPEC 1.3 scan mode: one update per observed point, in scan order.

@@ -28,7 +28,7 @@ use super::kdtree::search::Neighbours;
 use super::kdtree::{KdTree, LEAF};
 use super::parallel::for_each_chunk;
 use super::reference::ReferenceIndex;
-use super::{DetectorError, ReferenceTail, Scan};
+use super::{DetectorError, ReferenceTail, Scan, ScanCovariance};
 
 /// Points per parallel task: whole leaves, so that each task searches leaf by leaf.
 const CHUNK: usize = LEAF * 256;
@@ -106,6 +106,29 @@ pub(crate) fn observe(
     distances: Distances,
 ) -> Result<Observations, DetectorError> {
     let tree = KdTree::new(&scan.points);
+    observe_tree(index, tree, &scan.covariance, epsilon, distances)
+}
+
+/// [`observe`] of a scan the caller gives up: its points go once its tree holds them.
+pub(crate) fn observe_owned(
+    index: &ReferenceIndex,
+    scan: Scan,
+    epsilon: f64,
+    distances: Distances,
+) -> Result<Observations, DetectorError> {
+    let Scan { points, covariance } = scan;
+    let tree = KdTree::new_owned(points);
+    observe_tree(index, tree, &covariance, epsilon, distances)
+}
+
+/// [`observe`] of a scan laid out in its tree.
+fn observe_tree(
+    index: &ReferenceIndex,
+    tree: KdTree,
+    covariance: &ScanCovariance,
+    epsilon: f64,
+    distances: Distances,
+) -> Result<Observations, DetectorError> {
     let mut evidence = vec![PointEvidence::default(); tree.len()];
     let first_bad = AtomicUsize::new(usize::MAX);
     let reference = index.tree();
@@ -122,7 +145,7 @@ pub(crate) fn observe(
                     surface.point,
                     surface.normal,
                     &tree.point(t),
-                    scan.covariance.of(i),
+                    covariance.of(i),
                 );
                 if !(s.is_finite() && s > 0.0) {
                     first_bad.fetch_min(i, Ordering::Relaxed);
@@ -148,14 +171,14 @@ pub(crate) fn observe(
     });
     let bad = first_bad.into_inner();
     if bad != usize::MAX {
-        let r = index.nearest(&scan.points[bad]);
+        // (an error path: the point's tree position by a plain search)
+        let t = (0..tree.len())
+            .find(|&t| tree.id(t) as usize == bad)
+            .expect("every scan index is in the tree");
+        let p = tree.point(t);
+        let r = index.nearest(&p);
         let model = index.model();
-        let (s, _) = offset_and_variance(
-            model.points[r],
-            model.normals[r],
-            &scan.points[bad],
-            scan.covariance.of(bad),
-        );
+        let (s, _) = offset_and_variance(model.points[r], model.normals[r], &p, covariance.of(bad));
         return Err(DetectorError::BadNormalVariance {
             index: bad,
             value: s,

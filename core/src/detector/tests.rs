@@ -511,3 +511,62 @@ fn reference_mode_normal_tail_closed_form() {
     let want = (l1 + 0.5) * 0.3 / ((l1 + 0.5) * 0.3 + (l0 + 0.5) * 0.7);
     assert!((det.beliefs()[4] - want).abs() < 1e-12);
 }
+
+#[test]
+fn an_owned_scan_updates_as_a_borrowed_one_in_every_mode() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let noise = Normal::new(0.0, 0.01).unwrap();
+    let index = Arc::new(ReferenceIndex::new(plane(30, 0.1)).unwrap());
+    let scan = Scan::new(
+        (0..2000)
+            .map(|i| {
+                let bump = if i % 7 == 0 { 0.05 } else { 0.0 };
+                [
+                    rng.random_range(0.0..2.9),
+                    rng.random_range(0.0..2.9),
+                    bump + noise.sample(&mut rng),
+                ]
+            })
+            .collect(),
+        ScanCovariance::isotropic(0.01),
+    );
+    for neighbourhood in [
+        Neighbourhood::Scan,
+        Neighbourhood::Reference,
+        Neighbourhood::Support,
+    ] {
+        let params = DetectorParams {
+            neighbourhood,
+            epsilon: 0.02,
+            ..DetectorParams::default()
+        };
+        let mut a = Detector::with_prior(index.clone(), 0.5, params).unwrap();
+        let mut b = Detector::with_prior(index.clone(), 0.5, params).unwrap();
+        for _ in 0..2 {
+            let ra = a.update(&scan).unwrap();
+            let rb = b.update_owned(scan.clone()).unwrap();
+            assert_eq!(ra, rb, "{neighbourhood:?}");
+        }
+        let bits = |d: &Detector| d.beliefs().iter().map(|b| b.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{neighbourhood:?}");
+        assert!(
+            a.beliefs().iter().any(|&x| x > 0.6),
+            "{neighbourhood:?}: nothing seen"
+        );
+    }
+    // Errors are the same too, and leave the beliefs alone.
+    let params = DetectorParams {
+        neighbourhood: Neighbourhood::Scan,
+        epsilon: 0.02,
+        ..DetectorParams::default()
+    };
+    let mut a = Detector::with_prior(index.clone(), 0.5, params).unwrap();
+    let few = Scan::new(scan.points[..3].to_vec(), ScanCovariance::isotropic(0.01));
+    let ea = a.update(&few).unwrap_err();
+    assert_eq!(a.update_owned(few).unwrap_err(), ea);
+    assert!(
+        matches!(ea, DetectorError::KLargerThanScan { k: 5, points: 3 }),
+        "{ea}"
+    );
+    assert!(a.beliefs().iter().all(|&b| b == 0.5));
+}

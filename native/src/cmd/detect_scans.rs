@@ -199,14 +199,15 @@ fn fold_whole(
     let t0 = Instant::now();
     let (scan, frame) = read_scan(path, sigma)?;
     let t1 = Instant::now();
+    let points = scan.points.len();
     let report = detector
-        .update(&scan)
+        .update_owned(scan)
         .map_err(|e| CliError::new(format!("{}: {e}", show(path))))?;
     let t2 = Instant::now();
     Ok(Folded {
         file: show(path),
         frame,
-        points: scan.points.len(),
+        points,
         report,
         read_seconds: (t1 - t0).as_secs_f64(),
         update_seconds: (t2 - t1).as_secs_f64(),

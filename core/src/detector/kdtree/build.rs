@@ -22,6 +22,24 @@ impl KdTree {
     /// Builds the tree over `points` (finite, at most `u32::MAX`; may be empty). The result
     /// depends on the points alone, never on the thread count.
     pub fn new(points: &[[f64; 3]]) -> KdTree {
+        let mut tree = KdTree::without_boxes(points);
+        tree.compute_boxes();
+        tree
+    }
+
+    /// [`KdTree::new`] of points the caller gives up: they are dropped as soon as the leaf
+    /// blocks hold them, before the boxes are made, so that at scanner scale the points, the
+    /// blocks and the boxes (24, 24 and ~6 bytes a point) are never all held at once. The same
+    /// tree.
+    pub fn new_owned(points: Vec<[f64; 3]>) -> KdTree {
+        let mut tree = KdTree::without_boxes(&points);
+        drop(points);
+        tree.compute_boxes();
+        tree
+    }
+
+    /// The tree with its points placed and every box still empty.
+    fn without_boxes(points: &[[f64; 3]]) -> KdTree {
         let n = points.len();
         let leaves = n.div_ceil(LEAF).max(1);
         let depth = leaves.next_power_of_two().trailing_zeros();
@@ -53,15 +71,13 @@ impl KdTree {
                 }
             }
         });
-        let mut tree = KdTree {
+        KdTree {
             blocks,
             ids,
             n,
-            boxes: vec![StoredBox::EMPTY; 2 << depth],
+            boxes: Vec::new(),
             depth,
-        };
-        tree.compute_boxes();
-        tree
+        }
     }
 
     /// The boxes, leaves first (from their points), then the inner nodes from the deepest level
@@ -69,6 +85,7 @@ impl KdTree {
     /// (so it contains them), all rounded outward as stored.
     fn compute_boxes(&mut self) {
         let first_leaf = 1usize << self.depth;
+        self.boxes = vec![StoredBox::EMPTY; 2 * first_leaf];
         let blocks = &self.blocks;
         let n = self.n;
         let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
