@@ -208,11 +208,21 @@ impl Neighbours {
                 d[own] = f64::NAN;
             }
             if self.c == 1 {
-                // the best slot, then against the best so far
-                let mut best = pack(d[0], ids[0], first);
-                for (i, &di) in d.iter().enumerate().skip(1) {
-                    let k = pack(di, ids[i], first + i);
-                    best = if k < best { k } else { best };
+                // the smallest distance first (NaN slots never win), and only if it can beat
+                // the best so far, the lowest key among the slots at that distance
+                let mut m = f64::INFINITY;
+                for &di in &d {
+                    m = if di < m { di } else { m };
+                }
+                if !(m <= self.worst[j]) {
+                    continue;
+                }
+                let mut best = u128::MAX;
+                for (i, &di) in d.iter().enumerate() {
+                    if di == m {
+                        let k = pack(di, ids[i], first + i);
+                        best = if k < best { k } else { best };
+                    }
                 }
                 if best < self.worst_key[j] {
                     self.keys[j] = best;
