@@ -131,7 +131,9 @@ pub struct BeliefChanges {
 #[serde(deny_unknown_fields)]
 pub struct EpisodePlan {
     pub target_w: Vec<f64>,
-    /// The chain as rows: `chain_p[i][j]` = probability of moving from `j` to `i`.
+    /// The chain as rows: `chain_p[i][j]` = probability of moving from `j` to `i`. Left out on
+    /// graphs above [`crate::sequencer::sparse::FIRST_ORDER_CROSSOVER`] regions, whose chains are
+    /// sparse (`n²` numbers a step would dwarf the episode).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_p: Option<Vec<Vec<f64>>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -281,6 +283,7 @@ impl<'s> Recorder<'s> {
     ) -> Result<Self, SimError> {
         let scenario = scenario.into();
         policy.check(scenario.len())?;
+        policy.check_graph(&scenario.graph)?;
         let setup = scenario.draw_trial(seed, trial);
         let header = header(&scenario, &setup, policy, seed, steps);
         let options = TrialOptions {

@@ -55,6 +55,7 @@ impl StudyConfig {
         }
         for p in &self.policies {
             p.check(scenario.len())?;
+            p.check_graph(&scenario.graph)?;
         }
         Ok(())
     }

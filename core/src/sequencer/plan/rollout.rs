@@ -35,9 +35,9 @@ pub fn rollout_plan(
 
 /// [`rollout_plan`] for a sparse chain (1,000+ regions): the same walks for the same stream (one
 /// uniform number per move, the column's positive entries in row order), and the TV of each
-/// rollout in time linear in the horizon, `½(Σ_visited |c_i/K − w_i| + 1 − Σ_visited w_i)` for a
-/// target that sums to 1 (equal to [`tv_distance`] up to round-off, so a near-tie can break the
-/// other way).
+/// rollout in time linear in the horizon, `½(Σ_visited |c_i/K − w_i| + Σ_i |w_i| − Σ_visited |w_i|)`
+/// with `Σ_i |w_i|` summed once (equal to [`tv_distance`] up to round-off, so a near-tie can break
+/// the other way; `w` may have negative entries, as a plan scored with visit memory has).
 ///
 /// # Panics
 /// If `from` is not a region of `p` or `w` has fewer entries than `p` has regions.
@@ -61,8 +61,9 @@ pub fn rollout_plan_sparse(
     );
     let columns = ColumnSampler::from_sparse(p);
     let mut counts = vec![0usize; n];
+    let total: f64 = w.iter().map(|x| x.abs()).sum();
     best_rollout(&columns, w, from, horizon, rollouts, rng, |s| {
-        short_tv(s, w, &mut counts)
+        short_tv(s, w, total, &mut counts)
     })
 }
 
@@ -103,8 +104,9 @@ fn best_rollout(
     })
 }
 
-/// The TV of a walk over its visited regions only; `counts` is zero on entry and on return.
-fn short_tv(sequence: &[usize], w: &[f64], counts: &mut [usize]) -> f64 {
+/// The TV of a walk over its visited regions only, `total` being `Σ_i |w_i|`; `counts` is zero on
+/// entry and on return.
+fn short_tv(sequence: &[usize], w: &[f64], total: f64, counts: &mut [usize]) -> f64 {
     let k = sequence.len() as f64;
     for &r in sequence {
         counts[r] += 1;
@@ -113,11 +115,11 @@ fn short_tv(sequence: &[usize], w: &[f64], counts: &mut [usize]) -> f64 {
     for &r in sequence {
         if counts[r] > 0 {
             inside += (counts[r] as f64 / k - w[r]).abs();
-            mass += w[r];
+            mass += w[r].abs();
             counts[r] = 0;
         }
     }
-    0.5 * (inside + (1.0 - mass).max(0.0))
+    0.5 * (inside + (total - mass).max(0.0))
 }
 
 #[cfg(test)]
@@ -158,8 +160,13 @@ mod tests {
             assert!((a.tv - b.tv).abs() < 1e-15);
         }
         let mut counts = vec![0; 3];
-        assert!((short_tv(&[0, 0, 0, 1], &w, &mut counts) - 0.5).abs() < 1e-15);
+        assert!((short_tv(&[0, 0, 0, 1], &w, 1.0, &mut counts) - 0.5).abs() < 1e-15);
         assert_eq!(counts, vec![0, 0, 0]);
+        // A target with a negative entry (visit memory): ½(|¾ − 1.2| + |¼ − 0| + |0 + 0.2|).
+        let signed = [1.2, 0.0, -0.2];
+        let tv = short_tv(&[0, 0, 0, 1], &signed, 1.4, &mut counts);
+        assert!((tv - tv_distance(&[0, 0, 0, 1], &signed)).abs() < 1e-15);
+        assert!((tv - 0.45).abs() < 1e-15, "{tv}");
     }
 
     #[test]

@@ -9,14 +9,18 @@
 //!   (the SLEM for FMRMC and MUB): if the solver's is, MH's is returned.
 //! - [`krylov`]: extreme eigenpairs of a symmetric operator by a warm-started block Krylov method.
 //! - [`chain`]: the compressed-column chain and its checks.
+//! - [`metropolis_sparse`]: Metropolis-Hastings in closed form as a compressed-column chain (what
+//!   the ergodic policies of `simulate` use on large graphs).
 
 pub mod chain;
 pub mod krylov;
+mod metropolis;
 mod projection;
 pub(crate) mod reversible;
 pub mod smoothing;
 
 pub use chain::{SparseChain, check_sparse_chain};
+pub use metropolis::metropolis_sparse;
 pub use smoothing::FirstOrderOptions;
 
 use super::RegionGraph;

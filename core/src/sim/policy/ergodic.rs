@@ -25,15 +25,24 @@
 //! designs the `fallback` method's chain for the same `w` (**[choice]**: Metropolis-Hastings, closed
 //! form, same stationary distribution, slower mixing) and counts it in [`PolicyStats::chain_fallbacks`],
 //! which the study reports; with `fallback: None` the trial fails with the solver's message.
+//!
+//! On graphs above [`crate::sequencer::sparse::FIRST_ORDER_CROSSOVER`] regions the chain is sparse
+//! and designed as `--solver auto` designs it (see [`super::scale`]); the rollouts then walk its
+//! compressed columns ([`rollout_plan_sparse`]) and the plan records share it instead of copying
+//! `n × n` numbers a move.
 
 use super::super::backend::{
     ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, tv_distance,
 };
+use super::scale::{design_large, is_large};
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
+use crate::sequencer::plan::{Plan, rollout_plan_sparse};
+use crate::sequencer::sparse::SparseChain;
 use crate::sim::error::ScenarioError;
 use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A chain design method by its command-line name.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -198,6 +207,37 @@ pub enum Planner {
     Chain,
 }
 
+/// A designed chain: dense up to the crossover, sparse above it.
+enum Designed {
+    Dense(DMatrix<f64>),
+    Sparse(Arc<SparseChain>),
+}
+
+impl Designed {
+    /// The best of `rollouts` walks of `horizon` regions from `from`, scored against `w`.
+    fn rollouts(
+        &self,
+        w: &[f64],
+        from: usize,
+        horizon: usize,
+        rollouts: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Plan {
+        match self {
+            Designed::Dense(p) => rollout_plan(p, w, from, horizon, rollouts, rng),
+            Designed::Sparse(p) => rollout_plan_sparse(p, w, from, horizon, rollouts, rng),
+        }
+    }
+
+    /// The record's copy of the chain: the dense matrix, or the shared sparse one.
+    fn record(&self) -> (Option<DMatrix<f64>>, Option<Arc<SparseChain>>) {
+        match self {
+            Designed::Dense(p) => (Some(p.clone()), None),
+            Designed::Sparse(p) => (None, Some(Arc::clone(p))),
+        }
+    }
+}
+
 /// The entropy-ergodic policy.
 pub struct ErgodicPolicy {
     options: ErgodicOptions,
@@ -205,7 +245,7 @@ pub struct ErgodicPolicy {
     /// The current plan and how far along it the robot is.
     plan: Option<(PlanRecord, usize)>,
     /// The last chain designed and its target.
-    chain: Option<(Vec<f64>, DMatrix<f64>, f64)>,
+    chain: Option<(Vec<f64>, Designed, f64)>,
     /// Whether the last chain was designed for "every region known" (the uniform target).
     chain_all_known: bool,
     stats: PolicyStats,
@@ -245,9 +285,8 @@ impl ErgodicPolicy {
             self.stats.chain_reuses += 1;
             return Ok(());
         }
-        let opts = DesignOptions::default();
         self.stats.chain_designs += 1;
-        let chain = match design_chain(view.graph, w, self.options.method.method(), &opts) {
+        let (chain, slem) = match design_one(view, w, self.options.method) {
             Ok(chain) => chain,
             Err(first) => {
                 let fail = |e: String| PolicyError(format!("chain design for w = {w:?}: {e}"));
@@ -256,7 +295,7 @@ impl ErgodicPolicy {
                     return Err(fail(first.to_string()));
                 };
                 self.stats.chain_fallbacks += 1;
-                design_chain(view.graph, w, fallback.method(), &opts).map_err(|e| {
+                design_one(view, w, fallback).map_err(|e| {
                     fail(format!(
                         "{first}; then the fallback {}: {e}",
                         fallback.name()
@@ -264,7 +303,7 @@ impl ErgodicPolicy {
                 })?
             }
         };
-        self.chain = Some((w.to_vec(), chain.p, chain.slem));
+        self.chain = Some((w.to_vec(), chain, slem));
         Ok(())
     }
 
@@ -287,18 +326,13 @@ impl ErgodicPolicy {
                 let Some((_, p, slem)) = self.chain.as_ref() else {
                     return Err(PolicyError("no chain".into()));
                 };
-                let plan = rollout_plan(
-                    p,
-                    &scored,
-                    view.current,
-                    horizon,
-                    self.options.rollouts,
-                    rng,
-                );
+                let plan = p.rollouts(&scored, view.current, horizon, self.options.rollouts, rng);
+                let (chain, sparse_chain) = p.record();
                 Ok(PlanRecord {
                     tv: tv_distance(&plan.sequence, &w),
                     target_w: w,
-                    chain: Some(p.clone()),
+                    chain,
+                    sparse_chain,
                     slem: slem.is_finite().then_some(*slem),
                     sequence: plan.sequence,
                     all_known,
@@ -317,6 +351,7 @@ impl ErgodicPolicy {
                     tv: tv_distance(&plan.sequence, &w),
                     target_w: w,
                     chain: None,
+                    sparse_chain: None,
                     slem: None,
                     sequence: plan.sequence,
                     all_known,
@@ -342,13 +377,15 @@ impl ErgodicPolicy {
         let Some((w, p, slem)) = self.chain.as_ref() else {
             return Err(PolicyError("no chain".into()));
         };
-        let step = rollout_plan(p, w, view.current, 2, 1, rng);
+        let step = p.rollouts(w, view.current, 2, 1, rng);
         let next = step.sequence.get(1).copied().unwrap_or(view.current);
+        let (chain, sparse_chain) = p.record();
         Ok(Choice {
             next,
             plan: Some(PlanRecord {
                 target_w: w.clone(),
-                chain: Some(p.clone()),
+                chain,
+                sparse_chain,
                 slem: slem.is_finite().then_some(*slem),
                 tv: step.tv,
                 sequence: step.sequence,
@@ -357,6 +394,21 @@ impl ErgodicPolicy {
             }),
         })
     }
+}
+
+/// `method`'s chain for `w` on the view's graph and its SLEM (`NaN` where not computed): dense up
+/// to the crossover (as before, bit for bit), sparse above it.
+fn design_one(
+    view: &PolicyView<'_>,
+    w: &[f64],
+    method: MethodName,
+) -> Result<(Designed, f64), crate::sequencer::ChainError> {
+    if is_large(view.graph) {
+        let (p, slem) = design_large(view.graph, w, method)?;
+        return Ok((Designed::Sparse(Arc::new(p)), slem));
+    }
+    let chain = design_chain(view.graph, w, method.method(), &DesignOptions::default())?;
+    Ok((Designed::Dense(chain.p), chain.slem))
 }
 
 /// The target a plan is scored against when it remembers the trial so far: with `c` the visits so

@@ -12,6 +12,7 @@
 mod ergodic;
 mod greedy;
 mod random;
+mod scale;
 #[cfg(test)]
 mod tests;
 
@@ -66,8 +67,11 @@ impl PolicyView<'_> {
 pub struct PlanRecord {
     /// The target visit distribution `w`.
     pub target_w: Vec<f64>,
-    /// The chain `P` (column-stochastic) when the plan came from one.
+    /// The chain `P` (column-stochastic) when the plan came from one, on graphs of up to
+    /// [`crate::sequencer::sparse::FIRST_ORDER_CROSSOVER`] regions.
     pub chain: Option<DMatrix<f64>>,
+    /// The chain by compressed columns on larger graphs (shared, not copied, from move to move).
+    pub sparse_chain: Option<std::sync::Arc<crate::sequencer::sparse::SparseChain>>,
     /// SLEM of the chain, when known.
     pub slem: Option<f64>,
     /// The planned sequence; `sequence[0]` is the current region.
@@ -338,6 +342,17 @@ impl PolicySpec {
             PolicySpec::Random | PolicySpec::Greedy => Ok(()),
             PolicySpec::Ergodic(o) => o.check(regions, true),
             PolicySpec::ErgodicExact(o) | PolicySpec::ErgodicChain(o) => o.check(regions, false),
+        }
+    }
+
+    /// Checks that the policy's chain design has a solver for `graph`'s size (see [`scale`]): the
+    /// error names the policy, the design and the size.
+    pub fn check_graph(&self, graph: &RegionGraph) -> Result<(), ScenarioError> {
+        match self {
+            PolicySpec::Ergodic(o) | PolicySpec::ErgodicChain(o) => {
+                scale::check_scale(&self.label(), o.method, o.fallback, graph)
+            }
+            _ => Ok(()),
         }
     }
 

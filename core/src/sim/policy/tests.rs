@@ -421,3 +421,55 @@ fn ergodic_chain_samples_the_column_and_redesigns_every_horizon_moves() {
         );
     }
 }
+
+#[test]
+fn ergodic_on_a_large_graph_walks_the_sparse_metropolis_chain() {
+    // 13 × 20 = 260 regions: above the crossover, so the chain is sparse.
+    let g = RegionGraph::grid(13, 20).unwrap();
+    let n = g.len();
+    let h: Vec<f64> = (0..n).map(|i| 0.1 + (i * 37 % 11) as f64 / 20.0).collect();
+    let v = vec![0; n];
+    for planner in [Planner::Rollouts, Planner::Chain] {
+        let options = ErgodicOptions {
+            method: MethodName::Mh,
+            ..ErgodicOptions::default()
+        };
+        let mut p = ErgodicPolicy::new(options, planner);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let c = p.choose(&view(&g, 27, &h, &v), &mut rng).unwrap();
+        let plan = c.plan.expect("a plan record");
+        assert!(plan.chain.is_none() && plan.slem.is_none());
+        let sparse = plan.sparse_chain.expect("the sparse chain");
+        // The dense Metropolis-Hastings design of the same target, entry for entry.
+        let dense = crate::sequencer::design_chain(
+            &g,
+            &plan.target_w,
+            crate::sequencer::ChainMethod::MetropolisHastings,
+            &crate::sequencer::DesignOptions::default(),
+        )
+        .unwrap();
+        assert!((sparse.to_dense() - &dense.p).abs().max() < 1e-15);
+        assert!(c.next == 27 || g.out_neighbours(27).contains(&c.next));
+        for s in plan.sequence.windows(2) {
+            assert!(sparse.get(s[1], s[0]) > 0.0, "move {s:?} not in P");
+        }
+        assert!(
+            (crate::sequencer::tv_distance(&plan.sequence, &plan.target_w) - plan.tv).abs() < 1e-12
+        );
+    }
+    // The upper bound has no large-graph path: refused before any trial, naming the policy.
+    let spec = PolicySpec::Ergodic(ErgodicOptions {
+        method: MethodName::Ub,
+        ..ErgodicOptions::default()
+    });
+    let err = spec.check_graph(&g).unwrap_err().to_string();
+    assert!(
+        err.contains("ergodic-ub") && err.contains("260 regions"),
+        "{err}"
+    );
+    assert!(
+        PolicySpec::ErgodicExact(ErgodicOptions::default())
+            .check_graph(&g)
+            .is_ok()
+    );
+}

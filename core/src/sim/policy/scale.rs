@@ -1,0 +1,119 @@
+//! The ergodic policies' chains on large graphs (issue 14): above
+//! [`FIRST_ORDER_CROSSOVER`] regions a chain is a [`SparseChain`] (memory linear in the edges) and
+//! is designed as `ergoscan chain --solver auto` designs it: Metropolis-Hastings in closed form,
+//! FMRMC, the modified upper bound and the time-discounted design by the first-order solver
+//! ([`design_sparse`]). The upper bound has no large-graph solver, and the first-order one needs
+//! self-loops: those are refused before the study starts ([`check_scale`]) rather than left to the
+//! dense interior-point solver for hours a design. Up to the crossover nothing changes (the dense
+//! designs, bit for bit).
+
+use super::ergodic::MethodName;
+use crate::sequencer::sparse::{
+    FIRST_ORDER_CROSSOVER, FirstOrderOptions, SparseChain, design_sparse, metropolis_sparse,
+};
+use crate::sequencer::{ChainError, ChainMethod, CleanupTolerances, RegionGraph};
+use crate::sim::error::ScenarioError;
+
+/// Whether the ergodic policies design sparse chains on `graph`.
+pub fn is_large(graph: &RegionGraph) -> bool {
+    graph.len() > FIRST_ORDER_CROSSOVER
+}
+
+/// Why `method` cannot design chains on `graph` at this size (`None`: it can, or the graph is
+/// small).
+fn refusal(method: MethodName, graph: &RegionGraph) -> Option<String> {
+    if !is_large(graph) {
+        return None;
+    }
+    let n = graph.len();
+    let why = match method.method() {
+        ChainMethod::MetropolisHastings => return None,
+        ChainMethod::UpperBound => "the upper-bound design has no large-graph solver",
+        _ if !graph.self_loops() => {
+            "the first-order solver needs self-loops and the graph has none"
+        }
+        _ => return None,
+    };
+    Some(format!(
+        "{} on {n} regions: {why}; the dense interior-point solver takes graphs of up to \
+         {FIRST_ORDER_CROSSOVER} regions (above, hours a design); use mh{}",
+        method.name(),
+        if graph.self_loops() {
+            ", fmrmc, mub or demc"
+        } else {
+            ""
+        }
+    ))
+}
+
+/// Checks that the policy `label`'s chain design `method` (and its `fallback`) can run on `graph`.
+pub fn check_scale(
+    label: &str,
+    method: MethodName,
+    fallback: Option<MethodName>,
+    graph: &RegionGraph,
+) -> Result<(), ScenarioError> {
+    for m in std::iter::once(method).chain(fallback) {
+        if let Some(reason) = refusal(m, graph) {
+            return Err(ScenarioError::invalid("policy", label, reason));
+        }
+    }
+    Ok(())
+}
+
+/// `method`'s chain for `w` on a large graph, and its SLEM (`NaN` for Metropolis-Hastings, whose
+/// SLEM is not computed here: that would cost an eigenvalue solve per design).
+pub(super) fn design_large(
+    graph: &RegionGraph,
+    w: &[f64],
+    method: MethodName,
+) -> Result<(SparseChain, f64), ChainError> {
+    match method.method() {
+        ChainMethod::MetropolisHastings => Ok((
+            metropolis_sparse(graph, w, CleanupTolerances::default().tolerance)?,
+            f64::NAN,
+        )),
+        other => {
+            let design = design_sparse(graph, w, other, &FirstOrderOptions::default())?;
+            Ok((design.chain, design.slem))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refuses_only_what_has_no_large_graph_path() {
+        let small = RegionGraph::grid(10, 25).unwrap();
+        let large = RegionGraph::grid(10, 26).unwrap();
+        assert!(!is_large(&small) && is_large(&large));
+        for m in [MethodName::Ub, MethodName::Fmrmc] {
+            assert!(check_scale("p", m, None, &small).is_ok());
+        }
+        let err = check_scale("ergodic-ub", MethodName::Ub, None, &large)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("ergodic-ub") && err.contains("ub on 260 regions") && err.contains("250"),
+            "{err}"
+        );
+        for m in [
+            MethodName::Mh,
+            MethodName::Fmrmc,
+            MethodName::Mub,
+            MethodName::Demc,
+        ] {
+            assert!(check_scale("p", m, Some(MethodName::Mh), &large).is_ok());
+        }
+        // A fallback is checked too.
+        assert!(check_scale("p", MethodName::Mh, Some(MethodName::Ub), &large).is_err());
+        let no_loops = large.clone().with_self_loops(false);
+        let err = check_scale("p", MethodName::Mub, None, &no_loops)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("needs self-loops"), "{err}");
+        assert!(check_scale("p", MethodName::Mh, None, &no_loops).is_ok());
+    }
+}
