@@ -194,3 +194,42 @@ fn the_even_cycle_reaches_its_closed_form() {
     assert!(fo.relative_gap().unwrap() < 1e-4, "{:?}", fo.relative_gap());
     check_sparse_chain(ChainMethod::Fmrmc, &graph, &fo.target, &fo.chain, 1e-9).unwrap();
 }
+
+/// The solver's block Krylov work runs on rayon's threads in units whose arithmetic does not depend
+/// on the thread count: the same design, bit for bit, on 1 and 2 threads.
+#[test]
+fn the_design_is_the_same_bits_on_one_and_two_threads() {
+    let graph = DoubleBottom {
+        bays: 15,
+        frames: 10,
+        sides: 2,
+        seed: 3,
+        ..DoubleBottom::default()
+    }
+    .generate()
+    .unwrap();
+    let w = target(graph.len(), 6);
+    let opts = FirstOrderOptions {
+        max_iterations: 30,
+        ..FirstOrderOptions::default()
+    };
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| design_sparse(&graph, &w, ChainMethod::Fmrmc, &opts).unwrap())
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one.slem.to_bits(), two.slem.to_bits());
+    assert_eq!(one.metropolis_slem.to_bits(), two.metropolis_slem.to_bits());
+    assert_eq!(one.slem_residual.to_bits(), two.slem_residual.to_bits());
+    assert_eq!(one, two);
+    // And the design did something: 30 evaluations improve on Metropolis-Hastings's SLEM.
+    assert!(
+        one.slem < one.metropolis_slem && !one.fell_back,
+        "{} vs {}",
+        one.slem,
+        one.metropolis_slem
+    );
+}

@@ -17,6 +17,13 @@
 //! about 1/30 of one vector's orthogonalisation against a 128-vector basis, so `d = 10` adds about a
 //! third to an evaluation's time. Rayleigh-Ritz is still on `A` (the images `A v` are the first
 //! step of the Chebyshev recurrence), so the Ritz values keep their meaning.
+//!
+//! **Threads** (feature `parallel`): the work is split into units whose arithmetic does not depend
+//! on how many threads run them, so the results are the same bits on any thread count: each vector
+//! of a block is orthogonalised against the basis built before the block (modified Gram-Schmidt,
+//! twice), and multiplied and filtered, on its own; within the block the vectors are then
+//! orthogonalised against each other in order, on one thread; each row of `Vᵀ A V` and each Ritz
+//! vector is one unit. No sum is split across threads.
 
 use crate::sequencer::sdp::dense::linalg::symmetric_eigen;
 use nalgebra::DMatrix;
@@ -48,29 +55,66 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
-/// Orthonormalises `v` against `fixed` and `basis` (two passes); `None` when little is left of it
-/// (it lies in their span to round-off).
-fn orthonormalise(mut v: Vec<f64>, fixed: &[&[f64]], basis: &[Vec<f64>]) -> Option<Vec<f64>> {
-    let before = dot(&v, &v).sqrt();
-    if before == 0.0 || !before.is_finite() {
-        return None;
+/// `f` of every item, in order: on rayon's threads with the feature `parallel` (each item one
+/// unit, so the results do not depend on the thread count), else in turn.
+fn map_each<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        items.par_iter().map(f).collect()
     }
+    #[cfg(not(feature = "parallel"))]
+    {
+        items.iter().map(f).collect()
+    }
+}
+
+/// Removes from `v` its components along `fixed` and `basis` (modified Gram-Schmidt, two passes).
+fn project_out(v: &mut [f64], fixed: &[&[f64]], basis: &[Vec<f64>]) {
     for _ in 0..2 {
         for f in fixed {
-            let c = dot(f, &v);
-            axpy(&mut v, -c, f);
+            let c = dot(f, v);
+            axpy(v, -c, f);
         }
         for b in basis {
-            let c = dot(b, &v);
-            axpy(&mut v, -c, b);
+            let c = dot(b, v);
+            axpy(v, -c, b);
         }
     }
-    let after = dot(&v, &v).sqrt();
-    if after <= 1e-10 * before {
-        return None;
+}
+
+/// Orthonormalises the block against `fixed` and `basis` (each vector on its own, in parallel),
+/// then each against the block's earlier vectors (in order); a vector of which little is left
+/// (below 1e-10 of its norm: it lies in the span to round-off) is dropped. At most `room` vectors.
+fn orthonormalise_block(
+    block: Vec<Vec<f64>>,
+    fixed: &[&[f64]],
+    basis: &[Vec<f64>],
+    room: usize,
+) -> Vec<Vec<f64>> {
+    let projected = map_each(&block, |v| {
+        let before = dot(v, v).sqrt();
+        if before == 0.0 || !before.is_finite() {
+            return None;
+        }
+        let mut v = v.clone();
+        project_out(&mut v, fixed, basis);
+        Some((v, before))
+    });
+    let mut accepted: Vec<Vec<f64>> = Vec::with_capacity(block.len().min(room));
+    for (mut v, before) in projected.into_iter().flatten() {
+        if accepted.len() >= room {
+            break;
+        }
+        project_out(&mut v, &[], &accepted);
+        let after = dot(&v, &v).sqrt();
+        if after <= 1e-10 * before || !after.is_finite() {
+            continue;
+        }
+        v.iter_mut().for_each(|x| *x /= after);
+        accepted.push(v);
     }
-    v.iter_mut().for_each(|x| *x /= after);
-    Some(v)
+    accepted
 }
 
 /// The `keep_low` smallest and `keep_high` largest Ritz pairs of the symmetric operator `apply`
@@ -79,7 +123,7 @@ fn orthonormalise(mut v: Vec<f64>, fixed: &[&[f64]], basis: &[Vec<f64>]) -> Opti
 /// each once (fewer when the space is small).
 pub fn extreme_ritz_pairs(
     n: usize,
-    apply: &mut dyn FnMut(&[f64], &mut [f64]),
+    apply: &(dyn Fn(&[f64], &mut [f64]) + Sync),
     deflate: &[&[f64]],
     start: &[Vec<f64>],
     size: KrylovSize,
@@ -106,7 +150,12 @@ impl Filter {
 
     /// `T_d(B) v` from `v` and `av = A v` (the recurrence `y_{k+1} = 2 B y_k − y_{k−1}`), each step
     /// rescaled to unit size (only the direction matters) so nothing overflows.
-    fn apply(&self, apply: &mut dyn FnMut(&[f64], &mut [f64]), v: &[f64], av: &[f64]) -> Vec<f64> {
+    fn apply(
+        &self,
+        apply: &(dyn Fn(&[f64], &mut [f64]) + Sync),
+        v: &[f64],
+        av: &[f64],
+    ) -> Vec<f64> {
         let alpha = 2.0 / (self.high - self.low);
         let beta = -(self.high + self.low) / (self.high - self.low);
         let mut prev = v.to_vec();
@@ -143,7 +192,7 @@ impl Filter {
 #[allow(clippy::too_many_arguments)]
 pub fn extreme_ritz_pairs_filtered(
     n: usize,
-    apply: &mut dyn FnMut(&[f64], &mut [f64]),
+    apply: &(dyn Fn(&[f64], &mut [f64]) + Sync),
     deflate: &[&[f64]],
     start: &[Vec<f64>],
     size: KrylovSize,
@@ -163,20 +212,21 @@ pub fn extreme_ritz_pairs_filtered(
     }
     let mut tries = 0;
     while basis.len() < max_basis && !block.is_empty() {
-        let mut next = Vec::with_capacity(block.len());
-        for v in block {
-            if basis.len() >= max_basis {
-                break;
-            }
-            let Some(v) = orthonormalise(v, deflate, &basis) else {
-                continue;
-            };
+        let accepted = orthonormalise_block(block, deflate, &basis, max_basis - basis.len());
+        // Each vector's image and filtered image on its own (the Chebyshev filter is most of the
+        // products).
+        let products = map_each(&accepted, |v| {
             let mut av = vec![0.0; n];
-            apply(&v, &mut av);
-            next.push(match &filter {
-                Some(f) => f.apply(apply, &v, &av),
+            apply(v, &mut av);
+            let next = match &filter {
+                Some(f) => f.apply(apply, v, &av),
                 None => av.clone(),
-            });
+            };
+            (av, next)
+        });
+        let mut next = Vec::with_capacity(products.len());
+        for (v, (av, filtered)) in accepted.into_iter().zip(products) {
+            next.push(filtered);
             basis.push(v);
             images.push(av);
         }
@@ -198,11 +248,14 @@ fn rayleigh_ritz(v: &[Vec<f64>], av: &[Vec<f64>], keep_low: usize, keep_high: us
     if m == 0 {
         return Ritz::default();
     }
+    // Symmetric in exact arithmetic: one product per pair, a row of the upper triangle a unit.
+    let rows: Vec<usize> = (0..m).collect();
+    let upper = map_each(&rows, |&i| {
+        (i..m).map(|j| dot(&v[i], &av[j])).collect::<Vec<f64>>()
+    });
     let mut t = DMatrix::zeros(m, m);
-    for i in 0..m {
-        for j in i..m {
-            // Symmetric in exact arithmetic: one product per pair.
-            let x = dot(&v[i], &av[j]);
+    for (i, row) in upper.iter().enumerate() {
+        for (j, &x) in (i..m).zip(row) {
             t[(i, j)] = x;
             t[(j, i)] = x;
         }
@@ -222,8 +275,7 @@ fn rayleigh_ritz(v: &[Vec<f64>], av: &[Vec<f64>], keep_low: usize, keep_high: us
     }
     chosen.sort_by(|&a, &b| d[a].total_cmp(&d[b]));
     let n = v[0].len();
-    let mut out = Ritz::default();
-    for k in chosen {
+    let pairs = map_each(&chosen, |&k| {
         let mut u = vec![0.0; n];
         let mut au = vec![0.0; n];
         for c in 0..m {
@@ -231,8 +283,12 @@ fn rayleigh_ritz(v: &[Vec<f64>], av: &[Vec<f64>], keep_low: usize, keep_high: us
             axpy(&mut au, t[(c, k)], &av[c]);
         }
         axpy(&mut au, -d[k], &u);
-        out.residuals.push(dot(&au, &au).sqrt());
-        out.values.push(d[k]);
+        (d[k], u, dot(&au, &au).sqrt())
+    });
+    let mut out = Ritz::default();
+    for (value, u, residual) in pairs {
+        out.residuals.push(residual);
+        out.values.push(value);
         out.vectors.push(u);
     }
     out
@@ -244,7 +300,7 @@ mod tests {
 
     /// The path Laplacian-like tridiagonal matrix `tridiag(1, 0, 1)` of side `n`: eigenvalues
     /// `2 cos(kπ/(n + 1))`, `k = 1..n`.
-    fn tridiagonal(n: usize) -> impl FnMut(&[f64], &mut [f64]) {
+    fn tridiagonal(n: usize) -> impl Fn(&[f64], &mut [f64]) + Sync {
         move |x: &[f64], y: &mut [f64]| {
             for i in 0..n {
                 let mut s = 0.0;
@@ -263,12 +319,12 @@ mod tests {
     fn extreme_eigenvalues_of_a_known_spectrum() {
         // A space that fills R^n: Rayleigh-Ritz is then exact.
         let n = 120;
-        let mut op = tridiagonal(n);
+        let op = tridiagonal(n);
         let size = KrylovSize {
             block: 4,
             steps: 40,
         };
-        let r = extreme_ritz_pairs(n, &mut op, &[], &[], size, 2, 2);
+        let r = extreme_ritz_pairs(n, &op, &[], &[], size, 2, 2);
         let exact = |k: usize| 2.0 * (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).cos();
         assert_eq!(r.values.len(), 4);
         for (got, want) in r
@@ -287,10 +343,10 @@ mod tests {
     #[test]
     fn a_partial_space_brackets_and_a_warm_start_improves() {
         let n = 3000;
-        let mut op = tridiagonal(n);
+        let op = tridiagonal(n);
         let top = 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
         let size = KrylovSize { block: 4, steps: 8 };
-        let cold = extreme_ritz_pairs(n, &mut op, &[], &[], size, 1, 2);
+        let cold = extreme_ritz_pairs(n, &op, &[], &[], size, 1, 2);
         let (theta, res) = (cold.values[2], cold.residuals[2]);
         // Ritz values lie inside the spectrum; the largest is within its residual of an
         // eigenvalue, and here that is the top one (the residual is below the distance to others).
@@ -300,7 +356,7 @@ mod tests {
         // extreme (Courant-Fischer), and repeated warm starts converge.
         let mut ritz = cold.clone();
         for _ in 0..30 {
-            let next = extreme_ritz_pairs(n, &mut op, &[], &ritz.vectors, size, 1, 2);
+            let next = extreme_ritz_pairs(n, &op, &[], &ritz.vectors, size, 1, 2);
             assert!(next.values[2] >= ritz.values[2] - 1e-12);
             assert!(next.values[0] <= ritz.values[0] + 1e-12);
             ritz = next;
@@ -318,18 +374,18 @@ mod tests {
         // ship scale. From the same warm start and a basis of the same size, the space of the
         // filter damping [second lowest, second highest Ritz value] ends far closer to the top.
         let n = 3000;
-        let mut op = tridiagonal(n);
+        let op = tridiagonal(n);
         let top = 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
         let size = KrylovSize { block: 4, steps: 8 };
-        let cold = extreme_ritz_pairs(n, &mut op, &[], &[], size, 2, 2);
-        let plain = extreme_ritz_pairs(n, &mut op, &[], &cold.vectors, size, 2, 2);
+        let cold = extreme_ritz_pairs(n, &op, &[], &[], size, 2, 2);
+        let plain = extreme_ritz_pairs(n, &op, &[], &cold.vectors, size, 2, 2);
         let filter = Filter {
             low: cold.values[1],
             high: cold.values[2],
             degree: 10,
         };
         let filtered =
-            extreme_ritz_pairs_filtered(n, &mut op, &[], &cold.vectors, size, Some(filter), 2, 2);
+            extreme_ritz_pairs_filtered(n, &op, &[], &cold.vectors, size, Some(filter), 2, 2);
         let (e_plain, e_filtered) = (top - plain.values[3], top - filtered.values[3]);
         // Ritz values stay inside the spectrum.
         assert!(e_filtered >= -1e-12 && e_plain >= -1e-12);
@@ -351,8 +407,7 @@ mod tests {
                 ..filter
             },
         ] {
-            let same =
-                extreme_ritz_pairs_filtered(n, &mut op, &[], &cold.vectors, size, Some(f), 2, 2);
+            let same = extreme_ritz_pairs_filtered(n, &op, &[], &cold.vectors, size, Some(f), 2, 2);
             assert_eq!(same, plain);
         }
     }
@@ -361,14 +416,14 @@ mod tests {
     fn deflation_and_a_full_small_space() {
         // On R^5 with the identity scaled by position, deflating e_4 leaves eigenvalues 0..3.
         let n = 5;
-        let mut op = |x: &[f64], y: &mut [f64]| {
+        let op = |x: &[f64], y: &mut [f64]| {
             for i in 0..n {
                 y[i] = i as f64 * x[i];
             }
         };
         let e4 = [0.0, 0.0, 0.0, 0.0, 1.0];
         let size = KrylovSize { block: 3, steps: 5 };
-        let r = extreme_ritz_pairs(n, &mut op, &[&e4[..]], &[], size, 1, 1);
+        let r = extreme_ritz_pairs(n, &op, &[&e4[..]], &[], size, 1, 1);
         assert_eq!(r.values.len(), 2);
         assert!(r.values[0].abs() < 1e-12 && (r.values[1] - 3.0).abs() < 1e-12);
     }

@@ -124,7 +124,7 @@ pub(crate) fn evaluate(
     let n = space.n();
     let pairs = krylov.pairs;
     let diag = space.linear_diagonal(s);
-    let mut apply = |x: &[f64], y: &mut [f64]| space.apply(s, &diag, x, y);
+    let apply = |x: &[f64], y: &mut [f64]| space.apply(s, &diag, x, y);
     let (low, block) = match sides {
         Sides::Both => (pairs, 2 * pairs),
         Sides::Top => (0, pairs.max(2)),
@@ -141,7 +141,7 @@ pub(crate) fn evaluate(
     let q = space.q.as_slice();
     let ritz = extreme_ritz_pairs_filtered(
         n,
-        &mut apply,
+        &apply,
         &[q],
         warm,
         KrylovSize {
