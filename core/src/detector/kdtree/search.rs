@@ -214,7 +214,8 @@ impl Neighbours {
                 for &di in &d {
                     m = if di < m { di } else { m };
                 }
-                if !(m <= self.worst[j]) {
+                // (`m` is never NaN: it only takes values below it)
+                if m > self.worst[j] {
                     continue;
                 }
                 let mut best = u128::MAX;
