@@ -347,3 +347,49 @@ fn slem_study_writes_its_outputs_and_is_thread_independent() {
     // No temporary files left behind.
     assert_eq!(std::fs::read_dir(&one).unwrap().count(), 4);
 }
+
+#[test]
+fn a_target_from_a_file_equals_the_same_list_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    // commas, spaces and new lines all separate weights
+    let file = write(dir.path(), "w.txt", "1, 2\n3\t4\n\n5 6 7,8\n9\n");
+    let list = "1,2,3,4,5,6,7,8,9";
+    let from = |target: &str| {
+        let out = run(&[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            target,
+            "--method",
+            "mh",
+            "--json",
+        ]);
+        assert_eq!(out.code, Some(0), "{}", out.stderr);
+        let v: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+        (v["P"].clone(), v["slem"].clone())
+    };
+    assert_eq!(from(&format!("@{file}")), from(list));
+    // a bad weight names the file and the weight; a missing file names the file
+    let bad = write(dir.path(), "bad.txt", "1 2 3 4 x 6 7 8 9");
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            &format!("@{bad}"),
+        ],
+        "bad.txt: --target: weight 4 (\"x\") is not a number",
+    );
+    assert_one_line_error(
+        &[
+            "chain",
+            "--graph",
+            "builtin:tank-grid",
+            "--target",
+            "@/no/such/weights.txt",
+        ],
+        "cannot read weights file /no/such/weights.txt",
+    );
+}

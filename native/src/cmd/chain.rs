@@ -93,8 +93,9 @@ pub struct GraphTarget {
     /// `builtin:tank-grid-directed` (SPEC 3.1).
     #[arg(long, value_name = "G.json")]
     pub graph: String,
-    /// Target distribution: one positive weight per region, comma-separated (normalised here), or
-    /// `uniform`.
+    /// Target distribution: one positive weight per region, comma-separated (normalised here),
+    /// `uniform`, or `@FILE`: the weights from a text file, separated by commas, spaces or new
+    /// lines (for thousands of regions, whose list is longer than a command line may be).
     #[arg(long, value_name = "w0,w1,...", allow_hyphen_values = true)]
     pub target: String,
     /// Forbid staying in a region (overrides the file's `self_loops`).
@@ -109,7 +110,21 @@ impl GraphTarget {
         if self.no_self_loops {
             graph = graph.with_self_loops(false);
         }
-        let w = parse_target(&self.target, graph.len())?;
+        let w = match self.target.strip_prefix('@') {
+            Some(file) => {
+                let text = std::fs::read_to_string(file).map_err(|e| {
+                    CliError::new(format!("--target: cannot read weights file {file}: {e}"))
+                })?;
+                let list = text
+                    .split(|c: char| c == ',' || c.is_whitespace())
+                    .filter(|t| !t.is_empty())
+                    .collect::<Vec<_>>()
+                    .join(",");
+                parse_target(&list, graph.len())
+                    .map_err(|e| CliError::new(format!("{file}: {}", e.0)))?
+            }
+            None => parse_target(&self.target, graph.len())?,
+        };
         Ok((graph, w))
     }
 }
