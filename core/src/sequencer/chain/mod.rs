@@ -10,7 +10,7 @@ mod cleanup;
 pub mod discounted_ergodic;
 pub mod fmrmc;
 mod formulation;
-mod metropolis;
+pub(crate) mod metropolis;
 pub mod modified_upper_bound;
 mod solve;
 mod target;

@@ -4,8 +4,7 @@
 
 use super::chain::{SparseChain, check_sparse_chain};
 use crate::sequencer::RegionGraph;
-use crate::sequencer::chain::fmrmc::require_two_way_connected;
-use crate::sequencer::chain::{ChainError, ChainMethod, normalise_target};
+use crate::sequencer::chain::{ChainError, ChainMethod, metropolis, normalise_target};
 
 /// The Metropolis-Hastings chain for the target `weights` (normalised here) on `graph`, checked:
 /// `P_ij = (1/d_j) min(1, w_i d_j / (w_j d_i))` over the `d_j` regions joined to `j` both ways, the
@@ -16,33 +15,18 @@ pub fn metropolis_sparse(
     weights: &[f64],
     stay_tolerance: f64,
 ) -> Result<SparseChain, ChainError> {
-    let method = ChainMethod::MetropolisHastings;
     let n = graph.len();
     let w = normalise_target(weights, n)?;
-    require_two_way_connected(graph, method)?;
-    let neighbours: Vec<Vec<usize>> = (0..n).map(|j| graph.two_way_neighbours(j)).collect();
-    let degree: Vec<f64> = neighbours.iter().map(|l| l.len() as f64).collect();
     let mut col_start = Vec::with_capacity(n + 1);
     col_start.push(0);
     let (mut rows, mut values) = (Vec::new(), Vec::new());
-    for j in 0..n {
-        let mut entries: Vec<(usize, f64)> = Vec::with_capacity(neighbours[j].len() + 1);
-        let mut stay = 1.0;
-        for &i in &neighbours[j] {
-            let pij = (1.0 / degree[j]) * (w[i] * degree[j] / (w[j] * degree[i])).min(1.0);
-            entries.push((i, pij));
-            stay -= pij;
-        }
-        let stay = stay.max(0.0);
-        if !graph.self_loops() && stay > stay_tolerance {
-            return Err(ChainError::NeedsSelfLoops {
-                method,
-                region: j,
-                stay,
-            });
-        }
-        if graph.self_loops() && stay > 0.0 {
-            entries.push((j, stay));
+    for (j, col) in metropolis::columns(graph, &w, stay_tolerance)?
+        .into_iter()
+        .enumerate()
+    {
+        let mut entries = col.moves;
+        if graph.self_loops() && col.stay > 0.0 {
+            entries.push((j, col.stay));
         }
         entries.sort_unstable_by_key(|&(i, _)| i);
         for (i, v) in entries {
@@ -52,7 +36,7 @@ pub fn metropolis_sparse(
         col_start.push(rows.len());
     }
     let chain = SparseChain::from_columns(n, col_start, rows, values);
-    check_sparse_chain(method, graph, &w, &chain, 1e-9)?;
+    check_sparse_chain(ChainMethod::MetropolisHastings, graph, &w, &chain, 1e-9)?;
     Ok(chain)
 }
 
