@@ -16,6 +16,16 @@
 //! (both terms ~`a ln a`); for `a ≥ 10` it is computed as `a·(ln(1+t) − t) + ½ ln(a/2π) − S(a)`
 //! with `t = (y − a)/a` and `S` the Stirling series, which keeps full precision for any `ν`.
 //! `ln Γ` uses Lanczos (g = 7, 9 terms) below 10 and the Stirling series above.
+//!
+//! **Whole numbers of degrees of freedom** (the detector's: `dof_per_point · k`, 15 by default)
+//! take cheaper forms of the same two expansions ([`Sums`], for `ν ≤ 60` and `y ≤ 300`, where
+//! nothing underflows): above `y = a + 1` the finite sums `Q(n, y) = e^{−y} Σ_{i<n} yⁱ/i!` and
+//! `Q(n + ½, y) = erfc(√y) + e^{−y} Σ_{1≤i≤n} y^{i−½}/Γ(i + ½)` (all terms positive, so `Q` is
+//! accurate to a few ulp, and `Q < ½` there, so `ln Q` keeps that relative precision); below it
+//! the series of `P` with the prefactor `e^{−y} yᵃ / Γ(a)` in linear space (`yᵃ` by products)
+//! and tabulated reciprocals instead of a division a term. One `exp` and one logarithm a call
+//! (and one `erfc` above `a + 1` for odd `ν`) instead of three or four and tens of divisions:
+//! the detector evaluates two tails per scan point.
 
 use super::DetectorError;
 use crate::math;
@@ -101,6 +111,124 @@ pub struct ChiSquareTail {
     /// `½ ln(a/2π) − S(a)` for the large-`a` prefactor.
     large_a_const: f64,
     max_iter: usize,
+    sums: Option<Sums>,
+}
+
+/// Degrees of freedom up to this many take the finite sums.
+const CLOSED_MAX_DOF: usize = 60;
+
+/// `y = x/2` up to this takes the finite sums (`e^{−y}` and `erfc(√y)` are far from underflow).
+const CLOSED_MAX_Y: f64 = 300.0;
+
+/// Reciprocals `1/(a + i)` kept for the series' first terms (it needs at most ~60 below
+/// `y = a + 1` for `a ≤ 30`; later terms divide).
+const SERIES_TABLE: usize = 64;
+
+/// The sums of a whole number `2a` of degrees of freedom (module doc): `Q` from the finite sum
+/// `Σ c_i yⁱ` (`c_i = 1/i!`, or `1/Γ(i + 3/2)` for `a = n + ½`, the sum then times `√y`) above
+/// `y = a + 1`, and `P` from the series with its prefactor `e^{−y} yᵃ/Γ(a)` in linear space
+/// (`yᵃ` by products) below, so that neither needs a logarithm but the last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sums {
+    /// `⌊a⌋`.
+    n: usize,
+    /// `a = n + ½`.
+    half: bool,
+    c: [f64; CLOSED_MAX_DOF / 2],
+    /// `1/(a + i)`.
+    inv: [f64; SERIES_TABLE],
+    inv_gamma_a: f64,
+}
+
+impl Sums {
+    fn of(dof: f64, a: f64) -> Option<Sums> {
+        if dof.fract() != 0.0 || dof > CLOSED_MAX_DOF as f64 {
+            return None;
+        }
+        let two_a = dof as usize;
+        let (n, half) = (two_a / 2, two_a % 2 == 1);
+        let mut c = [0.0; CLOSED_MAX_DOF / 2];
+        // 1/i! (i < n), or 1/Γ(i + 3/2) from Γ(3/2) = √π/2 and Γ(x + 1) = x Γ(x)
+        let mut g = if half {
+            0.5 * std::f64::consts::PI.sqrt()
+        } else {
+            1.0
+        };
+        for (i, ci) in c.iter_mut().enumerate().take(n) {
+            if i > 0 {
+                g *= if half { i as f64 + 0.5 } else { i as f64 };
+            }
+            *ci = 1.0 / g;
+        }
+        // Γ(a) as a product (exp(−ln Γ(a)) would carry ln Γ(a)'s absolute error as a relative one):
+        // Γ(n) = (n − 1)!, Γ(n + ½) = √π Π_{i<n} (i + ½)
+        let gamma_a = if half {
+            (0..n).fold(std::f64::consts::PI.sqrt(), |g, i| g * (i as f64 + 0.5))
+        } else {
+            (1..n).fold(1.0, |g, i| g * i as f64)
+        };
+        let mut inv = [0.0; SERIES_TABLE];
+        for (i, v) in inv.iter_mut().enumerate() {
+            *v = 1.0 / (a + i as f64);
+        }
+        Some(Sums {
+            n,
+            half,
+            c,
+            inv,
+            inv_gamma_a: 1.0 / gamma_a,
+        })
+    }
+
+    /// `Q(a, y)` by the finite sum, for `0 < y ≤ CLOSED_MAX_Y`.
+    #[inline]
+    fn q(&self, y: f64) -> f64 {
+        let sum = self.c[..self.n]
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &ci| acc * y + ci);
+        if self.half {
+            let r = y.sqrt();
+            math::erfc(r) + math::exp(-y) * (r * sum)
+        } else {
+            math::exp(-y) * sum
+        }
+    }
+
+    /// `P(a, y)` by the series, for `0 < y < a + 1`; `None` where `yᵃ` would lose precision
+    /// to underflow.
+    #[inline]
+    fn p(&self, a: f64, y: f64, max_iter: usize) -> Option<f64> {
+        // yᵃ = yⁿ (√y), by squaring
+        let (mut ya, mut base, mut e) = (1.0, y, self.n);
+        while e > 0 {
+            if e & 1 == 1 {
+                ya *= base;
+            }
+            base *= base;
+            e >>= 1;
+        }
+        if self.half {
+            ya *= y.sqrt();
+        }
+        if ya < 1e-250 {
+            return None;
+        }
+        let mut del = self.inv[0];
+        let mut sum = del;
+        for i in 1..max_iter {
+            del *= if i < SERIES_TABLE {
+                y * self.inv[i]
+            } else {
+                y / (a + i as f64)
+            };
+            sum += del;
+            if del < sum * EPS {
+                break;
+            }
+        }
+        Some(math::exp(-y) * ya * self.inv_gamma_a * sum)
+    }
 }
 
 impl ChiSquareTail {
@@ -122,6 +250,7 @@ impl ChiSquareTail {
             large_a_const,
             // Both expansions need O(√a) terms near y ≈ a; this bound is far above that.
             max_iter: 300 + (40.0 * a.sqrt()) as usize,
+            sums: Sums::of(dof, a),
         })
     }
 
@@ -178,6 +307,23 @@ impl ChiSquareTail {
         }
         let a = self.a;
         let y = 0.5 * x;
+        if let Some(sums) = &self.sums
+            && y <= CLOSED_MAX_Y
+        {
+            if y >= a + 1.0 {
+                // Q ≤ ~½ here, so ln Q keeps the sum's relative precision
+                return math::ln(sums.q(y));
+            }
+            if let Some(p) = sums.p(a, y, self.max_iter) {
+                return math::ln_1p(-p);
+            }
+        }
+        self.ln_q_expansion(y)
+    }
+
+    /// `ln Q(a, y)` by the series or the continued fraction (module doc), for `y > 0` finite.
+    fn ln_q_expansion(&self, y: f64) -> f64 {
+        let a = self.a;
         if y < a + 1.0 {
             // P(a, y) = prefactor · Σ_{n≥0} yⁿ / (a (a+1) … (a+n)).
             let mut ap = a;
@@ -404,6 +550,52 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn whole_dof_sums_match_the_expansions() {
+        // Every whole ν the sums take, across the range where they are used, both sides of
+        // y = a + 1: the same logarithm as the general series / continued fraction to 1e-13
+        // (the expansion's prefactor `exp(a ln y − …)` carries ~a|ln y|·ε: 1e-13 at ν = 60,
+        // y = 1.5e-3, where the sums are within 1e-14 of mpmath, below).
+        for nu in 1..=CLOSED_MAX_DOF {
+            let t = ChiSquareTail::new(nu as f64).unwrap();
+            assert!(t.sums.is_some(), "ν={nu}");
+            for i in 1..=2000 {
+                let y = 1e-3 * 1.006_f64.powi(i);
+                if y > CLOSED_MAX_Y {
+                    break;
+                }
+                let want = t.ln_q_expansion(y);
+                let got = t.ln_sf(2.0 * y);
+                assert!(rel(got, want) < 2e-13, "ν={nu} y={y}: {got} vs {want}");
+            }
+        }
+        // mpmath (60 digits, ln1p(−P)), both sides of y = a + 1
+        let cases = [
+            (60.0, 0.002915431091704653, -3.061_334_812_666_361_455_3e-118),
+            (15.0, 6.0, -0.020_460_141_759_275_771_317),
+            (15.0, 16.0, -0.962_199_439_983_311_221_65),
+            (15.0, 18.0, -1.336_873_688_439_599_619_6),
+            (3.0, 0.4, -0.061_617_463_754_097_931_234),
+            (1.0, 4.0, -3.090_037_153_122_086_639_4),
+            (60.0, 58.0, -0.599_345_619_454_453_406_77),
+            (60.0, 80.0, -3.141_251_065_344_277_528),
+            (4.0, 0.02, -0.000_049_669_146_831_917_151_785),
+        ];
+        for (nu, x, want) in cases {
+            let got = ln_chi2_sf(nu, x);
+            assert!(rel(got, want) < 1e-14, "ν={nu} x={x}: {got} vs {want}");
+        }
+        // Not whole, or too many: no sums.
+        for nu in [0.5, 15.5, 61.0, 3000.0] {
+            assert!(ChiSquareTail::new(nu).unwrap().sums.is_none(), "ν={nu}");
+        }
+        // Beyond CLOSED_MAX_Y, and where yᵃ underflows, the general expansions.
+        let t = ChiSquareTail::new(15.0).unwrap();
+        assert_eq!(t.ln_sf(2.0 * 400.0), t.ln_q_expansion(400.0));
+        let t = ChiSquareTail::new(60.0).unwrap();
+        assert_eq!(t.ln_sf(1e-12), t.ln_q_expansion(0.5e-12));
     }
 
     #[test]

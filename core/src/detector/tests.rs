@@ -447,7 +447,9 @@ proptest! {
 /// both `cargo test -p ergoscan-core` and `cargo test -p ergoscan-core --no-default-features`.
 /// The constant is the bitwise checksum of this case; if the algorithm changes on purpose, record
 /// the new value (it is printed). (Recorded with `crate::math`'s libm functions; with std's `exp`
-/// and `ln`, glibc's, the sums were 7_056_926_784_839_441_797 and 707_359_020_735_605_091.)
+/// and `ln`, glibc's, the sums were 7_056_926_784_839_441_797 and 707_359_020_735_605_091; before the χ² tail's
+/// finite sums for whole degrees of freedom, 7_056_926_784_845_577_324 and
+/// 707_359_020_735_749_954.)
 #[test]
 fn parallel_feature_does_not_change_a_bit() {
     let (model, scan) = random_case(9, 3000, 9000, true);
@@ -466,7 +468,7 @@ fn parallel_feature_does_not_change_a_bit() {
     assert_eq!(sums, GOLDEN_CHECKSUMS);
 }
 
-const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_845_577_324, 707_359_020_735_749_954];
+const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_030_769, 707_359_020_735_735_781];
 
 /// The seed code's normal tail (`ReferenceTail::Normal`): three points above reference point 4 of a
 /// plane (variance 0.25, so `s = 0.25`), `k = 1`: reference point 4 alone gets

@@ -34,6 +34,12 @@ pub fn exp(x: f64) -> f64 {
     libm::exp(x)
 }
 
+/// The complementary error function `erfc(x) = 1 − erf(x)`, accurate where it is small.
+#[inline]
+pub fn erfc(x: f64) -> f64 {
+    libm::erfc(x)
+}
+
 /// `√(x² + y²)` without overflow.
 #[inline]
 pub fn hypot(x: f64, y: f64) -> f64 {

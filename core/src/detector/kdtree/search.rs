@@ -118,15 +118,53 @@ impl Neighbours {
         if target.len() == 0 || self.m == 0 {
             return;
         }
-        let first_leaf = 1usize << target.depth;
         let mut bound = f64::INFINITY;
         let hint = self.hint;
         if hint < target.leaves() {
+            // Bottom-up from the hint leaf: every other leaf lies in exactly one sibling of a
+            // node on the hint's path to the root, so searching those siblings, nearest level
+            // first, examines what a search from the root would (the same pruning rule, and
+            // the order never decides a result), without descending the path again.
             self.scan_leaf(target, hint);
             bound = self.bound();
+            let mut node = (1usize << target.depth) + hint;
+            while node > 1 {
+                let sibling = node ^ 1;
+                let lb = group.dist2_to_box(&target.node_box(sibling));
+                if lb <= bound {
+                    bound = self.descend(group, target, sibling, lb, bound);
+                }
+                node >>= 1;
+            }
+        } else {
+            let lb = group.dist2_to_box(&target.node_box(1));
+            self.descend(group, target, 1, lb, bound);
         }
+        for j in 0..self.m {
+            let base = j * self.c;
+            for i in base..base + self.len[j] {
+                self.pos[i] = self.keys[i] as u32;
+            }
+        }
+        if self.len[0] > 0 {
+            self.hint = self.pos[0] as usize / LEAF;
+        }
+    }
+
+    /// Searches the subtree of `root` (whose box is `lb` from the group) depth-first, nearer
+    /// child first, skipping every node whose box is farther than the bound; returns the bound.
+    fn descend(
+        &mut self,
+        group: &Aabb,
+        target: &KdTree,
+        root: usize,
+        lb: f64,
+        mut bound: f64,
+    ) -> f64 {
+        let first_leaf = 1usize << target.depth;
+        let hint = self.hint;
         let mut stack = [(0usize, 0.0f64); STACK];
-        stack[0] = (1, group.dist2_to_box(&target.node_box(1)));
+        stack[0] = (root, lb);
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
@@ -163,15 +201,7 @@ impl Neighbours {
                 sp += 1;
             }
         }
-        for j in 0..self.m {
-            let base = j * self.c;
-            for i in base..base + self.len[j] {
-                self.pos[i] = self.keys[i] as u32;
-            }
-        }
-        if self.len[0] > 0 {
-            self.hint = self.pos[0] as usize / LEAF;
-        }
+        bound
     }
 
     /// The largest `c`-th distance of the group.
