@@ -22,6 +22,11 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+/// The allocator the `ergoscan` binary runs the detector with (native/src/main.rs), so that the
+/// benchmark measures what a user gets, not the system allocator's page faults.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Points in the reference and in the scan; `ERGOSCAN_BENCH_POINTS` overrides it (e.g. 100000
 /// to compare variants under `valgrind --tool=callgrind`, which is ~50× slower).
 fn points() -> usize {

@@ -1,29 +1,12 @@
 //! `ergoscan`: the command line of ergoscan. A thin layer over `ergoscan-core`: it parses flags,
 //! reads and writes files, and turns every error into one clear line on stderr and exit code 2.
 
+mod allocator;
 mod blas;
 mod cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-
-/// mimalloc, as rerun uses: the detector allocates and frees buffers of tens of megabytes per
-/// scan, which glibc's malloc hands back to the kernel and faults in again (docs/ARCHITECTURE.md).
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
-
-/// mimalloc's `mi_option_purge_delay` (the same index in its v2 and v3 headers; the sys crate
-/// does not name it).
-const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
-
-/// Memory freed goes back to the kernel at once instead of after mimalloc's default 10 ms: at
-/// scanner scale a freed buffer of a gigabyte (a tree's build items, a chunk's points) would
-/// otherwise still count while the next is made (50M-point scan: 4.08 GB peak, 3.30 GB with
-/// this). Called before any allocation of size.
-fn tune_allocator() {
-    // SAFETY: sets a plain integer option; mimalloc documents it as callable at any time.
-    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, 0) };
-}
 
 #[derive(Parser)]
 #[command(
@@ -57,7 +40,6 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    tune_allocator();
     blas::ensure_safe_kernels();
     // a malformed LAS/LAZ/E57 file may panic inside its reader crate: that panic becomes the one
     // error line below, without the default hook's message above it

@@ -3,8 +3,11 @@
 //! Sampling is uniform by area: a triangle is drawn with probability proportional to its area (a
 //! binary search in the cumulative areas), then a point uniformly inside it (`√r₁` barycentric trick).
 //! Every point carries its triangle's unit normal `(b − a) × (c − a)` (the winding, see [`Mesh`]).
-//! One `ChaCha8Rng` seeded with `seed_from_u64(seed)` draws everything in order, so a seed gives the
-//! same points on every machine.
+//! One `ChaCha8Rng` stream seeded with `seed_from_u64(seed)` draws everything in order, so a seed
+//! gives the same points on every machine. Every point takes exactly [`WORDS_PER_POINT`] words of
+//! the stream (three `f64` draws of two 32-bit words each), so point `i`'s draws start at word
+//! `6i`: chunks of points are drawn side by side, each from its own position in the one stream
+//! (`set_word_pos`), with the same numbers as one pass on any thread count.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -13,6 +16,13 @@ use super::cloud::PointCloud;
 use super::error::{IoError, Location};
 use super::mesh::Mesh;
 use crate::detector::ReferenceModel;
+use crate::detector::parallel::for_each_chunk_pair;
+
+/// Words of the random stream one point takes: three `f64` draws of one `u64` (two words) each.
+const WORDS_PER_POINT: u128 = 6;
+
+/// Points sampled in one piece of work.
+const SAMPLE_CHUNK: usize = 1 << 16;
 
 /// What a mesh looked like to the sampler (for the summary the CLI prints).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,23 +70,31 @@ pub fn sample_mesh(
             triangles: mesh.triangles.len(),
         });
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut points = Vec::with_capacity(n);
-    let mut point_normals = Vec::with_capacity(n);
-    for _ in 0..n {
-        let u = rng.random::<f64>() * total;
-        let k = cum.partition_point(|&c| c <= u).min(tris.len() - 1);
-        let [a, b, c] = mesh.triangles[tris[k]].map(|i| mesh.vertices[i as usize]);
-        let s = rng.random::<f64>().sqrt();
-        let r2 = rng.random::<f64>();
-        let (wa, wb, wc) = (1.0 - s, s * (1.0 - r2), s * r2);
-        points.push([
-            wa * a[0] + wb * b[0] + wc * c[0],
-            wa * a[1] + wb * b[1] + wc * c[1],
-            wa * a[2] + wb * b[2] + wc * c[2],
-        ]);
-        point_normals.push(normals[k]);
-    }
+    let mut points = vec![[0.0; 3]; n];
+    let mut point_normals = vec![[0.0; 3]; n];
+    for_each_chunk_pair(
+        &mut points,
+        &mut point_normals,
+        SAMPLE_CHUNK,
+        |start, ps, ns| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_word_pos(WORDS_PER_POINT * start as u128);
+            for (p, normal) in ps.iter_mut().zip(ns) {
+                let u = rng.random::<f64>() * total;
+                let k = cum.partition_point(|&c| c <= u).min(tris.len() - 1);
+                let [a, b, c] = mesh.triangles[tris[k]].map(|i| mesh.vertices[i as usize]);
+                let s = rng.random::<f64>().sqrt();
+                let r2 = rng.random::<f64>();
+                let (wa, wb, wc) = (1.0 - s, s * (1.0 - r2), s * r2);
+                *p = [
+                    wa * a[0] + wb * b[0] + wc * c[0],
+                    wa * a[1] + wb * b[1] + wc * c[1],
+                    wa * a[2] + wb * b[2] + wc * c[2],
+                ];
+                *normal = normals[k];
+            }
+        },
+    );
     Ok((
         ReferenceModel {
             points,
@@ -186,6 +204,39 @@ mod tests {
             (mx - 2.0 / 3.0).abs() < 0.02 && (my - 1.0 / 3.0).abs() < 0.01,
             "{mx} {my}"
         );
+    }
+
+    /// The chunked sampler against one pass of one generator, as the sampler was first written.
+    #[test]
+    fn chunks_draw_what_one_pass_draws() {
+        let mesh = two_triangles();
+        let n = 3 * SAMPLE_CHUNK + 17;
+        let (model, report) = sample_mesh(&mesh, n, 11, "m").unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let total = report.area;
+        let cum = [mesh_area(&mesh, 0), total];
+        for i in 0..n {
+            let u = rng.random::<f64>() * total;
+            let k = cum.partition_point(|&c| c <= u).min(1);
+            let [a, b, c] = mesh.triangles[k].map(|i| mesh.vertices[i as usize]);
+            let s = rng.random::<f64>().sqrt();
+            let r2 = rng.random::<f64>();
+            let (wa, wb, wc) = (1.0 - s, s * (1.0 - r2), s * r2);
+            let want = [
+                wa * a[0] + wb * b[0] + wc * c[0],
+                wa * a[1] + wb * b[1] + wc * c[1],
+                wa * a[2] + wb * b[2] + wc * c[2],
+            ];
+            assert_eq!(model.points[i], want, "point {i}");
+            if i == 0 {
+                assert_eq!(rng.get_word_pos(), WORDS_PER_POINT, "words of one point");
+            }
+        }
+    }
+
+    fn mesh_area(mesh: &Mesh, t: usize) -> f64 {
+        let c = mesh.triangle_cross(t);
+        0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
     }
 
     #[test]

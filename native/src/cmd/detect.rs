@@ -336,6 +336,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let args = *args.flags;
     let mut stages = Stages::start();
     let (params, sigma) = check_flags(&args)?;
+    crate::allocator::purge_at_once(crate::allocator::memory_bound(&args.scan));
     // The region file is checked before the heavy work, so a typo fails fast.
     let regions = read_regions(&args)?;
     let (model, reference) = read_reference(&args)?;

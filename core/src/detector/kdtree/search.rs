@@ -265,12 +265,18 @@ impl Neighbours {
             }
             // A candidate farther than the worst can never pack below it (and NaN fails the
             // test too): the cheap float comparison first, the packed one only for the few left.
+            // (the comparisons of all slots at once, as a bit mask, then only the slots set)
+            let w = self.worst[j];
+            let mut mask = 0u32;
             for (i, &di) in d.iter().enumerate() {
-                if di <= self.worst[j] {
-                    let k = pack(di, ids[i], first + i);
-                    if k < self.worst_key[j] {
-                        self.offer(j, k);
-                    }
+                mask |= ((di <= w) as u32) << i;
+            }
+            while mask != 0 {
+                let i = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let k = pack(d[i], ids[i], first + i);
+                if k < self.worst_key[j] {
+                    self.offer(j, k);
                 }
             }
         }
