@@ -3,7 +3,7 @@
 
 use ergoscan_core::sequencer::graph::DoubleBottom;
 use ergoscan_core::sequencer::sparse::{
-    Certificate, FirstOrderOptions, SparseDesign, check_sparse_chain, design_sparse,
+    Certificate, FirstOrderOptions, SparseChain, SparseDesign, check_sparse_chain, design_sparse,
 };
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
 use rand::{RngExt, SeedableRng};
@@ -81,8 +81,8 @@ fn the_path_reaches_its_closed_form() {
 
 /// A 300-cell double bottom with one-way openings: the chains are valid and never worse than MH
 /// (FMRMC's gap `1 − SLEM` is 1.38× MH's: 0.993934 against 0.995615, certified within 6.4 % of
-/// its gap), the lower bound lies below the returned SLEM, MUB uses no one-way edge and says so;
-/// the upper bound and graphs without self-loops are refused.
+/// its gap), the lower bound lies below the returned SLEM, MUB and the upper bound use no one-way
+/// edge and say so; graphs without self-loops are refused.
 #[test]
 fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
     let graph = DoubleBottom {
@@ -144,8 +144,16 @@ fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
     let demc = design_sparse(&graph, &w, ChainMethod::DiscountedErgodic, &opts).unwrap();
     // λ_max on q⊥ of a chain no worse than MH's, hence at most MH's SLEM.
     assert!(demc.objective <= demc.metropolis_slem + 1e-12);
-    let err = design_sparse(&graph, &w, ChainMethod::UpperBound, &opts).unwrap_err();
-    assert!(err.to_string().contains("not handled"), "{err}");
+    let ub = design_sparse(&graph, &w, ChainMethod::UpperBound, &opts).unwrap();
+    assert!(ub.objective <= ub.metropolis_objective + 1e-12);
+    assert!(matches!(
+        ub.certificate,
+        Certificate::NotCertified {
+            restricted_bound: Some(b),
+            ..
+        } if b <= ub.objective
+    ));
+    check_sparse_chain(ChainMethod::UpperBound, &graph, &ub.target, &ub.chain, 1e-9).unwrap();
     let err = design_sparse(
         &graph.clone().with_self_loops(false),
         &w,
@@ -232,4 +240,107 @@ fn the_design_is_the_same_bits_on_one_and_two_threads() {
         one.slem,
         one.metropolis_slem
     );
+}
+
+/// `‖P − w1ᵀ‖₂` computed densely (nalgebra's SVD).
+fn dense_upper_bound(chain: &SparseChain, w: &[f64]) -> f64 {
+    let mut b = chain.to_dense();
+    for j in 0..b.ncols() {
+        for (i, wi) in w.iter().enumerate() {
+            b[(i, j)] -= wi;
+        }
+    }
+    b.singular_values().max()
+}
+
+/// The upper bound by the first-order solver on small graphs against the dense interior-point
+/// optimum: with a uniform target (on an undirected graph a symmetric chain is optimal, so the
+/// optimum over the reversible chains is the dense one) within 1e-3 of the gap and certified; with
+/// a target far from uniform, over the reversible chains only, at least the dense optimum, at most
+/// Metropolis-Hastings's value, with its restricted bound below, and that bound above the dense
+/// optimum: the reversible restriction is not exact for such targets. The reported objective is the
+/// dense `‖P − w1ᵀ‖₂` of the returned chain. Measured (first-order, dense): 3×3 uniform 0.6925691,
+/// 0.6925512 (5.8e-5 of the gap); 7×7 uniform 0.94175815, 0.94175802; 3×3 non-uniform 0.846054
+/// (restricted bound 0.846006), 0.839088; the 50-cell double bottom, non-uniform, 1.0000586
+/// (bound 0.99974; Metropolis-Hastings 1.1356), 0.996888.
+#[test]
+fn the_upper_bound_against_the_interior_point_optimum() {
+    let double_bottom = DoubleBottom {
+        bays: 5,
+        frames: 5,
+        sides: 2,
+        seed: 2,
+        ..DoubleBottom::default()
+    }
+    .generate()
+    .unwrap();
+    let graphs = [
+        ("3×3", RegionGraph::grid(3, 3).unwrap()),
+        ("5×5", RegionGraph::grid(5, 5).unwrap()),
+        ("7×7", RegionGraph::grid(7, 7).unwrap()),
+        ("double bottom", double_bottom),
+    ];
+    for (name, graph) in &graphs {
+        let n = graph.len();
+        for (uniform, w) in [(true, vec![1.0; n]), (false, target(n, n as u64))] {
+            let dense = design_chain(
+                graph,
+                &w,
+                ChainMethod::UpperBound,
+                &DesignOptions::default(),
+            )
+            .unwrap();
+            let fo = design_sparse(
+                graph,
+                &w,
+                ChainMethod::UpperBound,
+                &FirstOrderOptions::default(),
+            )
+            .unwrap();
+            let exact = dense_upper_bound(&fo.chain, &fo.target);
+            let rel = (fo.objective - dense.objective) / (1.0 - dense.objective).abs();
+            assert!(
+                (exact - fo.objective).abs() < 1e-8,
+                "{name}: {exact} vs {}",
+                fo.objective
+            );
+            assert!(fo.objective <= fo.metropolis_objective + 1e-12);
+            assert!(
+                fo.objective >= dense.objective - 1e-9,
+                "{name}: {} below the optimum {}",
+                fo.objective,
+                dense.objective
+            );
+            check_sparse_chain(ChainMethod::UpperBound, graph, &fo.target, &fo.chain, 1e-9)
+                .unwrap();
+            let bound = match fo.certificate {
+                Certificate::LowerBound { bound } => {
+                    assert!(uniform && graph.is_undirected());
+                    assert!(rel < 1e-3, "{name}: {rel:.2e} of the gap");
+                    assert!(bound <= dense.objective + 1e-7, "{bound}");
+                    bound
+                }
+                Certificate::NotCertified {
+                    restricted_bound: Some(bound),
+                    ..
+                } => {
+                    assert!(!uniform || !graph.is_undirected());
+                    // Within 1.5e-3 of the gap of the optimum over the reversible chains, by the
+                    // bound (measured on the grids: 3.1e-4, 3.5e-4, 1.2e-3).
+                    if !name.starts_with("double") {
+                        let certified = (fo.objective - bound) / (1.0 - fo.objective);
+                        assert!(certified < 1.5e-3, "{name}: {certified:.2e}");
+                    }
+                    if !uniform {
+                        // The reversible chains lose: their optimum is at least the bound, which
+                        // lies above the optimum of all chains (3×3: 0.846006 against 0.839088).
+                        assert!(bound > dense.objective + 1e-3, "{name}: {bound}");
+                    }
+                    bound
+                }
+                ref other => panic!("{other:?}"),
+            };
+            assert!(bound <= fo.objective, "{bound} vs {}", fo.objective);
+        }
+    }
 }

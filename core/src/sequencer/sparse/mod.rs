@@ -1,12 +1,13 @@
 //! Chain designs at ship scale (issue 14): 1,000 to 10,000 regions, matrix-free, memory linear in
 //! the edges.
 //!
-//! - [`design_sparse`]: Metropolis-Hastings, FMRMC, the modified upper bound and the
-//!   time-discounted design by the first-order method of [`smoothing`] over the reversible chains
+//! - [`design_sparse`]: Metropolis-Hastings, FMRMC, the upper bound, the modified upper bound and
+//!   the time-discounted design by the first-order method of [`smoothing`] over the reversible chains
 //!   ([`reversible`]: one variable per pair joined both ways), returning a [`SparseDesign`]:
 //!   a [`SparseChain`] (checked as the dense designs are), its SLEM, and what was proved
 //!   ([`Certificate`]). The chain is never worse than Metropolis-Hastings's by the design's objective
-//!   (the SLEM for FMRMC and MUB): if the solver's is, MH's is returned.
+//!   (the SLEM for FMRMC and MUB, `‖P − w1ᵀ‖₂` for the upper bound): if the solver's is, MH's is
+//!   returned.
 //! - [`krylov`]: extreme eigenpairs of a symmetric operator by a warm-started block Krylov method.
 //! - [`chain`]: the compressed-column chain and its checks.
 //! - [`metropolis_sparse`]: Metropolis-Hastings in closed form as a compressed-column chain (what
@@ -64,11 +65,14 @@ pub struct SparseDesign {
     /// The largest residual `‖A u − θ u‖` of the Ritz pairs behind `slem` (an eigenvalue lies within
     /// it of each Ritz value).
     pub slem_residual: f64,
-    /// The design's objective at the chain: the SLEM (FMRMC, MUB) or `λ_max` on `q⊥` (DEMC).
+    /// The design's objective at the chain: the SLEM (FMRMC, MUB), `λ_max` on `q⊥` (DEMC) or
+    /// `‖P − w1ᵀ‖₂` (the upper bound: the top singular value, by the Ritz pairs of `BᵀB`).
     pub objective: f64,
     pub certificate: Certificate,
     /// The SLEM of Metropolis-Hastings on the same graph and target (same evaluation).
     pub metropolis_slem: f64,
+    /// The design's objective at Metropolis-Hastings's chain (same evaluation as `objective`).
+    pub metropolis_objective: f64,
     /// Whether Metropolis-Hastings's chain was returned because the solver's was no better by the
     /// design's objective.
     pub fell_back: bool,
@@ -91,7 +95,9 @@ impl SparseDesign {
 
 /// Designs `method`'s chain on `graph` (with self-loops) for the target `weights` by the first-order
 /// method. Errors: a bad target, no self-loops, two-way edges that do not connect the regions, the
-/// upper-bound design (not handled here), or a chain that fails its checks.
+/// or a chain that fails its checks. The upper bound (`‖P − w1ᵀ‖₂`) is minimised over the
+/// reversible chains too (docs/DESIGN.md, "First-order solver": certified only for a uniform target
+/// on an undirected graph).
 pub fn design_sparse(
     graph: &RegionGraph,
     weights: &[f64],
@@ -104,11 +110,6 @@ pub fn design_sparse(
         method,
         detail: format!("first-order solver: {detail}"),
     };
-    if method == ChainMethod::UpperBound {
-        return Err(unsupported(
-            "the upper bound ‖P − w1ᵀ‖₂ is not handled (use --solver dense, or mub)",
-        ));
-    }
     if !graph.self_loops() {
         return Err(unsupported(
             "it needs self-loops (the diagonal takes what the edges leave)",
@@ -116,15 +117,22 @@ pub fn design_sparse(
     }
     require_two_way_connected(graph, method)?;
     let space = ReversibleSpace::new(graph, &w);
-    let sides = if method == ChainMethod::DiscountedErgodic {
-        Sides::Top
+    let sides = match method {
+        ChainMethod::DiscountedErgodic => Sides::Top,
+        ChainMethod::UpperBound => Sides::Norm,
+        _ => Sides::Both,
+    };
+    // The upper bound's objective `‖P − w1ᵀ‖₂` is evaluated on its own operator; the others' from
+    // both ends of `M(s)` (which also give the SLEM).
+    let evaluated = if sides == Sides::Norm {
+        Sides::Norm
     } else {
         Sides::Both
     };
     let mh = space.metropolis();
-    let mh_ev = accurate_evaluation(&space, &mh, &[], opts);
+    let mh_ev = accurate_evaluation(&space, &mh, &[], evaluated, opts);
     let objective_of = |ev: &smoothing::Evaluation| match sides {
-        Sides::Both => ev.value,
+        Sides::Both | Sides::Norm => ev.value,
         Sides::Top => ev.ritz.values.last().copied().unwrap_or(f64::INFINITY),
     };
     let (s, ev, iterations, bound) = if method == ChainMethod::MetropolisHastings || n <= 2 {
@@ -132,11 +140,12 @@ pub fn design_sparse(
     } else {
         let sol = minimise(&space, mh.clone(), &mh_ev.ritz.vectors, sides, opts);
         // The solver's two candidates, evaluated alike; the better one by the objective.
-        let ev = accurate_evaluation(&space, &sol.s, &sol.vectors, opts);
+        let ev = accurate_evaluation(&space, &sol.s, &sol.vectors, evaluated, opts);
         let (s, ev) = if sol.last.is_empty() || sol.last == sol.s {
             (sol.s, ev)
         } else {
-            let ev_last = accurate_evaluation(&space, &sol.last, &sol.last_vectors, opts);
+            let ev_last =
+                accurate_evaluation(&space, &sol.last, &sol.last_vectors, evaluated, opts);
             if objective_of(&ev_last) < objective_of(&ev) {
                 (sol.last, ev_last)
             } else {
@@ -146,15 +155,31 @@ pub fn design_sparse(
         (s, ev, sol.iterations, Some(sol.bound))
     };
     // Never worse than Metropolis-Hastings by the design's own objective (the SLEM for FMRMC and
-    // MUB), compared by the same evaluation.
+    // MUB, `‖P − w1ᵀ‖₂` for the upper bound), compared by the same evaluation.
     let fell_back =
         method != ChainMethod::MetropolisHastings && objective_of(&ev) > objective_of(&mh_ev);
     let (s, ev) = if fell_back { (mh, &mh_ev) } else { (s, &ev) };
-    let slem = ev.value;
-    let residual = ev.ritz.residuals.iter().copied().fold(0.0, f64::max);
     let objective = objective_of(ev);
-    let mh_slem = mh_ev.value;
-    let certificate = certificate(method, graph, bound);
+    let mh_objective = objective_of(&mh_ev);
+    // The SLEM (both ends of `M(s)`): the evaluation above, or for the upper bound one more.
+    let slem_of = |s: &[f64], warm: &[Vec<f64>]| {
+        if evaluated == Sides::Both {
+            None
+        } else {
+            Some(accurate_evaluation(&space, s, warm, Sides::Both, opts))
+        }
+    };
+    let slem_ev = slem_of(&s, &[]);
+    let slem_ev = slem_ev.as_ref().unwrap_or(ev);
+    let slem = slem_ev.value;
+    let residual = slem_ev.ritz.residuals.iter().copied().fold(0.0, f64::max);
+    let mh_slem = if fell_back {
+        slem
+    } else {
+        slem_of(&space.metropolis(), &[]).map_or(mh_ev.value, |e| e.value)
+    };
+    let uniform = w.iter().all(|&v| (v * n as f64 - 1.0).abs() <= 1e-12);
+    let certificate = certificate(method, graph, uniform, bound);
     let chain = space.chain(&s);
     check_sparse_chain(method, graph, &w, &chain, 1e-9)?;
     Ok(SparseDesign {
@@ -165,6 +190,7 @@ pub fn design_sparse(
         objective,
         certificate,
         metropolis_slem: mh_slem,
+        metropolis_objective: mh_objective,
         fell_back,
         iterations,
         target: w,
@@ -175,17 +201,19 @@ pub fn design_sparse(
 /// warm-started from the last; they stop when the value moves by less than 1e-12.
 const FINAL_ROUNDS: usize = 8;
 
-/// Both ends of the spectrum of `M(s)` on `q⊥`, evaluated until the Ritz values settle.
+/// Both ends of the spectrum of `M(s)` on `q⊥` (`sides` = [`Sides::Both`]), or the top singular
+/// values of `P − w1ᵀ` ([`Sides::Norm`]), evaluated until the Ritz values settle.
 fn accurate_evaluation(
     space: &ReversibleSpace,
     s: &[f64],
     warm: &[Vec<f64>],
+    sides: Sides,
     opts: &FirstOrderOptions,
 ) -> smoothing::Evaluation {
     let krylov = Krylov::of(opts, opts.final_steps, space.n());
-    let mut ev = evaluate(space, s, Sides::Both, 1.0, warm, krylov);
+    let mut ev = evaluate(space, s, sides, 1.0, warm, krylov);
     for _ in 1..FINAL_ROUNDS {
-        let next = evaluate(space, s, Sides::Both, 1.0, &ev.ritz.vectors, krylov);
+        let next = evaluate(space, s, sides, 1.0, &ev.ritz.vectors, krylov);
         let settled = (next.value - ev.value).abs() <= 1e-12;
         ev = next;
         if settled {
@@ -195,7 +223,12 @@ fn accurate_evaluation(
     ev
 }
 
-fn certificate(method: ChainMethod, graph: &RegionGraph, bound: Option<f64>) -> Certificate {
+fn certificate(
+    method: ChainMethod,
+    graph: &RegionGraph,
+    uniform: bool,
+    bound: Option<f64>,
+) -> Certificate {
     let Some(bound) = bound.filter(|b| b.is_finite()) else {
         return match method {
             ChainMethod::MetropolisHastings => Certificate::ClosedForm,
@@ -213,6 +246,16 @@ fn certificate(method: ChainMethod, graph: &RegionGraph, bound: Option<f64>) -> 
         }
         ChainMethod::ModifiedUpperBound => Certificate::NotCertified {
             why: "the one-way edges are not used: the chain is the best reversible one".into(),
+            restricted_bound: Some(bound),
+        },
+        // With a uniform target on an undirected graph, `P ↦ Pᵀ` keeps the upper bound's feasible
+        // set and its objective, so by convexity a symmetric (reversible) chain is optimal and the
+        // bound over the reversible chains bounds the whole problem (docs/DESIGN.md).
+        ChainMethod::UpperBound if graph.is_undirected() && uniform => {
+            Certificate::LowerBound { bound }
+        }
+        ChainMethod::UpperBound => Certificate::NotCertified {
+            why: "the upper bound is solved over the reversible chains only".into(),
             restricted_bound: Some(bound),
         },
         _ => Certificate::NotCertified {

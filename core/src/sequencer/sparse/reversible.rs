@@ -159,6 +159,62 @@ impl ReversibleSpace {
         (constant, g)
     }
 
+    /// `y = B(s) x` with `B = P − w1ᵀ = D M(s) D⁻¹` (`D = diag(q)`, so `P = D A D⁻¹`):
+    /// `B x = D A D⁻¹ x − w (1ᵀx)` (the upper bound's matrix, `P − w1ᵀ`, by its product).
+    pub fn apply_deviation(&self, s: &[f64], diag: &[f64], x: &[f64], y: &mut [f64]) {
+        let scaled: Vec<f64> = x.iter().zip(&self.q).map(|(a, q)| a / q).collect();
+        self.apply(s, diag, &scaled, y);
+        let total: f64 = x.iter().sum();
+        for (j, yj) in y.iter_mut().enumerate() {
+            let qj = self.q[j];
+            *yj = qj * *yj - qj * qj * total;
+        }
+    }
+
+    /// `y = B(s)ᵀ x = D⁻¹ A D x − 1 (wᵀx)`.
+    pub fn apply_deviation_transpose(&self, s: &[f64], diag: &[f64], x: &[f64], y: &mut [f64]) {
+        let scaled: Vec<f64> = x.iter().zip(&self.q).map(|(a, q)| a * q).collect();
+        self.apply(s, diag, &scaled, y);
+        let weighted: f64 = scaled.iter().zip(&self.q).map(|(a, q)| a * q).sum();
+        for (j, yj) in y.iter_mut().enumerate() {
+            *yj = *yj / self.q[j] - weighted;
+        }
+    }
+
+    /// For unit pairs `(u_k, v_k)` and weights `ω_k`: the constant and the gradient of the affine
+    /// map `s ↦ Σ_k ω_k u_kᵀ B(s) v_k = constant + gᵀ s` (the upper bound's pairing with
+    /// `Y = Σ ω_k u_k v_kᵀ`). With `a = D u`, `b = D⁻¹ v`, `uᵀ B v = aᵀ M b`:
+    /// `constant = Σ_k ω_k (aᵀb − (qᵀa)(qᵀb))`,
+    /// `g_e = Σ_k ω_k (a_x b_y + a_y b_x − c_{e,x} a_x b_x − c_{e,y} a_y b_y)` on the pair `{x, y}`
+    /// ([`ReversibleSpace::pairing`] is the case `a = b`).
+    pub fn pairing_bilinear(
+        &self,
+        weights: &[f64],
+        left: &[Vec<f64>],
+        right: &[Vec<f64>],
+    ) -> (f64, Vec<f64>) {
+        let mut g = vec![0.0; self.m()];
+        let mut constant = 0.0;
+        for ((&om, u), v) in weights.iter().zip(left).zip(right) {
+            if om == 0.0 {
+                continue;
+            }
+            let a: Vec<f64> = u.iter().zip(&self.q).map(|(x, q)| x * q).collect();
+            let b: Vec<f64> = v.iter().zip(&self.q).map(|(x, q)| x / q).collect();
+            let qa: f64 = self.q.iter().zip(&a).map(|(x, y)| x * y).sum();
+            let qb: f64 = self.q.iter().zip(&b).map(|(x, y)| x * y).sum();
+            let ab: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            constant += om * (ab - qa * qb);
+            for (e, &(x, y)) in self.pairs.iter().enumerate() {
+                g[e] += om
+                    * (a[x] * b[y] + a[y] * b[x]
+                        - self.coefficient(x, y) * a[x] * b[x]
+                        - self.coefficient(y, x) * a[y] * b[y]);
+            }
+        }
+        (constant, g)
+    }
+
     /// A lower bound on `min_{s ∈ F} constant + gᵀs` by LP duality: `constant − Σ_j μ_j` for any
     /// `μ ≥ 0` with `g_e + c_{e,a} μ_a + c_{e,b} μ_b ≥ 0` on every pair. `μ` starts feasible
     /// (each end covers the whole deficit of every pair) and is lowered region by region, each to
@@ -263,6 +319,63 @@ mod tests {
         .unwrap()
         .p;
         assert!((&sparse - &dense).amax() < 1e-15);
+    }
+
+    #[test]
+    fn the_deviation_products_and_the_bilinear_pairing_match_the_dense_matrix() {
+        let g = RegionGraph::grid(3, 4).unwrap();
+        let w: Vec<f64> = (0..12).map(|i| 1.0 + (i % 5) as f64).collect();
+        let sum: f64 = w.iter().sum();
+        let w: Vec<f64> = w.iter().map(|v| v / sum).collect();
+        let space = ReversibleSpace::new(&g, &w);
+        let s = space.metropolis();
+        let diag = space.linear_diagonal(&s);
+        let p = space.chain(&s).to_dense();
+        let mut b = p.clone();
+        for i in 0..12 {
+            for j in 0..12 {
+                b[(i, j)] -= w[i];
+            }
+        }
+        let x: Vec<f64> = (0..12).map(|i| ((i * 5 % 7) as f64 - 3.0) / 4.0).collect();
+        let (mut bx, mut btx) = (vec![0.0; 12], vec![0.0; 12]);
+        space.apply_deviation(&s, &diag, &x, &mut bx);
+        space.apply_deviation_transpose(&s, &diag, &x, &mut btx);
+        let xv = nalgebra::DVector::from_vec(x.clone());
+        let (want, want_t) = (&b * &xv, b.transpose() * &xv);
+        for i in 0..12 {
+            assert!(
+                (bx[i] - want[i]).abs() < 1e-14,
+                "{i}: {} vs {}",
+                bx[i],
+                want[i]
+            );
+            assert!((btx[i] - want_t[i]).abs() < 1e-14);
+        }
+        // Σ ω uᵀ B(s) v as an affine map of s, at s and at half of s.
+        let u: Vec<f64> = (0..12).map(|i| ((i * 7 % 5) as f64 - 2.0) / 6.0).collect();
+        let v: Vec<f64> = (0..12).map(|i| ((i * 3 % 4) as f64 - 1.5) / 5.0).collect();
+        let (weights, left, right) = ([0.6, 0.4], [u.clone(), v.clone()], [v.clone(), u.clone()]);
+        let (constant, grad) = space.pairing_bilinear(&weights, &left, &right);
+        for scale in [1.0, 0.5] {
+            let si: Vec<f64> = s.iter().map(|x| x * scale).collect();
+            let mut bi = space.chain(&si).to_dense();
+            for i in 0..12 {
+                for j in 0..12 {
+                    bi[(i, j)] -= w[i];
+                }
+            }
+            let mut direct = 0.0;
+            for ((om, l), r) in weights.iter().zip(&left).zip(&right) {
+                let (l, r) = (
+                    nalgebra::DVector::from_vec(l.clone()),
+                    nalgebra::DVector::from_vec(r.clone()),
+                );
+                direct += om * l.dot(&(&bi * r));
+            }
+            let affine = constant + grad.iter().zip(&si).map(|(a, b)| a * b).sum::<f64>();
+            assert!((direct - affine).abs() < 1e-13, "{direct} vs {affine}");
+        }
     }
 
     #[test]

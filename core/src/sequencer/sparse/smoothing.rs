@@ -29,6 +29,22 @@ pub(crate) enum Sides {
     Both,
     /// `λ_max`.
     Top,
+    /// `σ_max(B(s))`, `B = P − w1ᵀ = D M(s) D⁻¹` (the upper bound; `D = diag(q)`): the top
+    /// eigenpairs `(σ², v)` of `BᵀB` (positive semidefinite, side `n`, two products a step), the
+    /// left vectors `u = B v / ‖B v‖`.
+    Norm,
+}
+
+impl Sides {
+    /// The scale `μ` and the stopping test are relative to: the gap `1 − f` (at least 1e-12);
+    /// for the upper bound, whose `f` exceeds 1 for targets far from uniform (`‖P − w1ᵀ‖₂ ≥
+    /// ‖w‖√n` at `P = I`), `max(f − 1, f/100)` there.
+    fn scale(self, f: f64) -> f64 {
+        match self {
+            Sides::Norm if f >= 1.0 => (f - 1.0).max(0.01 * f),
+            _ => (1.0 - f).max(1e-12),
+        }
+    }
 }
 
 /// Settings of the first-order solver.
@@ -86,9 +102,13 @@ pub(crate) struct Evaluation {
     /// `f` from the Ritz values (a lower estimate of the exact value, within the residuals).
     pub value: f64,
     pub smoothed: f64,
-    /// The Ritz pairs (ascending) and the weights `ω` of `Y`.
+    /// The Ritz pairs (ascending) and the weights `ω` of `Y`. For [`Sides::Norm`]: the singular
+    /// values `σ` (square roots of the Ritz values of `BᵀB`), the right vectors `v`, and the
+    /// residuals `‖H z − σ z‖` of `z = (u, v)/√2` for the dilation `H = [[0, B], [Bᵀ, 0]]`.
     pub ritz: Ritz,
     pub weights: Vec<f64>,
+    /// The left singular vectors `u` ([`Sides::Norm`] only; else empty).
+    pub left: Vec<Vec<f64>>,
 }
 
 /// How an evaluation's Krylov space is built: `pairs` Ritz pairs at each end, `steps` block
@@ -125,12 +145,21 @@ pub(crate) fn evaluate(
     let pairs = krylov.pairs;
     let diag = space.linear_diagonal(s);
     let apply = |x: &[f64], y: &mut [f64]| space.apply(s, &diag, x, y);
+    let normal = |x: &[f64], y: &mut [f64]| {
+        let mut bx = vec![0.0; x.len()];
+        space.apply_deviation(s, &diag, x, &mut bx);
+        space.apply_deviation_transpose(s, &diag, &bx, y);
+    };
+    let op: &(dyn Fn(&[f64], &mut [f64]) + Sync) = match sides {
+        Sides::Norm => &normal,
+        _ => &apply,
+    };
     let (low, block) = match sides {
         Sides::Both => (pairs, 2 * pairs),
-        Sides::Top => (0, pairs.max(2)),
+        Sides::Top | Sides::Norm => (0, pairs.max(2)),
     };
     let filter = if krylov.degree > 1 {
-        filter_interval(space, s, &diag, warm, sides, pairs).map(|(lo, hi)| Filter {
+        filter_interval(space, s, &diag, op, warm, sides, pairs).map(|(lo, hi)| Filter {
             low: lo,
             high: hi,
             degree: krylov.degree,
@@ -139,10 +168,15 @@ pub(crate) fn evaluate(
         None
     };
     let q = space.q.as_slice();
-    let ritz = extreme_ritz_pairs_filtered(
+    // `BᵀB` has `w` in its kernel, not `q`: nothing to deflate.
+    let deflate: &[&[f64]] = match sides {
+        Sides::Norm => &[],
+        _ => &[q],
+    };
+    let mut ritz = extreme_ritz_pairs_filtered(
         n,
-        &apply,
-        &[q],
+        op,
+        deflate,
         warm,
         KrylovSize {
             block,
@@ -152,12 +186,59 @@ pub(crate) fn evaluate(
         low,
         pairs,
     );
+    let left = match sides {
+        Sides::Norm => singular_pairs(space, s, &diag, &mut ritz),
+        _ => Vec::new(),
+    };
     let (value, smoothed, weights) = smooth(&ritz.values, sides, mu);
     Evaluation {
         value,
         smoothed,
         ritz,
         weights,
+        left,
+    }
+}
+
+/// Turns the Ritz pairs `(θ, v)` of `BᵀB` into singular triples: `σ = √θ` (θ clipped at 0), the
+/// left vectors `u = B v / ‖B v‖` (returned; 0 where `B v = 0`, which keeps `‖Y‖_* ≤ 1`), and the
+/// residual `‖BᵀB v − θ v‖` into the dilation's `‖Bᵀu − σ v‖ / √2` (`B v = σ u` exactly), so an
+/// eigenvalue of `H`, a singular value of `B`, lies within it of `σ`.
+fn singular_pairs(
+    space: &ReversibleSpace,
+    s: &[f64],
+    diag: &[f64],
+    ritz: &mut Ritz,
+) -> Vec<Vec<f64>> {
+    let n = space.n();
+    let mut left = Vec::with_capacity(ritz.vectors.len());
+    for k in 0..ritz.vectors.len() {
+        let mut u = vec![0.0; n];
+        space.apply_deviation(s, diag, &ritz.vectors[k], &mut u);
+        let norm = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let sigma = ritz.values[k].max(0.0).sqrt();
+        if norm > 0.0 && norm.is_finite() {
+            u.iter_mut().for_each(|x| *x /= norm);
+        } else {
+            u.iter_mut().for_each(|x| *x = 0.0);
+        }
+        ritz.residuals[k] = if sigma > 0.0 {
+            ritz.residuals[k] / (sigma * std::f64::consts::SQRT_2)
+        } else {
+            ritz.residuals[k].sqrt()
+        };
+        ritz.values[k] = sigma;
+        left.push(u);
+    }
+    left
+}
+
+/// The affine map `s ↦ ⟨Y, ·⟩` of the evaluation's `Y` (its constant and gradient): the objective's
+/// gradient when `ω` are the smoothing's weights.
+pub(crate) fn gradient(space: &ReversibleSpace, ev: &Evaluation, sides: Sides) -> (f64, Vec<f64>) {
+    match sides {
+        Sides::Norm => space.pairing_bilinear(&ev.weights, &ev.left, &ev.ritz.vectors),
+        _ => space.pairing(&ev.weights, &ev.ritz.vectors),
     }
 }
 
@@ -165,18 +246,20 @@ pub(crate) fn evaluate(
 /// vectors, ascending): their Rayleigh quotients at `s`, sorted; above the `pairs`-th largest and
 /// (both ends) below the `pairs`-th smallest is what is wanted. For the top end only, the lower end
 /// is Gershgorin's bound on the spectrum of `A(s)` (rows of `W^{-1/2} A W^{1/2}`, which has the
-/// same eigenvalues). `None` without a warm start of a block's size, or an empty interval.
+/// same eigenvalues); for the upper bound's `BᵀB`, 0 (it is positive semidefinite). `None` without
+/// a warm start of a block's size, or an empty interval.
 fn filter_interval(
     space: &ReversibleSpace,
     s: &[f64],
     diag: &[f64],
+    op: &(dyn Fn(&[f64], &mut [f64]) + Sync),
     warm: &[Vec<f64>],
     sides: Sides,
     pairs: usize,
 ) -> Option<(f64, f64)> {
     let wanted = match sides {
         Sides::Both => 2 * pairs,
-        Sides::Top => pairs,
+        Sides::Top | Sides::Norm => pairs,
     };
     if pairs == 0 || warm.len() < wanted {
         return None;
@@ -185,7 +268,7 @@ fn filter_interval(
     let mut quotients: Vec<f64> = warm
         .iter()
         .map(|u| {
-            space.apply(s, diag, u, &mut image);
+            op(u, &mut image);
             let uu: f64 = u.iter().map(|x| x * x).sum();
             u.iter().zip(&image).map(|(a, b)| a * b).sum::<f64>() / uu
         })
@@ -197,6 +280,7 @@ fn filter_interval(
     let high = quotients[quotients.len() - pairs];
     let low = match sides {
         Sides::Both => quotients[pairs - 1],
+        Sides::Norm => 0.0,
         Sides::Top => (0..space.n())
             .map(|j| {
                 let off: f64 = space
@@ -221,7 +305,7 @@ fn smooth(values: &[f64], sides: Sides, mu: f64) -> (f64, f64, Vec<f64>) {
     let top = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let value = match sides {
         Sides::Both => values.iter().fold(0.0f64, |m, v| m.max(v.abs())),
-        Sides::Top => top,
+        Sides::Top | Sides::Norm => top,
     };
     let mut z = 0.0;
     let mut weights: Vec<f64> = values
@@ -234,7 +318,7 @@ fn smooth(values: &[f64], sides: Sides, mu: f64) -> (f64, f64, Vec<f64>) {
                     z += up + down;
                     up - down
                 }
-                Sides::Top => {
+                Sides::Top | Sides::Norm => {
                     z += up;
                     up
                 }
@@ -288,7 +372,7 @@ pub(crate) fn minimise(
     let mut rel_mu = opts.mu_start;
     let mut x = start;
     let first = eval(&x, 1.0, warm);
-    let mut mu = rel_mu * (1.0 - first.value).max(1e-12);
+    let mut mu = rel_mu * sides.scale(first.value);
     let mut ev_x = resmooth(first, sides, mu);
     let mut best = Solution {
         value: ev_x.value,
@@ -304,7 +388,7 @@ pub(crate) fn minimise(
     // worst-case `μ / L²` is 10⁸–10¹⁰ times too small at ship scale, where the gradient's entries
     // are products of eigenvectors spread over thousands of regions: growing from there took the
     // whole budget of evaluations.)
-    let mut tau = initial_step(space, &x, &ev_x).max(mu / space.lipschitz_squared());
+    let mut tau = initial_step(space, &x, &ev_x, sides).max(mu / space.lipschitz_squared());
     let mut y = x.clone();
     let mut t = 1.0f64;
     let mut warm = ev_x.ritz.vectors.clone();
@@ -314,7 +398,7 @@ pub(crate) fn minimise(
         // Gradient at the extrapolated point (not always a chain: `f` is defined on all of R^m).
         let ev_y = eval(&y, mu, &warm);
         evaluations += 1;
-        let (_, g) = space.pairing(&ev_y.weights, &ev_y.ritz.vectors);
+        let (_, g) = gradient(space, &ev_y, sides);
         warm = ev_y.ritz.vectors.clone();
         // Backtracking: the projected step must decrease f_μ as its quadratic model promises.
         let (x_new, ev_new) = loop {
@@ -342,7 +426,7 @@ pub(crate) fn minimise(
         };
         steps += 1;
         if steps % 10 == 1 {
-            let (constant, g_new) = space.pairing(&ev_new.weights, &ev_new.ritz.vectors);
+            let (constant, g_new) = gradient(space, &ev_new, sides);
             best.bound = best.bound.max(space.dual_bound(constant, &g_new, 20));
         }
         // FISTA's momentum, restarted when the smoothed value rises.
@@ -367,12 +451,16 @@ pub(crate) fn minimise(
         // (an eigenvalue lies within it of each Ritz value, though not always the extreme one,
         // so this is not a certified upper estimate; the returned chain's SLEM is re-evaluated).
         let upper = best_score;
-        if upper - best.bound <= opts.tolerance * (1.0 - upper) {
+        let room = match sides {
+            Sides::Norm => sides.scale(upper),
+            _ => 1.0 - upper,
+        };
+        if upper - best.bound <= opts.tolerance * room {
             break 'outer;
         }
         if steps % opts.stage.max(1) == 0 {
             rel_mu = (0.5 * rel_mu).max(opts.mu_min);
-            let new_mu = rel_mu * (1.0 - best.value).max(1e-12);
+            let new_mu = rel_mu * sides.scale(best.value);
             tau *= new_mu / mu;
             mu = new_mu;
             ev_x = resmooth(ev_x, sides, mu);
@@ -390,8 +478,8 @@ pub(crate) fn minimise(
 }
 
 /// `0.1 max|s| / max|∇f_μ|` at the start (0 where either is 0 or not finite).
-fn initial_step(space: &ReversibleSpace, s: &[f64], ev: &Evaluation) -> f64 {
-    let (_, g) = space.pairing(&ev.weights, &ev.ritz.vectors);
+fn initial_step(space: &ReversibleSpace, s: &[f64], ev: &Evaluation, sides: Sides) -> f64 {
+    let (_, g) = gradient(space, ev, sides);
     let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let step = 0.1 * largest(s) / largest(&g);
     if step.is_finite() { step } else { 0.0 }
@@ -400,13 +488,13 @@ fn initial_step(space: &ReversibleSpace, s: &[f64], ev: &Evaluation) -> f64 {
 /// The best of the dual bounds from the Ritz pairs of `ev` weighted by the smoothing at
 /// `μ = ρ (1 − f)` for `ρ` from 1 down to 1e-5.
 fn best_bound(space: &ReversibleSpace, ev: Evaluation, sides: Sides) -> f64 {
-    let gap = (1.0 - ev.value).max(1e-12);
+    let gap = sides.scale(ev.value);
     let mut bound = f64::NEG_INFINITY;
     let mut rho = 1.0;
     let mut ev = ev;
     while rho >= 1e-5 {
         ev = resmooth(ev, sides, rho * gap);
-        let (constant, g) = space.pairing(&ev.weights, &ev.ritz.vectors);
+        let (constant, g) = gradient(space, &ev, sides);
         bound = bound.max(space.dual_bound(constant, &g, 50));
         rho *= 0.5;
     }
