@@ -35,7 +35,8 @@ pub enum SolverArg {
     Dense,
     /// Clarabel only.
     Clarabel,
-    /// The first-order, matrix-free solver (mh, fmrmc, mub, demc; graphs with self-loops).
+    /// The first-order, matrix-free solver (mh, fmrmc, ub, mub, demc; graphs with self-loops; ub
+    /// over the reversible chains only).
     FirstOrder,
 }
 
@@ -49,15 +50,12 @@ impl SolverArg {
         }
     }
 
-    /// Whether `method` on `graph` goes to the first-order solver.
-    pub fn first_order(self, graph: &RegionGraph, method: ChainMethod) -> bool {
+    /// Whether a design on `graph` goes to the first-order solver (every method: the upper bound
+    /// too, over the reversible chains).
+    pub fn first_order(self, graph: &RegionGraph) -> bool {
         match self {
             SolverArg::FirstOrder => true,
-            SolverArg::Auto => {
-                graph.len() > FIRST_ORDER_CROSSOVER
-                    && graph.self_loops()
-                    && method != ChainMethod::UpperBound
-            }
+            SolverArg::Auto => graph.len() > FIRST_ORDER_CROSSOVER && graph.self_loops(),
             SolverArg::Dense | SolverArg::Clarabel => false,
         }
     }
@@ -76,7 +74,7 @@ pub fn design_any(
     method: ChainMethod,
     solver: SolverArg,
 ) -> Result<(Designed, f64), CliError> {
-    if !solver.first_order(graph, method) {
+    if !solver.first_order(graph) {
         let (chain, seconds) = design_timed(graph, w, method, solver)?;
         return Ok((Designed::Dense(chain), seconds));
     }
@@ -314,6 +312,7 @@ fn print_sparse(
             "certified": certified,
             "relative_gap": d.relative_gap(),
             "metropolis_slem": d.metropolis_slem,
+            "metropolis_objective": d.metropolis_objective,
             "fell_back_to_metropolis": d.fell_back,
             "iterations": d.iterations,
             "solve_seconds": seconds,
@@ -333,7 +332,11 @@ fn print_sparse(
         "SLEM       {:.9} (Ritz residual {:.1e})",
         d.slem, d.slem_residual
     );
-    let _ = writeln!(t, "objective  {:.9}", d.objective);
+    let _ = writeln!(
+        t,
+        "objective  {:.9} (Metropolis-Hastings {:.9})",
+        d.objective, d.metropolis_objective
+    );
     match (&d.certificate, d.relative_gap()) {
         (Certificate::LowerBound { bound }, Some(gap)) => {
             let _ = writeln!(

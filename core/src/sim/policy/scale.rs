@@ -1,11 +1,11 @@
 //! The ergodic policies' chains on large graphs (issue 14): above
 //! [`FIRST_ORDER_CROSSOVER`] regions a chain is a [`SparseChain`] (memory linear in the edges) and
 //! is designed as `ergoscan chain --solver auto` designs it: Metropolis-Hastings in closed form,
-//! FMRMC, the modified upper bound and the time-discounted design by the first-order solver
-//! ([`design_sparse`]). The upper bound has no large-graph solver, and the first-order one needs
-//! self-loops: those are refused before the study starts ([`check_scale`]) rather than left to the
-//! dense interior-point solver for hours a design. Up to the crossover nothing changes (the dense
-//! designs, bit for bit).
+//! FMRMC, the upper bound, the modified upper bound and the time-discounted design by the
+//! first-order solver ([`design_sparse`]; the upper bound over the reversible chains only). The
+//! first-order solver needs self-loops: a graph without them is refused before the study starts
+//! ([`check_scale`]) rather than left to the dense interior-point solver for hours a design. Up to
+//! the crossover nothing changes (the dense designs, bit for bit).
 
 use super::ergodic::MethodName;
 use crate::sequencer::sparse::{
@@ -28,7 +28,6 @@ fn refusal(method: MethodName, graph: &RegionGraph) -> Option<String> {
     let n = graph.len();
     let why = match method.method() {
         ChainMethod::MetropolisHastings => return None,
-        ChainMethod::UpperBound => "the upper-bound design has no large-graph solver",
         _ if !graph.self_loops() => {
             "the first-order solver needs self-loops and the graph has none"
         }
@@ -39,7 +38,7 @@ fn refusal(method: MethodName, graph: &RegionGraph) -> Option<String> {
          {FIRST_ORDER_CROSSOVER} regions (above, hours a design); use mh{}",
         method.name(),
         if graph.self_loops() {
-            ", fmrmc, mub or demc"
+            ", fmrmc, ub, mub or demc"
         } else {
             ""
         }
@@ -92,24 +91,25 @@ mod tests {
         for m in [MethodName::Ub, MethodName::Fmrmc] {
             assert!(check_scale("p", m, None, &small).is_ok());
         }
-        let err = check_scale("ergodic-ub", MethodName::Ub, None, &large)
+        for m in [
+            MethodName::Mh,
+            MethodName::Fmrmc,
+            MethodName::Ub,
+            MethodName::Mub,
+            MethodName::Demc,
+        ] {
+            assert!(check_scale("p", m, Some(MethodName::Mh), &large).is_ok());
+        }
+        let no_loops = large.clone().with_self_loops(false);
+        let err = check_scale("ergodic-ub", MethodName::Ub, None, &no_loops)
             .unwrap_err()
             .to_string();
         assert!(
             err.contains("ergodic-ub") && err.contains("ub on 260 regions") && err.contains("250"),
             "{err}"
         );
-        for m in [
-            MethodName::Mh,
-            MethodName::Fmrmc,
-            MethodName::Mub,
-            MethodName::Demc,
-        ] {
-            assert!(check_scale("p", m, Some(MethodName::Mh), &large).is_ok());
-        }
         // A fallback is checked too.
-        assert!(check_scale("p", MethodName::Mh, Some(MethodName::Ub), &large).is_err());
-        let no_loops = large.clone().with_self_loops(false);
+        assert!(check_scale("p", MethodName::Mh, Some(MethodName::Ub), &no_loops).is_err());
         let err = check_scale("p", MethodName::Mub, None, &no_loops)
             .unwrap_err()
             .to_string();

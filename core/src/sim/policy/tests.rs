@@ -457,12 +457,17 @@ fn ergodic_on_a_large_graph_walks_the_sparse_metropolis_chain() {
             (crate::sequencer::tv_distance(&plan.sequence, &plan.target_w) - plan.tv).abs() < 1e-12
         );
     }
-    // The upper bound has no large-graph path: refused before any trial, naming the policy.
+    // The upper bound takes the first-order solver too; without self-loops it (like every design
+    // but MH) is refused before any trial, naming the policy.
     let spec = PolicySpec::Ergodic(ErgodicOptions {
         method: MethodName::Ub,
         ..ErgodicOptions::default()
     });
-    let err = spec.check_graph(&g).unwrap_err().to_string();
+    assert!(spec.check_graph(&g).is_ok());
+    let err = spec
+        .check_graph(&g.clone().with_self_loops(false))
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("ergodic-ub") && err.contains("260 regions"),
         "{err}"
