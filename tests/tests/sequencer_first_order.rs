@@ -4,6 +4,7 @@
 use ergoscan_core::sequencer::graph::DoubleBottom;
 use ergoscan_core::sequencer::sparse::{
     Certificate, FirstOrderOptions, SparseChain, SparseDesign, check_sparse_chain, design_sparse,
+    design_sparse_warm,
 };
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
 use rand::{RngExt, SeedableRng};
@@ -343,4 +344,62 @@ fn the_upper_bound_against_the_interior_point_optimum() {
             assert!(bound <= fo.objective, "{bound} vs {}", fo.objective);
         }
     }
+}
+
+/// A redesign for a nearby target (six regions' weights cut to a tenth, as after visits) started
+/// from the previous design on the same graph gets a quarter of the evaluations and ends within 1e-3
+/// of the gap of the cold design (measured: SLEM 0.9930957 after 500 evaluations against 0.9930910
+/// after 2,001, 6.8e-4 of the gap; MH 0.9955135), no worse than MH, checked; the same bits on 1 and 2 threads; from another
+/// method's design it is the cold design, bit for bit.
+#[test]
+fn a_warm_started_redesign_for_a_nearby_target() {
+    let graph = DoubleBottom {
+        bays: 15,
+        frames: 5,
+        sides: 2,
+        seed: 5,
+        ..DoubleBottom::default()
+    }
+    .generate()
+    .unwrap();
+    let n = graph.len();
+    let w1 = target(n, 8);
+    let mut w2 = w1.clone();
+    for i in [3, 40, 41, 77, 120, 121] {
+        w2[i] *= 0.1;
+    }
+    let opts = FirstOrderOptions::default();
+    let method = ChainMethod::Fmrmc;
+    let (_, warm) = design_sparse_warm(&graph, &w1, method, &opts, None).unwrap();
+    let warm = warm.expect("a first-order design leaves a warm start");
+    let cold = design_sparse(&graph, &w2, method, &opts).unwrap();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| design_sparse_warm(&graph, &w2, method, &opts, Some(&warm)).unwrap())
+    };
+    let (hot, next) = on(1);
+    assert_eq!((hot.clone(), next), on(2));
+    let rel = (hot.slem - cold.slem) / (1.0 - cold.slem);
+    assert!(
+        hot.iterations <= cold.iterations / 4 + 1,
+        "{}",
+        hot.iterations
+    );
+    assert!(rel < 1e-3, "{rel:.2e} of the gap");
+    assert!(hot.slem <= hot.metropolis_slem && !hot.fell_back);
+    check_sparse_chain(method, &graph, &hot.target, &hot.chain, 1e-9).unwrap();
+    // Another method's warm start is not used.
+    let (demc, _) = design_sparse_warm(
+        &graph,
+        &w2,
+        ChainMethod::DiscountedErgodic,
+        &opts,
+        Some(&warm),
+    )
+    .unwrap();
+    let demc_cold = design_sparse(&graph, &w2, ChainMethod::DiscountedErgodic, &opts).unwrap();
+    assert_eq!(demc, demc_cold);
 }

@@ -346,7 +346,11 @@ fn print_sparse(
             );
         }
         _ => {
-            let _ = writeln!(t, "bound      not certified: {why}");
+            let _ = write!(t, "bound      not certified: {why}");
+            if let Some(b) = bound {
+                let _ = write!(t, " (over them, optimum ≥ {b:.9})");
+            }
+            t.push('\n');
         }
     }
     let _ = writeln!(

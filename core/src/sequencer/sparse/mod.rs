@@ -27,6 +27,7 @@ pub use smoothing::FirstOrderOptions;
 use super::RegionGraph;
 use super::chain::fmrmc::require_two_way_connected;
 use super::chain::{ChainError, ChainMethod, normalise_target};
+use projection::project;
 use reversible::ReversibleSpace;
 use smoothing::{Krylov, Sides, evaluate, minimise};
 
@@ -104,6 +105,35 @@ pub fn design_sparse(
     method: ChainMethod,
     opts: &FirstOrderOptions,
 ) -> Result<SparseDesign, ChainError> {
+    design_sparse_warm(graph, weights, method, opts, None).map(|(design, _)| design)
+}
+
+/// What a redesign on the same graph can start from: the last design's variables `s` and the Ritz
+/// vectors of its final evaluation and of Metropolis-Hastings's (see [`design_sparse_warm`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WarmStart {
+    method: ChainMethod,
+    /// The pairs of the graph it was designed on (a redesign on another graph starts cold).
+    pairs: Vec<(usize, usize)>,
+    s: Vec<f64>,
+    vectors: Vec<Vec<f64>>,
+    mh_vectors: Vec<Vec<f64>>,
+}
+
+/// [`design_sparse`], started from `warm` (the [`WarmStart`] a previous call returned) when that
+/// was the same design on a graph with the same pairs: the previous `s` projected onto the new
+/// target's `F` is the first point, its Ritz vectors the first Krylov space's start (and the
+/// previous Metropolis-Hastings evaluation's those of MH's), and the solve gets
+/// `opts.warm_budget` of the evaluations. Otherwise exactly [`design_sparse`]. Returns the design
+/// and what the next redesign can start from (`None` for Metropolis-Hastings). Deterministic: the
+/// same inputs and `warm` give the same chain on any thread count.
+pub fn design_sparse_warm(
+    graph: &RegionGraph,
+    weights: &[f64],
+    method: ChainMethod,
+    opts: &FirstOrderOptions,
+    warm: Option<&WarmStart>,
+) -> Result<(SparseDesign, Option<WarmStart>), ChainError> {
     let n = graph.len();
     let w = normalise_target(weights, n)?;
     let unsupported = |detail: &str| ChainError::Solver {
@@ -117,6 +147,7 @@ pub fn design_sparse(
     }
     require_two_way_connected(graph, method)?;
     let space = ReversibleSpace::new(graph, &w);
+    let warm = warm.filter(|ws| ws.method == method && ws.pairs == space.pairs);
     let sides = match method {
         ChainMethod::DiscountedErgodic => Sides::Top,
         ChainMethod::UpperBound => Sides::Norm,
@@ -130,7 +161,8 @@ pub fn design_sparse(
         Sides::Both
     };
     let mh = space.metropolis();
-    let mh_ev = accurate_evaluation(&space, &mh, &[], evaluated, opts);
+    let mh_warm = warm.map_or(&[][..], |ws| &ws.mh_vectors[..]);
+    let mh_ev = accurate_evaluation(&space, &mh, mh_warm, evaluated, opts);
     let objective_of = |ev: &smoothing::Evaluation| match sides {
         Sides::Both | Sides::Norm => ev.value,
         Sides::Top => ev.ritz.values.last().copied().unwrap_or(f64::INFINITY),
@@ -138,7 +170,21 @@ pub fn design_sparse(
     let (s, ev, iterations, bound) = if method == ChainMethod::MetropolisHastings || n <= 2 {
         (mh.clone(), mh_ev.clone(), 0, None)
     } else {
-        let sol = minimise(&space, mh.clone(), &mh_ev.ritz.vectors, sides, opts);
+        let sol = match warm {
+            Some(ws) => {
+                let mut lambda = vec![0.0; n];
+                let start = project(&space, &ws.s, &mut lambda);
+                let share = |k: usize| (k as f64 * opts.warm_budget).ceil() as usize;
+                let budget = opts.max_iterations.min((opts.work / n.max(1)).max(300));
+                let warm_opts = FirstOrderOptions {
+                    max_iterations: share(budget).max(1),
+                    work: usize::MAX,
+                    ..opts.clone()
+                };
+                minimise(&space, start, &ws.vectors, sides, &warm_opts)
+            }
+            None => minimise(&space, mh.clone(), &mh_ev.ritz.vectors, sides, opts),
+        };
         // The solver's two candidates, evaluated alike; the better one by the objective.
         let ev = accurate_evaluation(&space, &sol.s, &sol.vectors, evaluated, opts);
         let (s, ev) = if sol.last.is_empty() || sol.last == sol.s {
@@ -182,7 +228,14 @@ pub fn design_sparse(
     let certificate = certificate(method, graph, uniform, bound);
     let chain = space.chain(&s);
     check_sparse_chain(method, graph, &w, &chain, 1e-9)?;
-    Ok(SparseDesign {
+    let next = (method != ChainMethod::MetropolisHastings).then(|| WarmStart {
+        method,
+        pairs: space.pairs.clone(),
+        s: s.clone(),
+        vectors: ev.ritz.vectors.clone(),
+        mh_vectors: mh_ev.ritz.vectors.clone(),
+    });
+    let design = SparseDesign {
         method,
         chain,
         slem,
@@ -194,7 +247,8 @@ pub fn design_sparse(
         fell_back,
         iterations,
         target: w,
-    })
+    };
+    Ok((design, next))
 }
 
 /// Rounds of the final evaluation at most: each a Krylov space of `final_steps` block products,

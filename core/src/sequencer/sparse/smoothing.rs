@@ -77,6 +77,10 @@ pub struct FirstOrderOptions {
     /// Krylov steps of the final, more accurate evaluation of the returned and the
     /// Metropolis-Hastings chain.
     pub final_steps: usize,
+    /// The share of the evaluation budget (`max_iterations` and the `work` bound, rounded up) a
+    /// redesign warm-started from the previous design on the same graph gets
+    /// ([`super::design_sparse_warm`]).
+    pub warm_budget: f64,
 }
 
 impl Default for FirstOrderOptions {
@@ -92,6 +96,7 @@ impl Default for FirstOrderOptions {
             mu_start: 0.05,
             mu_min: 2e-5,
             final_steps: 20,
+            warm_budget: 0.25,
         }
     }
 }

@@ -30,6 +30,18 @@
 //! and designed as `--solver auto` designs it (see [`super::scale`]); the rollouts then walk its
 //! compressed columns ([`rollout_plan_sparse`]) and the plan records share it instead of copying
 //! `n × n` numbers a move.
+//!
+//! **[choice]** There a redesign starts from the policy's previous design of the trial (same
+//! graph, same method): its variables projected onto the new target's chains and its Ritz vectors,
+//! with a quarter of the first-order solver's evaluations
+//! ([`crate::sequencer::sparse::design_sparse_warm`]; the first design of a trial, and one after a
+//! fallback to another method, start cold). Consecutive targets differ in a few regions' entropies,
+//! so the previous optimum is near the new one and most of a cold solve's evaluations only walk back
+//! to it from Metropolis-Hastings. The chain is still checked and never worse than MH's by the
+//! design's objective. A trial's designs then depend on its earlier ones, but only on them: the
+//! policy is built afresh for every trial, so a trial's numbers are the same on any thread count and
+//! in any order of trials. With `reuse_chain` off a repeated `w` is redesigned from the last
+//! design, so the chain can differ from the reused one.
 
 use super::super::backend::{
     ChainMethod, DesignOptions, design_chain, exact_plan, rollout_plan, tv_distance,
@@ -38,6 +50,7 @@ use super::scale::{design_large, is_large};
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
 use crate::sequencer::plan::{Plan, rollout_plan_sparse};
 use crate::sequencer::sparse::SparseChain;
+use crate::sequencer::sparse::WarmStart;
 use crate::sim::error::ScenarioError;
 use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
@@ -248,6 +261,8 @@ pub struct ErgodicPolicy {
     chain: Option<(Vec<f64>, Designed, f64)>,
     /// Whether the last chain was designed for "every region known" (the uniform target).
     chain_all_known: bool,
+    /// What the next large design starts from (the last first-order design of this trial).
+    warm: Option<WarmStart>,
     stats: PolicyStats,
 }
 
@@ -259,6 +274,7 @@ impl ErgodicPolicy {
             plan: None,
             chain: None,
             chain_all_known: false,
+            warm: None,
             stats: PolicyStats::default(),
         }
     }
@@ -286,7 +302,7 @@ impl ErgodicPolicy {
             return Ok(());
         }
         self.stats.chain_designs += 1;
-        let (chain, slem) = match design_one(view, w, self.options.method) {
+        let (chain, slem) = match design_one(view, w, self.options.method, &mut self.warm) {
             Ok(chain) => chain,
             Err(first) => {
                 let fail = |e: String| PolicyError(format!("chain design for w = {w:?}: {e}"));
@@ -295,7 +311,7 @@ impl ErgodicPolicy {
                     return Err(fail(first.to_string()));
                 };
                 self.stats.chain_fallbacks += 1;
-                design_one(view, w, fallback).map_err(|e| {
+                design_one(view, w, fallback, &mut self.warm).map_err(|e| {
                     fail(format!(
                         "{first}; then the fallback {}: {e}",
                         fallback.name()
@@ -397,14 +413,15 @@ impl ErgodicPolicy {
 }
 
 /// `method`'s chain for `w` on the view's graph and its SLEM (`NaN` where not computed): dense up
-/// to the crossover (as before, bit for bit), sparse above it.
+/// to the crossover (as before, bit for bit), sparse above it (from `warm`, which it updates).
 fn design_one(
     view: &PolicyView<'_>,
     w: &[f64],
     method: MethodName,
+    warm: &mut Option<WarmStart>,
 ) -> Result<(Designed, f64), crate::sequencer::ChainError> {
     if is_large(view.graph) {
-        let (p, slem) = design_large(view.graph, w, method)?;
+        let (p, slem) = design_large(view.graph, w, method, warm)?;
         return Ok((Designed::Sparse(Arc::new(p)), slem));
     }
     let chain = design_chain(view.graph, w, method.method(), &DesignOptions::default())?;

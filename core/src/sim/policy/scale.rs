@@ -9,7 +9,8 @@
 
 use super::ergodic::MethodName;
 use crate::sequencer::sparse::{
-    FIRST_ORDER_CROSSOVER, FirstOrderOptions, SparseChain, design_sparse, metropolis_sparse,
+    FIRST_ORDER_CROSSOVER, FirstOrderOptions, SparseChain, WarmStart, design_sparse_warm,
+    metropolis_sparse,
 };
 use crate::sequencer::{ChainError, ChainMethod, CleanupTolerances, RegionGraph};
 use crate::sim::error::ScenarioError;
@@ -61,11 +62,14 @@ pub fn check_scale(
 }
 
 /// `method`'s chain for `w` on a large graph, and its SLEM (`NaN` for Metropolis-Hastings, whose
-/// SLEM is not computed here: that would cost an eigenvalue solve per design).
+/// SLEM is not computed here: that would cost an eigenvalue solve per design). A first-order design
+/// starts from `warm` where that is the same design on the same graph, and leaves its own there
+/// (see [`super::ergodic`]'s notes).
 pub(super) fn design_large(
     graph: &RegionGraph,
     w: &[f64],
     method: MethodName,
+    warm: &mut Option<WarmStart>,
 ) -> Result<(SparseChain, f64), ChainError> {
     match method.method() {
         ChainMethod::MetropolisHastings => Ok((
@@ -73,7 +77,14 @@ pub(super) fn design_large(
             f64::NAN,
         )),
         other => {
-            let design = design_sparse(graph, w, other, &FirstOrderOptions::default())?;
+            let (design, next) = design_sparse_warm(
+                graph,
+                w,
+                other,
+                &FirstOrderOptions::default(),
+                warm.as_ref(),
+            )?;
+            *warm = next;
             Ok((design.chain, design.slem))
         }
     }
