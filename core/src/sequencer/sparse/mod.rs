@@ -8,6 +8,8 @@
 //!   ([`Certificate`]). The chain is never worse than Metropolis-Hastings's by the design's objective
 //!   (the SLEM for FMRMC and MUB, `‖P − w1ᵀ‖₂` for the upper bound): if the solver's is, MH's is
 //!   returned.
+//! - [`design_sparse_warm`]: the same, started from a previous design on the same graph
+//!   ([`WarmStart`]) with a share of the evaluations (the ergodic policies' redesigns).
 //! - [`krylov`]: extreme eigenpairs of a symmetric operator by a warm-started block Krylov method.
 //! - [`chain`]: the compressed-column chain and its checks.
 //! - [`metropolis_sparse`]: Metropolis-Hastings in closed form as a compressed-column chain (what
