@@ -13,6 +13,11 @@
 //!   double-bottom`, 50 × 10 × 2 and 500 × 10 × 2 cells; targets ≤ 10 s and ≤ 120 s). The 10,000-region
 //!   group takes criterion's 10 samples, so about 10 × its time: run it alone
 //!   (`-- first-order/fmrmc/10000`).
+//! - `first-order/ub/1000`: the upper bound `‖P − w1ᵀ‖₂` on the 1,000-cell double bottom (over the
+//!   reversible chains).
+//! - `first-order/warm/1000`: a warm-started FMRMC redesign on the 1,000-cell double bottom (ten
+//!   regions' weights cut to a tenth, from the design for the original target; the ergodic
+//!   policies' redesigns), against `first-order/fmrmc/1000`'s cold design.
 //! - `plan-sparse/rollouts/{1000,10000}`: one receding-horizon step, M = 1000 rollouts of K = 10 from
 //!   the FMRMC chain of the 1,000- and 10,000-cell double bottoms (target ≤ 0.1 s at 10,000). Each
 //!   designs its chain once, when the filter selects it (about 10 s and 100 s of CPU).
@@ -22,7 +27,9 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use ergoscan_core::sequencer::graph::DoubleBottom;
-use ergoscan_core::sequencer::sparse::{FirstOrderOptions, SparseChain, design_sparse};
+use ergoscan_core::sequencer::sparse::{
+    FirstOrderOptions, SparseChain, design_sparse, design_sparse_warm,
+};
 use ergoscan_core::sequencer::study::{SlemStudyConfig, run_slem_study};
 use ergoscan_core::sequencer::{
     ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain, exact_plan, rollout_plan,
@@ -171,6 +178,51 @@ fn crossover(c: &mut Criterion) {
     g.finish();
 }
 
+fn ship_upper_bound_and_warm(c: &mut Criterion) {
+    let opts = FirstOrderOptions::default();
+    let (graph, w) = ship(50);
+    let mut g = c.benchmark_group("first-order/ub");
+    g.sample_size(10).warm_up_time(Duration::from_millis(1));
+    g.bench_with_input(
+        BenchmarkId::from_parameter(graph.len()),
+        &graph,
+        |b, graph| {
+            b.iter(|| design_sparse(black_box(graph), &w, ChainMethod::UpperBound, &opts).unwrap())
+        },
+    );
+    g.finish();
+    let mut g = c.benchmark_group("first-order/warm");
+    g.sample_size(10).warm_up_time(Duration::from_millis(1));
+    // Made when the filter selects the benchmark (one cold design).
+    let warm = OnceCell::new();
+    let mut w2 = w.clone();
+    for i in (0..w2.len()).step_by(97).take(10) {
+        w2[i] *= 0.1;
+    }
+    g.bench_with_input(
+        BenchmarkId::from_parameter(graph.len()),
+        &graph,
+        |b, graph| {
+            let warm = warm.get_or_init(|| {
+                design_sparse_warm(graph, &w, ChainMethod::Fmrmc, &opts, None)
+                    .unwrap()
+                    .1
+            });
+            b.iter(|| {
+                design_sparse_warm(
+                    black_box(graph),
+                    &w2,
+                    ChainMethod::Fmrmc,
+                    &opts,
+                    warm.as_ref(),
+                )
+                .unwrap()
+            })
+        },
+    );
+    g.finish();
+}
+
 fn ship_scale(c: &mut Criterion) {
     let mut g = c.benchmark_group("first-order/fmrmc");
     g.sample_size(10).warm_up_time(Duration::from_millis(1));
@@ -228,6 +280,7 @@ criterion_group!(
     study,
     crossover,
     ship_scale,
+    ship_upper_bound_and_warm,
     sparse_rollouts
 );
 criterion_main!(benches);

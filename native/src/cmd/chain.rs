@@ -81,7 +81,21 @@ pub fn design_any(
     let start = Instant::now();
     let design = design_sparse(graph, w, method, &FirstOrderOptions::default())
         .map_err(|e| CliError::new(e.to_string()))?;
-    Ok((Designed::Sparse(design), start.elapsed().as_secs_f64()))
+    let seconds = start.elapsed().as_secs_f64();
+    let unreached = design.chain.unreached_regions();
+    if !unreached.is_empty() {
+        let list: Vec<String> = unreached.iter().take(10).map(|&i| graph.label(i)).collect();
+        eprintln!(
+            "warning: the {} chain is reducible (SLEM {:.9}): region 0 and {} region(s) ({}{}) do not \
+             reach each other, so its visit frequencies do not converge to the target",
+            method.long_name(),
+            design.slem,
+            unreached.len(),
+            list.join(", "),
+            if unreached.len() > 10 { ", ..." } else { "" }
+        );
+    }
+    Ok((Designed::Sparse(design), seconds))
 }
 
 /// Flags shared by `chain` and `plan`: the graph and the target.

@@ -87,6 +87,50 @@ impl SparseChain {
         y
     }
 
+    /// The regions that region 0 does not reach or that do not reach it by moves of positive
+    /// probability (empty for an irreducible chain), as [`crate::sequencer::Chain::unreached_regions`]
+    /// but in time linear in the entries.
+    pub fn unreached_regions(&self) -> Vec<usize> {
+        let n = self.n;
+        if n == 0 {
+            return Vec::new();
+        }
+        // Moves into each region (the rows' lists), for the backward search.
+        let mut into: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for j in 0..n {
+            let (rows, values) = self.column(j);
+            for (&i, &v) in rows.iter().zip(values) {
+                if v > 0.0 {
+                    into[i].push(j);
+                }
+            }
+        }
+        let search = |next: &dyn Fn(usize) -> Vec<usize>| {
+            let mut seen = vec![false; n];
+            let mut stack = vec![0usize];
+            seen[0] = true;
+            while let Some(a) = stack.pop() {
+                for b in next(a) {
+                    if !seen[b] {
+                        seen[b] = true;
+                        stack.push(b);
+                    }
+                }
+            }
+            seen
+        };
+        let forward = search(&|a| {
+            let (rows, values) = self.column(a);
+            rows.iter()
+                .zip(values)
+                .filter(|(_, v)| **v > 0.0)
+                .map(|(&i, _)| i)
+                .collect()
+        });
+        let backward = search(&|a| into[a].clone());
+        (0..n).filter(|&i| !forward[i] || !backward[i]).collect()
+    }
+
     /// The dense matrix (for small graphs and tests).
     pub fn to_dense(&self) -> DMatrix<f64> {
         let mut p = DMatrix::zeros(self.n, self.n);
@@ -206,5 +250,20 @@ mod tests {
         )
         .unwrap_err();
         assert!(err.to_string().contains("does not allow"), "{err}");
+        // Reachability: the path chain is irreducible; cutting the moves between 1 and 2 leaves
+        // region 2 unreached, as the dense chain says.
+        assert!(s.unreached_regions().is_empty());
+        let mut cut = p.clone();
+        cut[(2, 1)] = 0.0;
+        cut[(1, 1)] = 1.0;
+        let sc = SparseChain::from_dense(&cut);
+        assert_eq!(sc.unreached_regions(), vec![2]);
+        let mut one_way = p.clone();
+        one_way[(1, 2)] = 0.0;
+        one_way[(2, 2)] = 1.0;
+        assert_eq!(
+            SparseChain::from_dense(&one_way).unreached_regions(),
+            vec![2]
+        );
     }
 }
