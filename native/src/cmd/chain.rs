@@ -35,7 +35,8 @@ pub enum SolverArg {
     Dense,
     /// Clarabel only.
     Clarabel,
-    /// The first-order, matrix-free solver (mh, fmrmc, mub, demc; graphs with self-loops).
+    /// The first-order, matrix-free solver (mh, fmrmc, ub, mub, demc; graphs with self-loops; ub
+    /// over the reversible chains only).
     FirstOrder,
 }
 
@@ -49,15 +50,12 @@ impl SolverArg {
         }
     }
 
-    /// Whether `method` on `graph` goes to the first-order solver.
-    pub fn first_order(self, graph: &RegionGraph, method: ChainMethod) -> bool {
+    /// Whether a design on `graph` goes to the first-order solver (every method: the upper bound
+    /// too, over the reversible chains).
+    pub fn first_order(self, graph: &RegionGraph) -> bool {
         match self {
             SolverArg::FirstOrder => true,
-            SolverArg::Auto => {
-                graph.len() > FIRST_ORDER_CROSSOVER
-                    && graph.self_loops()
-                    && method != ChainMethod::UpperBound
-            }
+            SolverArg::Auto => graph.len() > FIRST_ORDER_CROSSOVER && graph.self_loops(),
             SolverArg::Dense | SolverArg::Clarabel => false,
         }
     }
@@ -76,14 +74,28 @@ pub fn design_any(
     method: ChainMethod,
     solver: SolverArg,
 ) -> Result<(Designed, f64), CliError> {
-    if !solver.first_order(graph, method) {
+    if !solver.first_order(graph) {
         let (chain, seconds) = design_timed(graph, w, method, solver)?;
         return Ok((Designed::Dense(chain), seconds));
     }
     let start = Instant::now();
     let design = design_sparse(graph, w, method, &FirstOrderOptions::default())
         .map_err(|e| CliError::new(e.to_string()))?;
-    Ok((Designed::Sparse(design), start.elapsed().as_secs_f64()))
+    let seconds = start.elapsed().as_secs_f64();
+    let unreached = design.chain.unreached_regions();
+    if !unreached.is_empty() {
+        let list: Vec<String> = unreached.iter().take(10).map(|&i| graph.label(i)).collect();
+        eprintln!(
+            "warning: the {} chain is reducible (SLEM {:.9}): region 0 and {} region(s) ({}{}) do not \
+             reach each other, so its visit frequencies do not converge to the target",
+            method.long_name(),
+            design.slem,
+            unreached.len(),
+            list.join(", "),
+            if unreached.len() > 10 { ", ..." } else { "" }
+        );
+    }
+    Ok((Designed::Sparse(design), seconds))
 }
 
 /// Flags shared by `chain` and `plan`: the graph and the target.
@@ -314,6 +326,7 @@ fn print_sparse(
             "certified": certified,
             "relative_gap": d.relative_gap(),
             "metropolis_slem": d.metropolis_slem,
+            "metropolis_objective": d.metropolis_objective,
             "fell_back_to_metropolis": d.fell_back,
             "iterations": d.iterations,
             "solve_seconds": seconds,
@@ -333,7 +346,11 @@ fn print_sparse(
         "SLEM       {:.9} (Ritz residual {:.1e})",
         d.slem, d.slem_residual
     );
-    let _ = writeln!(t, "objective  {:.9}", d.objective);
+    let _ = writeln!(
+        t,
+        "objective  {:.9} (Metropolis-Hastings {:.9})",
+        d.objective, d.metropolis_objective
+    );
     match (&d.certificate, d.relative_gap()) {
         (Certificate::LowerBound { bound }, Some(gap)) => {
             let _ = writeln!(
@@ -343,7 +360,11 @@ fn print_sparse(
             );
         }
         _ => {
-            let _ = writeln!(t, "bound      not certified: {why}");
+            let _ = write!(t, "bound      not certified: {why}");
+            if let Some(b) = bound {
+                let _ = write!(t, " (over them, optimum ≥ {b:.9})");
+            }
+            t.push('\n');
         }
     }
     let _ = writeln!(
