@@ -321,22 +321,27 @@ mod tests {
         assert!((&sparse - &dense).amax() < 1e-15);
     }
 
-    #[test]
-    fn the_deviation_products_and_the_bilinear_pairing_match_the_dense_matrix() {
+    /// A 3 × 4 grid with an uneven target, and its reversible space.
+    fn grid_space() -> (Vec<f64>, ReversibleSpace) {
         let g = RegionGraph::grid(3, 4).unwrap();
         let w: Vec<f64> = (0..12).map(|i| 1.0 + (i % 5) as f64).collect();
         let sum: f64 = w.iter().sum();
         let w: Vec<f64> = w.iter().map(|v| v / sum).collect();
         let space = ReversibleSpace::new(&g, &w);
+        (w, space)
+    }
+
+    /// `P − w1ᵀ`.
+    fn deviation(p: &nalgebra::DMatrix<f64>, w: &[f64]) -> nalgebra::DMatrix<f64> {
+        nalgebra::DMatrix::from_fn(p.nrows(), p.ncols(), |i, j| p[(i, j)] - w[i])
+    }
+
+    #[test]
+    fn the_deviation_products_and_the_bilinear_pairing_match_the_dense_matrix() {
+        let (w, space) = grid_space();
         let s = space.metropolis();
         let diag = space.linear_diagonal(&s);
-        let p = space.chain(&s).to_dense();
-        let mut b = p.clone();
-        for i in 0..12 {
-            for j in 0..12 {
-                b[(i, j)] -= w[i];
-            }
-        }
+        let b = deviation(&space.chain(&s).to_dense(), &w);
         let x: Vec<f64> = (0..12).map(|i| ((i * 5 % 7) as f64 - 3.0) / 4.0).collect();
         let (mut bx, mut btx) = (vec![0.0; 12], vec![0.0; 12]);
         space.apply_deviation(&s, &diag, &x, &mut bx);
@@ -359,12 +364,7 @@ mod tests {
         let (constant, grad) = space.pairing_bilinear(&weights, &left, &right);
         for scale in [1.0, 0.5] {
             let si: Vec<f64> = s.iter().map(|x| x * scale).collect();
-            let mut bi = space.chain(&si).to_dense();
-            for i in 0..12 {
-                for j in 0..12 {
-                    bi[(i, j)] -= w[i];
-                }
-            }
+            let bi = deviation(&space.chain(&si).to_dense(), &w);
             let mut direct = 0.0;
             for ((om, l), r) in weights.iter().zip(&left).zip(&right) {
                 let (l, r) = (
@@ -380,11 +380,7 @@ mod tests {
 
     #[test]
     fn pairing_is_the_inner_product_and_the_dual_bound_holds() {
-        let g = RegionGraph::grid(3, 4).unwrap();
-        let w: Vec<f64> = (0..12).map(|i| 1.0 + (i % 5) as f64).collect();
-        let sum: f64 = w.iter().sum();
-        let w: Vec<f64> = w.iter().map(|v| v / sum).collect();
-        let space = ReversibleSpace::new(&g, &w);
+        let (_, space) = grid_space();
         let s = space.metropolis();
         let u1: Vec<f64> = (0..12).map(|i| ((i * 7 % 5) as f64 - 2.0) / 6.0).collect();
         let u2: Vec<f64> = (0..12).map(|i| ((i * 3 % 4) as f64 - 1.5) / 5.0).collect();
