@@ -16,6 +16,19 @@ fn fmrmc_uniform(graph: &RegionGraph) -> SparseDesign {
     design_sparse(graph, &w, ChainMethod::Fmrmc, &FirstOrderOptions::default()).unwrap()
 }
 
+/// A generated double bottom of `bays × frames × 2` cells.
+fn double_bottom(bays: usize, frames: usize, seed: u64) -> RegionGraph {
+    DoubleBottom {
+        bays,
+        frames,
+        sides: 2,
+        seed,
+        ..DoubleBottom::default()
+    }
+    .generate()
+    .unwrap()
+}
+
 fn target(n: usize, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..n).map(|_| 0.2 + rng.random::<f64>()).collect()
@@ -86,15 +99,7 @@ fn the_path_reaches_its_closed_form() {
 /// edge and say so; graphs without self-loops are refused.
 #[test]
 fn a_double_bottom_is_never_worse_than_metropolis_and_reports_what_it_proved() {
-    let graph = DoubleBottom {
-        bays: 15,
-        frames: 5,
-        sides: 2,
-        seed: 9,
-        ..DoubleBottom::default()
-    }
-    .generate()
-    .unwrap();
+    let graph = double_bottom(15, 5, 9);
     let w = target(graph.len(), 4);
     let opts = FirstOrderOptions {
         max_iterations: 400,
@@ -208,15 +213,7 @@ fn the_even_cycle_reaches_its_closed_form() {
 /// on the thread count: the same design, bit for bit, on 1 and 2 threads.
 #[test]
 fn the_design_is_the_same_bits_on_one_and_two_threads() {
-    let graph = DoubleBottom {
-        bays: 15,
-        frames: 10,
-        sides: 2,
-        seed: 3,
-        ..DoubleBottom::default()
-    }
-    .generate()
-    .unwrap();
+    let graph = double_bottom(15, 10, 3);
     let w = target(graph.len(), 6);
     let opts = FirstOrderOptions {
         max_iterations: 30,
@@ -266,20 +263,12 @@ fn dense_upper_bound(chain: &SparseChain, w: &[f64]) -> f64 {
 /// (bound 0.99974; Metropolis-Hastings 1.1356), 0.996888.
 #[test]
 fn the_upper_bound_against_the_interior_point_optimum() {
-    let double_bottom = DoubleBottom {
-        bays: 5,
-        frames: 5,
-        sides: 2,
-        seed: 2,
-        ..DoubleBottom::default()
-    }
-    .generate()
-    .unwrap();
+    let bottom = double_bottom(5, 5, 2);
     let graphs = [
         ("3×3", RegionGraph::grid(3, 3).unwrap()),
         ("5×5", RegionGraph::grid(5, 5).unwrap()),
         ("7×7", RegionGraph::grid(7, 7).unwrap()),
-        ("double bottom", double_bottom),
+        ("double bottom", bottom),
     ];
     for (name, graph) in &graphs {
         let n = graph.len();
@@ -353,15 +342,7 @@ fn the_upper_bound_against_the_interior_point_optimum() {
 /// method's design it is the cold design, bit for bit.
 #[test]
 fn a_warm_started_redesign_for_a_nearby_target() {
-    let graph = DoubleBottom {
-        bays: 15,
-        frames: 5,
-        sides: 2,
-        seed: 5,
-        ..DoubleBottom::default()
-    }
-    .generate()
-    .unwrap();
+    let graph = double_bottom(15, 5, 5);
     let n = graph.len();
     let w1 = target(n, 8);
     let mut w2 = w1.clone();

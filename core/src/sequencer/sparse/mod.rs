@@ -97,8 +97,8 @@ impl SparseDesign {
 }
 
 /// Designs `method`'s chain on `graph` (with self-loops) for the target `weights` by the first-order
-/// method. Errors: a bad target, no self-loops, two-way edges that do not connect the regions, the
-/// or a chain that fails its checks. The upper bound (`‖P − w1ᵀ‖₂`) is minimised over the
+/// method. Errors: a bad target, no self-loops, two-way edges that do not connect the regions, or a
+/// chain that fails its checks. The upper bound (`‖P − w1ᵀ‖₂`) is minimised over the
 /// reversible chains too (docs/DESIGN.md, "First-order solver": certified only for a uniform target
 /// on an undirected graph).
 pub fn design_sparse(

@@ -23,26 +23,17 @@ pub fn is_large(graph: &RegionGraph) -> bool {
 /// Why `method` cannot design chains on `graph` at this size (`None`: it can, or the graph is
 /// small).
 fn refusal(method: MethodName, graph: &RegionGraph) -> Option<String> {
-    if !is_large(graph) {
+    // Every design has a large-graph path; all but Metropolis-Hastings's need self-loops.
+    if !is_large(graph) || method.method() == ChainMethod::MetropolisHastings || graph.self_loops()
+    {
         return None;
     }
-    let n = graph.len();
-    let why = match method.method() {
-        ChainMethod::MetropolisHastings => return None,
-        _ if !graph.self_loops() => {
-            "the first-order solver needs self-loops and the graph has none"
-        }
-        _ => return None,
-    };
     Some(format!(
-        "{} on {n} regions: {why}; the dense interior-point solver takes graphs of up to \
-         {FIRST_ORDER_CROSSOVER} regions (above, hours a design); use mh{}",
+        "{} on {} regions: the first-order solver needs self-loops and the graph has none; the \
+         dense interior-point solver takes graphs of up to {FIRST_ORDER_CROSSOVER} regions (above, \
+         hours a design); use mh",
         method.name(),
-        if graph.self_loops() {
-            ", fmrmc, ub, mub or demc"
-        } else {
-            ""
-        }
+        graph.len()
     ))
 }
 
