@@ -3,8 +3,8 @@
 
 use ergoscan_core::sequencer::graph::DoubleBottom;
 use ergoscan_core::sequencer::sparse::{
-    Certificate, FirstOrderOptions, SparseChain, SparseDesign, check_sparse_chain, design_sparse,
-    design_sparse_warm,
+    CONNECTING_SHARE, Certificate, FirstOrderOptions, SparseChain, SparseDesign,
+    check_sparse_chain, design_sparse, design_sparse_warm,
 };
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions, RegionGraph, design_chain};
 use rand::{RngExt, SeedableRng};
@@ -383,4 +383,50 @@ fn a_warm_started_redesign_for_a_nearby_target() {
     .unwrap();
     let demc_cold = design_sparse(&graph, &w2, ChainMethod::DiscountedErgodic, &opts).unwrap();
     assert_eq!(demc, demc_cold);
+}
+
+/// The upper bound's optimum for a target far from uniform cuts regions off (12-cell double bottom,
+/// weights from 0.05 to 11). The returned chain is the solver's mixed with a tenth of
+/// Metropolis-Hastings's: irreducible, valid, its objective below MH's and its gap `1 − SLEM` at
+/// least a tenth of MH's (measured: objective 1.39994 against MH's 1.51485; SLEM 0.999222 against
+/// 0.998223, 44 % of MH's gap). A uniform target's optimum is irreducible and left alone.
+#[test]
+fn a_reducible_upper_bound_is_mixed_with_metropolis() {
+    let graph = double_bottom(2, 3, 1);
+    let n = graph.len();
+    let w: Vec<f64> = (0..n)
+        .map(|i| [0.05, 6.0, 0.3, 1.0][i % 4] * (1.0 + 0.1 * i as f64))
+        .collect();
+    let d = design_sparse(
+        &graph,
+        &w,
+        ChainMethod::UpperBound,
+        &FirstOrderOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(d.metropolis_share, CONNECTING_SHARE);
+    assert!(d.chain.unreached_regions().is_empty());
+    check_sparse_chain(ChainMethod::UpperBound, &graph, &d.target, &d.chain, 1e-9).unwrap();
+    assert!((dense_upper_bound(&d.chain, &d.target) - d.objective).abs() < 1e-8);
+    assert!(
+        d.objective < d.metropolis_objective,
+        "{} vs {}",
+        d.objective,
+        d.metropolis_objective
+    );
+    assert!(
+        1.0 - d.slem >= CONNECTING_SHARE * (1.0 - d.metropolis_slem) - 1e-9,
+        "SLEM {} against MH's {}",
+        d.slem,
+        d.metropolis_slem
+    );
+    let uniform = design_sparse(
+        &graph,
+        &vec![1.0; n],
+        ChainMethod::UpperBound,
+        &FirstOrderOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(uniform.metropolis_share, 0.0);
+    assert!(uniform.slem < 1.0);
 }

@@ -328,6 +328,7 @@ fn print_sparse(
             "metropolis_slem": d.metropolis_slem,
             "metropolis_objective": d.metropolis_objective,
             "fell_back_to_metropolis": d.fell_back,
+            "metropolis_share": d.metropolis_share,
             "iterations": d.iterations,
             "solve_seconds": seconds,
         });
@@ -377,6 +378,15 @@ fn print_sparse(
             ""
         }
     );
+    if d.metropolis_share > 0.0 {
+        let _ = writeln!(
+            t,
+            "mixed      the solver's chain was reducible: this is {:.2} of it and {:.2} of \
+             Metropolis-Hastings's, so that every region is reached",
+            1.0 - d.metropolis_share,
+            d.metropolis_share
+        );
+    }
     let _ = writeln!(
         t,
         "solver     first-order ({} iterations, {:.2} ms)",

@@ -41,6 +41,13 @@ use smoothing::{Krylov, Sides, evaluate, minimise};
 /// 250.
 pub const FIRST_ORDER_CROSSOVER: usize = 250;
 
+/// The share of Metropolis-Hastings's chain mixed into a reducible design:
+/// `(1 − t) P + t P_MH` is irreducible (every edge of MH's chain is positive), still a reversible
+/// chain with the target as its stationary distribution on the graph's edges, and by convexity
+/// within `t (f(P_MH) − f(P))` of the design's objective `f(P)`, so never worse than MH's; its gap
+/// `1 − SLEM` is at least `t` times MH's (the SLEM is convex too, and `P`'s is 1).
+pub const CONNECTING_SHARE: f64 = 0.1;
+
 /// What the first-order solver proved about the returned chain.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Certificate {
@@ -79,6 +86,10 @@ pub struct SparseDesign {
     /// Whether Metropolis-Hastings's chain was returned because the solver's was no better by the
     /// design's objective.
     pub fell_back: bool,
+    /// The share `t` of Metropolis-Hastings's chain in the returned one, `(1 − t) P + t P_MH`: 0,
+    /// or [`CONNECTING_SHARE`] where the solver's chain `P` was reducible (the upper bound's
+    /// optimum can cut regions off: its objective can exceed 1 and then forces no mixing).
+    pub metropolis_share: f64,
     pub iterations: usize,
     /// The normalised target.
     pub target: Vec<f64>,
@@ -206,7 +217,25 @@ pub fn design_sparse_warm(
     // MUB, `‖P − w1ᵀ‖₂` for the upper bound), compared by the same evaluation.
     let fell_back =
         method != ChainMethod::MetropolisHastings && objective_of(&ev) > objective_of(&mh_ev);
-    let (s, ev) = if fell_back { (mh, &mh_ev) } else { (s, &ev) };
+    let (s, ev) = if fell_back {
+        (mh.clone(), mh_ev.clone())
+    } else {
+        (s, ev)
+    };
+    // A reducible optimum (the upper bound's can be) is mixed with Metropolis-Hastings's chain.
+    let (s, ev, metropolis_share) = if space.chain(&s).unreached_regions().is_empty() {
+        (s, ev, 0.0)
+    } else {
+        let t = CONNECTING_SHARE;
+        let mixed: Vec<f64> = s
+            .iter()
+            .zip(&mh)
+            .map(|(a, b)| (1.0 - t) * a + t * b)
+            .collect();
+        let ev = accurate_evaluation(&space, &mixed, &ev.ritz.vectors, evaluated, opts);
+        (mixed, ev, t)
+    };
+    let ev = &ev;
     let objective = objective_of(ev);
     let mh_objective = objective_of(&mh_ev);
     // The SLEM (both ends of `M(s)`): the evaluation above, or for the upper bound one more.
@@ -247,6 +276,7 @@ pub fn design_sparse_warm(
         metropolis_slem: mh_slem,
         metropolis_objective: mh_objective,
         fell_back,
+        metropolis_share,
         iterations,
         target: w,
     };
