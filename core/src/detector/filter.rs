@@ -114,7 +114,7 @@ impl Detector {
         }
         let distances = self.distances_for(scan)?;
         let obs = observe(&self.index, scan, self.params.epsilon, distances)?;
-        self.apply_observations(&obs)
+        self.apply_observations(obs)
     }
 
     /// [`Self::update`] of a scan the caller gives up: its points (24 bytes each) are dropped
@@ -125,7 +125,7 @@ impl Detector {
         let Some(support) = self.support.as_mut() else {
             let distances = self.distances_for(&scan)?;
             let obs = observe_owned(&self.index, scan, self.params.epsilon, distances)?;
-            return self.apply_observations(&obs);
+            return self.apply_observations(obs);
         };
         let Scan { points, covariance } = scan;
         let tree = KdTree::new_owned(points);
@@ -154,15 +154,15 @@ impl Detector {
         })
     }
 
-    fn apply_observations(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
+    fn apply_observations(&mut self, obs: Observations) -> Result<UpdateReport, DetectorError> {
         match self.table.clone() {
-            Some(table) => self.update_reference_mode(obs, &table),
+            Some(table) => self.update_reference_mode(&obs, &table),
             None => self.update_scan_mode(obs),
         }
     }
 
     /// SPEC 1.3 scan mode: one update per observed point, in scan order.
-    fn update_scan_mode(&mut self, obs: &Observations) -> Result<UpdateReport, DetectorError> {
+    fn update_scan_mode(&mut self, obs: Observations) -> Result<UpdateReport, DetectorError> {
         let n = obs.evidence.len();
         let c = self.params.smoothing;
         // The weights of every update, packed in one number each, in tree order (where the
@@ -175,15 +175,20 @@ impl Detector {
             self.negligible,
             |_, ll| pack_weights(update_weights(ll.ln_l0, ll.ln_l1, c)),
         )?;
-        // … gathered into scan order with the reference point each updates …
+        // … gathered into scan order with the reference point each updates (the tree goes
+        // first: at scanner scale it is the largest thing held, and the gather would otherwise
+        // hold it, the evidence, the steps and the gathered steps at once) …
         let rank = obs.rank();
+        let Observations { tree, evidence } = obs;
+        drop(tree);
         let mut in_order: Vec<(u32, f64)> = vec![(0, 0.0); n];
         for_each_chunk(&mut in_order, 4096, |start, chunk| {
             for (off, step) in chunk.iter_mut().enumerate() {
                 let t = rank[start + off] as usize;
-                *step = (obs.evidence[t].nearest, steps[t]);
+                *step = (evidence[t].nearest, steps[t]);
             }
         });
+        drop(evidence);
         drop(steps);
         drop(rank);
         // … and applied in scan order. A reference point's updates depend only on its own

@@ -33,8 +33,11 @@ use super::{DetectorError, ReferenceTail, Scan, ScanCovariance};
 /// Points per parallel task: whole leaves, so that each task searches leaf by leaf.
 const CHUNK: usize = LEAF * 256;
 
-/// What one observed point says on its own.
+/// What one observed point says on its own. Packed to 20 bytes (no padding after `nearest`): a
+/// scan's evidence is held beside its tree while the neighbourhoods are pooled, the peak of a
+/// 50-million-point scan (1 GB at 20 bytes a point).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, packed(4))]
 pub struct PointEvidence {
     /// Index of its nearest reference point.
     pub nearest: u32,
@@ -45,6 +48,8 @@ pub struct PointEvidence {
     /// [`Distances::Signed`] the signed `(ε − n·(p − μ))/√s` instead.
     pub d1: f64,
 }
+
+const _: () = assert!(std::mem::size_of::<PointEvidence>() == 20);
 
 /// Which distances [`observe`] records.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
