@@ -1,7 +1,5 @@
 //! Building the tree: median splits on the widest axis, then the node boxes bottom-up.
 
-use std::cmp::Ordering;
-
 use super::{Aabb, KdTree, LEAF, LeafBlock, StoredBox};
 use crate::detector::parallel::for_each_chunk;
 
@@ -139,14 +137,16 @@ fn place(items: &mut [Item], levels: u32) {
     } else {
         2
     };
-    // one comparison per axis, so that each reads a fixed field (coordinates are never NaN)
-    fn by<const A: usize>(a: &Item, b: &Item) -> Ordering {
-        a.p[A].partial_cmp(&b.p[A]).unwrap_or(Ordering::Equal)
+    // one key per axis, so that each reads a fixed field: the coordinate's bits mapped to an
+    // integer that orders as the number does (coordinates are never NaN), compared as integers
+    fn by<const A: usize>(it: &Item) -> u32 {
+        let bits = it.p[A].to_bits();
+        bits ^ (((bits as i32) >> 31) as u32 | 0x8000_0000)
     }
     match axis {
-        0 => items.select_nth_unstable_by(left, by::<0>),
-        1 => items.select_nth_unstable_by(left, by::<1>),
-        _ => items.select_nth_unstable_by(left, by::<2>),
+        0 => items.select_nth_unstable_by_key(left, by::<0>),
+        1 => items.select_nth_unstable_by_key(left, by::<1>),
+        _ => items.select_nth_unstable_by_key(left, by::<2>),
     };
     let (a, b) = items.split_at_mut(left);
     #[cfg(feature = "parallel")]
