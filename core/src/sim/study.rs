@@ -228,6 +228,8 @@ pub fn summarise(
                 totals.chain_designs += o.stats.chain_designs;
                 totals.chain_reuses += o.stats.chain_reuses;
                 totals.chain_fallbacks += o.stats.chain_fallbacks;
+                totals.chains_mixed += o.stats.chains_mixed;
+                totals.chains_reducible += o.stats.chains_reducible;
                 totals.plans += o.stats.plans;
                 totals.all_known += o.stats.all_known;
             }

@@ -438,6 +438,20 @@ fn print_summary(result: &StudyResult, out: &std::path::Path) {
                 "", t.chain_fallbacks, t.chain_designs
             );
         }
+        if t.chains_mixed > 0 {
+            println!(
+                "  {:<22} {} of {} chains were reducible and were mixed with a tenth of \
+                 Metropolis-Hastings's, so that every region is reached",
+                "", t.chains_mixed, t.chain_designs
+            );
+        }
+        if t.chains_reducible > 0 {
+            println!(
+                "  {:<22} {} of {} chains were reducible (used as designed: such a walk stays in \
+                 part of the graph)",
+                "", t.chains_reducible, t.chain_designs
+            );
+        }
     }
     println!(
         "wrote {}/tables.md, study.json, bce_by_step.png",

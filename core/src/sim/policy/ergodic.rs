@@ -302,7 +302,7 @@ impl ErgodicPolicy {
             return Ok(());
         }
         self.stats.chain_designs += 1;
-        let (chain, slem) = match design_one(view, w, self.options.method, &mut self.warm) {
+        let (chain, slem, note) = match design_one(view, w, self.options.method, &mut self.warm) {
             Ok(chain) => chain,
             Err(first) => {
                 let fail = |e: String| PolicyError(format!("chain design for w = {w:?}: {e}"));
@@ -319,6 +319,8 @@ impl ErgodicPolicy {
                 })?
             }
         };
+        self.stats.chains_mixed += usize::from(note.mixed);
+        self.stats.chains_reducible += usize::from(note.reducible);
         self.chain = Some((w.to_vec(), chain, slem));
         Ok(())
     }
@@ -412,20 +414,37 @@ impl ErgodicPolicy {
     }
 }
 
-/// `method`'s chain for `w` on the view's graph and its SLEM (`NaN` where not computed): dense up
-/// to the crossover (as before, bit for bit), sparse above it (from `warm`, which it updates).
+/// What a design was, beside its chain: reducible and mixed with Metropolis-Hastings's (large
+/// graphs), or reducible and used as designed (small graphs).
+#[derive(Clone, Copy, Debug, Default)]
+struct Reducibility {
+    mixed: bool,
+    reducible: bool,
+}
+
+/// `method`'s chain for `w` on the view's graph, its SLEM (`NaN` where not computed) and whether
+/// it was reducible: dense up to the crossover (as before, bit for bit), sparse above it (from
+/// `warm`, which it updates).
 fn design_one(
     view: &PolicyView<'_>,
     w: &[f64],
     method: MethodName,
     warm: &mut Option<WarmStart>,
-) -> Result<(Designed, f64), crate::sequencer::ChainError> {
+) -> Result<(Designed, f64, Reducibility), crate::sequencer::ChainError> {
     if is_large(view.graph) {
-        let (p, slem) = design_large(view.graph, w, method, warm)?;
-        return Ok((Designed::Sparse(Arc::new(p)), slem));
+        let (p, slem, mixed) = design_large(view.graph, w, method, warm)?;
+        let note = Reducibility {
+            mixed,
+            reducible: false,
+        };
+        return Ok((Designed::Sparse(Arc::new(p)), slem, note));
     }
     let chain = design_chain(view.graph, w, method.method(), &DesignOptions::default())?;
-    Ok((Designed::Dense(chain.p), chain.slem))
+    let note = Reducibility {
+        mixed: false,
+        reducible: !chain.is_irreducible(),
+    };
+    Ok((Designed::Dense(chain.p), chain.slem, note))
 }
 
 /// The target a plan is scored against when it remembers the trial so far: with `c` the visits so

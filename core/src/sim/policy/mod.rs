@@ -105,6 +105,14 @@ pub struct PolicyStats {
     pub chain_reuses: usize,
     /// Chain designs that failed and were replaced by the fallback method's chain.
     pub chain_fallbacks: usize,
+    /// Designs on a large graph whose chain was reducible (the upper bound's optimum can be) and
+    /// was mixed with Metropolis-Hastings's ([`crate::sequencer::sparse::CONNECTING_SHARE`]).
+    #[serde(default)]
+    pub chains_mixed: usize,
+    /// Designs on a small graph (the dense solver's) whose chain is reducible and was used as
+    /// designed: a walk on it stays in the part of the graph it starts in.
+    #[serde(default)]
+    pub chains_reducible: usize,
     /// Plans made (rollout searches or exact searches).
     pub plans: usize,
     /// Times every region was known and the fallback was used.

@@ -52,20 +52,22 @@ pub fn check_scale(
     Ok(())
 }
 
-/// `method`'s chain for `w` on a large graph, and its SLEM (`NaN` for Metropolis-Hastings, whose
-/// SLEM is not computed here: that would cost an eigenvalue solve per design). A first-order design
-/// starts from `warm` where that is the same design on the same graph, and leaves its own there
-/// (see [`super::ergodic`]'s notes).
+/// `method`'s chain for `w` on a large graph, its SLEM (`NaN` for Metropolis-Hastings, whose
+/// SLEM is not computed here: that would cost an eigenvalue solve per design), and whether the
+/// solver's chain was reducible and mixed with Metropolis-Hastings's. A first-order design starts
+/// from `warm` where that is the same design on the same graph, and leaves its own there (see
+/// [`super::ergodic`]'s notes).
 pub(super) fn design_large(
     graph: &RegionGraph,
     w: &[f64],
     method: MethodName,
     warm: &mut Option<WarmStart>,
-) -> Result<(SparseChain, f64), ChainError> {
+) -> Result<(SparseChain, f64, bool), ChainError> {
     match method.method() {
         ChainMethod::MetropolisHastings => Ok((
             metropolis_sparse(graph, w, CleanupTolerances::default().tolerance)?,
             f64::NAN,
+            false,
         )),
         other => {
             let (design, next) = design_sparse_warm(
@@ -76,7 +78,8 @@ pub(super) fn design_large(
                 warm.as_ref(),
             )?;
             *warm = next;
-            Ok((design.chain, design.slem))
+            let mixed = design.metropolis_share > 0.0;
+            Ok((design.chain, design.slem, mixed))
         }
     }
 }
@@ -84,6 +87,32 @@ pub(super) fn design_large(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sequencer::graph::DoubleBottom;
+
+    /// A reducible upper-bound optimum (a 12-cell double bottom, a target far from uniform; the
+    /// same case as the first-order tests') comes back mixed and irreducible, and says so; FMRMC's
+    /// never needs it.
+    #[test]
+    fn a_reducible_design_is_reported_mixed() {
+        let graph = DoubleBottom {
+            bays: 2,
+            frames: 3,
+            sides: 2,
+            seed: 1,
+            ..DoubleBottom::default()
+        }
+        .generate()
+        .unwrap();
+        let w: Vec<f64> = (0..graph.len())
+            .map(|i| [0.05, 6.0, 0.3, 1.0][i % 4] * (1.0 + 0.1 * i as f64))
+            .collect();
+        let mut warm = None;
+        let (chain, slem, mixed) = design_large(&graph, &w, MethodName::Ub, &mut warm).unwrap();
+        assert!(mixed && chain.unreached_regions().is_empty() && slem < 1.0);
+        assert!(warm.is_some());
+        let (_, _, mixed) = design_large(&graph, &w, MethodName::Fmrmc, &mut None).unwrap();
+        assert!(!mixed);
+    }
 
     #[test]
     fn refuses_only_what_has_no_large_graph_path() {
