@@ -222,19 +222,7 @@ pub fn design_sparse_warm(
     } else {
         (s, ev)
     };
-    // A reducible optimum (the upper bound's can be) is mixed with Metropolis-Hastings's chain.
-    let (s, ev, metropolis_share) = if space.chain(&s).unreached_regions().is_empty() {
-        (s, ev, 0.0)
-    } else {
-        let t = CONNECTING_SHARE;
-        let mixed: Vec<f64> = s
-            .iter()
-            .zip(&mh)
-            .map(|(a, b)| (1.0 - t) * a + t * b)
-            .collect();
-        let ev = accurate_evaluation(&space, &mixed, &ev.ritz.vectors, evaluated, opts);
-        (mixed, ev, t)
-    };
+    let (s, ev, metropolis_share) = connected(&space, s, ev, &mh, evaluated, opts);
     let ev = &ev;
     let objective = objective_of(ev);
     let mh_objective = objective_of(&mh_ev);
@@ -281,6 +269,29 @@ pub fn design_sparse_warm(
         target: w,
     };
     Ok((design, next))
+}
+
+/// `s` and its evaluation if its chain is irreducible, else `s` mixed with Metropolis-Hastings's
+/// `mh` ([`CONNECTING_SHARE`]) and evaluated again; with the share of `mh` in the result.
+fn connected(
+    space: &ReversibleSpace,
+    s: Vec<f64>,
+    ev: smoothing::Evaluation,
+    mh: &[f64],
+    sides: Sides,
+    opts: &FirstOrderOptions,
+) -> (Vec<f64>, smoothing::Evaluation, f64) {
+    if space.chain(&s).unreached_regions().is_empty() {
+        return (s, ev, 0.0);
+    }
+    let t = CONNECTING_SHARE;
+    let mixed: Vec<f64> = s
+        .iter()
+        .zip(mh)
+        .map(|(a, b)| (1.0 - t) * a + t * b)
+        .collect();
+    let ev = accurate_evaluation(space, &mixed, &ev.ritz.vectors, sides, opts);
+    (mixed, ev, t)
 }
 
 /// Rounds of the final evaluation at most: each a Krylov space of `final_steps` block products,
