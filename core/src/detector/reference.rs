@@ -5,14 +5,14 @@
 //! searches are exact in the world frame, ties going to the lower model index.
 
 use std::fmt;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
 use super::DetectorError;
 use super::kdtree::search::Neighbours;
 use super::kdtree::{KdTree, LEAF};
-use super::parallel::{first_index, for_each_chunk};
+use super::parallel::{first_index, for_each_chunk, for_each_chunk_pair};
 
 /// A reference model: points on the CAD surface and the unit normal of the face each came from.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -31,12 +31,17 @@ pub(crate) struct SurfacePoint {
 
 /// A validated [`ReferenceModel`] with its k-d tree. Build once, share with `Arc`.
 ///
-/// Inside, the tree keeps the points a second time in its own order, and the normals are kept in
-/// that order too, so that a run of nearby queries reads nearby memory. Every public method speaks
-/// in model indices.
+/// Inside, the tree keeps the points in its own order, and the normals are kept in that order too,
+/// so that a run of nearby queries reads nearby memory. The model itself (model order) is not kept:
+/// [`ReferenceIndex::model`] rebuilds it from the tree on first ask (issue 12: it is 48 bytes a
+/// point that a detector never reads, and memory freed before the scans come is memory they do not
+/// take fresh from the kernel). Every public method speaks in model indices.
 pub struct ReferenceIndex {
-    /// Shared, so a viewer can keep the points for drawing without a copy.
-    model: Arc<ReferenceModel>,
+    /// The validated model in model order, rebuilt from the tree on first ask and then kept;
+    /// shared, so a viewer can keep the points for drawing without a copy.
+    model: OnceLock<Arc<ReferenceModel>>,
+    /// The tree position of every model index, made on first ask ([`ReferenceIndex::point`]).
+    positions: OnceLock<Vec<u32>>,
     /// Over the model's points; its ids are model indices.
     tree: KdTree,
     /// Normals in tree order (the points in that order are the tree's own).
@@ -49,7 +54,7 @@ pub struct ReferenceIndex {
 impl fmt::Debug for ReferenceIndex {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("ReferenceIndex")
-            .field("points", &self.model.points.len())
+            .field("points", &self.len())
             .finish_non_exhaustive()
     }
 }
@@ -57,7 +62,8 @@ impl fmt::Debug for ReferenceIndex {
 impl ReferenceIndex {
     /// Validates the model (non-empty, as many normals as points, finite coordinates, non-zero
     /// finite normals; each failure names the point) and builds the tree. Normals are
-    /// normalised to unit length.
+    /// normalised to unit length. The model is dropped once the tree holds it (see
+    /// [`ReferenceIndex::model`]).
     pub fn new(mut model: ReferenceModel) -> Result<Self, DetectorError> {
         let n = model.points.len();
         if n == 0 {
@@ -105,37 +111,95 @@ impl ReferenceIndex {
                 *nrm = model.normals[tree.id(start + off) as usize];
             }
         });
+        drop(model);
         Ok(ReferenceIndex {
-            model: Arc::new(model),
+            model: OnceLock::new(),
+            positions: OnceLock::new(),
             tree,
             normals,
             self_neighbours: Mutex::new(Vec::new()),
         })
     }
 
-    /// The validated model (normals of unit length).
+    /// The validated model (normals of unit length), bit for bit the model given to
+    /// [`ReferenceIndex::new`] after its normalisation. The first call rebuilds it from the tree
+    /// (a pass over the points); later calls return the same one.
     pub fn model(&self) -> &ReferenceModel {
-        &self.model
+        self.model_arc()
     }
 
-    /// The validated model, taken out of the index (no copy when nothing else shares it).
-    pub fn into_model(self) -> ReferenceModel {
-        Arc::try_unwrap(self.model).unwrap_or_else(|shared| (*shared).clone())
+    fn model_arc(&self) -> &Arc<ReferenceModel> {
+        self.model.get_or_init(|| Arc::new(self.model_order()))
     }
 
-    /// The validated model, shared (no copy of the points).
+    /// The validated model, taken out of the index (no copy when nothing else shares it; rebuilt
+    /// from the tree when never asked for).
+    pub fn into_model(mut self) -> ReferenceModel {
+        match self.model.take() {
+            Some(model) => Arc::try_unwrap(model).unwrap_or_else(|shared| (*shared).clone()),
+            None => self.model_order(),
+        }
+    }
+
+    /// The validated model, shared (no copy of the points once it has been rebuilt).
     pub fn shared_model(&self) -> Arc<ReferenceModel> {
-        Arc::clone(&self.model)
+        Arc::clone(self.model_arc())
+    }
+
+    /// Whether the index holds the model in model order now (it does once it has been asked
+    /// for).
+    #[cfg(test)]
+    pub(crate) fn holds_model(&self) -> bool {
+        self.model.get().is_some()
+    }
+
+    /// Model point `m` (normalised model: the same bits as `model().points[m]`), without
+    /// rebuilding the model: a writer of the beliefs reads the points through this. Panics for
+    /// `m ≥ len()`.
+    pub fn point(&self, m: usize) -> [f64; 3] {
+        self.tree.point(self.positions()[m] as usize)
+    }
+
+    /// The unit normal of model point `m` (as `model().normals[m]`). Panics for `m ≥ len()`.
+    pub fn normal(&self, m: usize) -> [f64; 3] {
+        self.normals[self.positions()[m] as usize]
+    }
+
+    fn positions(&self) -> &[u32] {
+        self.positions.get_or_init(|| {
+            let mut position = vec![0u32; self.tree.len()];
+            for t in 0..self.tree.len() {
+                position[self.tree.id(t) as usize] = t as u32;
+            }
+            position
+        })
+    }
+
+    /// The points and normals moved from tree order back into model order (gathered in
+    /// parallel through the tree position of every model index).
+    fn model_order(&self) -> ReferenceModel {
+        let n = self.tree.len();
+        let position = self.positions();
+        let mut points = vec![[0.0; 3]; n];
+        let mut normals = vec![[0.0; 3]; n];
+        for_each_chunk_pair(&mut points, &mut normals, 1 << 14, |start, ps, ns| {
+            for (off, (p, nrm)) in ps.iter_mut().zip(ns.iter_mut()).enumerate() {
+                let t = position[start + off] as usize;
+                *p = self.tree.point(t);
+                *nrm = self.normals[t];
+            }
+        });
+        ReferenceModel { points, normals }
     }
 
     /// Number of reference points.
     pub fn len(&self) -> usize {
-        self.model.points.len()
+        self.tree.len()
     }
 
     /// Always false: an index holds at least one point.
     pub fn is_empty(&self) -> bool {
-        self.model.points.is_empty()
+        self.tree.len() == 0
     }
 
     /// Index of the reference point nearest to `p` (exact; ties: the lower index). `p` must be
@@ -277,6 +341,64 @@ mod tests {
         assert!(e.to_string().contains("reference point 7"), "{e}");
         let idx = ReferenceIndex::new(grid(3)).unwrap();
         assert!(idx.model().normals.iter().all(|n| *n == [0.0, 0.0, 1.0]));
+    }
+
+    /// A model of random points and normals of random lengths (so that the normalisation rounds).
+    fn scattered(n: usize, seed: u64) -> ReferenceModel {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut m = ReferenceModel::default();
+        for _ in 0..n {
+            m.points
+                .push(std::array::from_fn(|_| rng.random_range(-3.0..3.0)));
+            m.normals
+                .push(std::array::from_fn(|_| rng.random_range(0.1..7.0)));
+        }
+        m
+    }
+
+    #[test]
+    fn the_model_comes_back_bit_for_bit_from_the_tree() {
+        let given = scattered(5000, 7);
+        let mut expected = given.clone();
+        for nrm in &mut expected.normals {
+            let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
+            for v in nrm.iter_mut() {
+                *v /= len;
+            }
+        }
+        let idx = ReferenceIndex::new(given.clone()).unwrap();
+        assert!(!idx.holds_model(), "the index keeps only the tree's order");
+        assert_eq!(idx.len(), 5000);
+        // `PartialEq` on f64 arrays: equal values (and no NaN here); bits checked as well
+        let bits = |m: &ReferenceModel| -> Vec<u64> {
+            m.points
+                .iter()
+                .chain(&m.normals)
+                .flatten()
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        assert_eq!(bits(idx.model()), bits(&expected));
+        assert!(idx.holds_model());
+        assert!(
+            std::ptr::eq(idx.model(), &*idx.shared_model()),
+            "rebuilt once"
+        );
+        // taken out without having been asked for
+        let idx = ReferenceIndex::new(given).unwrap();
+        for m in [0, 1, 2500, 4999] {
+            assert_eq!(
+                idx.point(m).map(f64::to_bits),
+                expected.points[m].map(f64::to_bits)
+            );
+            assert_eq!(
+                idx.normal(m).map(f64::to_bits),
+                expected.normals[m].map(f64::to_bits)
+            );
+        }
+        assert!(!idx.holds_model(), "point() does not rebuild the model");
+        assert_eq!(bits(&idx.into_model()), bits(&expected));
     }
 
     #[test]

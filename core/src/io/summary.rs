@@ -125,7 +125,6 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
 }
 
 fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f64) -> Vec<Cluster> {
-    let points = &index.model().points;
     // Position in `flagged` of each flagged reference point.
     let mut slot = std::collections::HashMap::with_capacity(flagged.len());
     for (s, &i) in flagged.iter().enumerate() {
@@ -133,7 +132,7 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
     }
     let mut parent: Vec<usize> = (0..flagged.len()).collect();
     for (s, &i) in flagged.iter().enumerate() {
-        for j in index.within(&points[i], link) {
+        for j in index.within(&index.point(i), link) {
             if let Some(&t) = slot.get(&j) {
                 let (a, b) = (find(&mut parent, s), find(&mut parent, t));
                 if a != b {
@@ -155,10 +154,11 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
             let mut sum = [0.0; 3];
             let mut best: f64 = 0.0;
             for &i in &members {
+                let p = index.point(i);
                 for k in 0..3 {
-                    min[k] = min[k].min(points[i][k]);
-                    max[k] = max[k].max(points[i][k]);
-                    sum[k] += points[i][k];
+                    min[k] = min[k].min(p[k]);
+                    max[k] = max[k].max(p[k]);
+                    sum[k] += p[k];
                 }
                 best = best.max(beliefs[i]);
             }
@@ -179,18 +179,18 @@ fn clusters(index: &ReferenceIndex, beliefs: &[f64], flagged: &[usize], link: f6
 /// The median distance from a reference point to its nearest other reference point, over up to
 /// 2000 points spread evenly through the model (0 for a single point).
 pub fn typical_spacing(index: &ReferenceIndex) -> f64 {
-    let pts = &index.model().points;
-    if pts.len() < 2 {
+    let n = index.len();
+    if n < 2 {
         return 0.0;
     }
-    let step = (pts.len() / 2000).max(1);
-    let mut d: Vec<f64> = (0..pts.len())
+    let step = (n / 2000).max(1);
+    let mut d: Vec<f64> = (0..n)
         .step_by(step)
         .map(|i| {
-            let nn = index.nearest_n(&pts[i], 2);
+            let p = index.point(i);
+            let nn = index.nearest_n(&p, 2);
             let j = if nn[0] == i { nn[1] } else { nn[0] };
-            let p = pts[i];
-            let q = pts[j];
+            let q = index.point(j);
             ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
         })
         .collect();

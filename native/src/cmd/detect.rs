@@ -393,11 +393,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
         output: show(&args.out),
     };
     let change = detector.change();
-    let cloud = belief_cloud(detector, index, beliefs, entropies);
+    // the detector goes first, so that its memory is free for encoding the outputs
+    drop(detector);
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
     stages.lap("summary");
-    write_outputs(&args, &cloud, change.as_deref(), &json, &mut stages)?;
+    let outputs = Outputs {
+        index,
+        beliefs,
+        entropies,
+        change,
+    };
+    write_outputs(&args, outputs, &json, &mut stages)?;
     if args.timings {
         eprintln!("{}", stages.line());
     }
@@ -475,32 +482,21 @@ fn fold_scans(
     Ok(out)
 }
 
-/// The belief PLY, and the LAS and the summary where asked, each written atomically.
-/// The cloud to write, taking the reference model out of the index instead of copying it (at
-/// scanner scale the points and normals are the largest arrays left): the detector and the index
-/// go first, so their memory is free for encoding the outputs.
-fn belief_cloud(
-    detector: Detector,
+/// What the output files are made of.
+struct Outputs {
     index: Arc<ReferenceIndex>,
     beliefs: Vec<f64>,
     entropies: Vec<f64>,
-) -> io::BeliefCloud {
-    drop(detector);
-    let model = Arc::try_unwrap(index)
-        .map(ReferenceIndex::into_model)
-        .unwrap_or_else(|shared| shared.model().clone());
-    io::BeliefCloud {
-        points: model.points,
-        normals: model.normals,
-        entropies,
-        beliefs,
-    }
+    change: Option<Vec<f64>>,
 }
 
+/// The belief PLY, and the LAS and the summary where asked, each written atomically. The model
+/// comes out of the index only now, rebuilt in model order (the index keeps the points in its
+/// tree's order; at scanner scale 48 bytes a point that the run did not hold until here), and the
+/// index goes with it.
 fn write_outputs(
     args: &Flags,
-    cloud: &io::BeliefCloud,
-    change: Option<&[f64]>,
+    out: Outputs,
     json: &str,
     stages: &mut Stages,
 ) -> Result<(), CliError> {
@@ -509,11 +505,20 @@ fn write_outputs(
     } else {
         PlyEncoding::BinaryLittleEndian
     };
-    let ply = io::ply::write_belief_ply_with_change(cloud, change, encoding);
+    let model = Arc::try_unwrap(out.index)
+        .map(ReferenceIndex::into_model)
+        .unwrap_or_else(|shared| shared.model().clone());
+    let cloud = io::BeliefCloud {
+        points: model.points,
+        normals: model.normals,
+        beliefs: out.beliefs,
+        entropies: out.entropies,
+    };
+    let ply = io::ply::write_belief_ply_with_change(&cloud, out.change.as_deref(), encoding);
     stages.lap("belief PLY encoded");
     write_atomic(&args.out, &ply)?;
     if let Some(p) = &args.out_las {
-        write_atomic(p, &io::las::write_belief_las(cloud).map_err(io_err)?)?;
+        write_atomic(p, &io::las::write_belief_las(&cloud).map_err(io_err)?)?;
     }
     if let Some(p) = &args.summary {
         write_atomic(p, format!("{json}\n").as_bytes())?;
