@@ -478,3 +478,64 @@ fn ergodic_on_a_large_graph_walks_the_sparse_metropolis_chain() {
             .is_ok()
     );
 }
+
+/// The design counters of a trial: on a small graph (the dense solver's) the upper bound's optimum
+/// for a target far from uniform can cut regions off (12-cell double bottom, log-normal region
+/// weights), and is then used as designed: counted reducible, not mixed. FMRMC's optimum for the
+/// same target is irreducible and counts in neither.
+#[test]
+fn reducible_dense_designs_are_counted() {
+    use crate::sequencer::graph::DoubleBottom;
+    use crate::sequencer::{ChainMethod, DesignOptions, design_chain};
+    use rand::RngExt;
+    let g = DoubleBottom {
+        bays: 2,
+        frames: 3,
+        sides: 2,
+        seed: 1,
+        ..DoubleBottom::default()
+    }
+    .generate()
+    .unwrap();
+    let n = g.len();
+    let v = vec![0; n];
+    let options = |method| ErgodicOptions {
+        method,
+        ..ErgodicOptions::default()
+    };
+    // the first of a few log-normal weightings whose target has a reducible UB optimum
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let h = (0..8)
+        .map(|_| -> Vec<f64> {
+            (0..n)
+                .map(|_| rng.random_range(-3.0..3.0f64).exp())
+                .collect()
+        })
+        .find(|h| {
+            let vw = view(&g, 0, h, &v);
+            let w = vw.planner.target(h, options(MethodName::Ub).w_min).unwrap();
+            let ub = design_chain(&g, &w, ChainMethod::UpperBound, &DesignOptions::default());
+            !ub.unwrap().is_irreducible()
+        })
+        .expect("a target with a reducible upper-bound optimum");
+    let stats = |method: MethodName| {
+        let mut p = ErgodicPolicy::new(options(method), Planner::Chain);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        p.choose(&view(&g, 0, &h, &v), &mut rng).unwrap();
+        p.stats()
+    };
+    let ub = stats(MethodName::Ub);
+    assert_eq!(
+        (ub.chain_designs, ub.chains_reducible, ub.chains_mixed),
+        (1, 1, 0)
+    );
+    let fmrmc = stats(MethodName::Fmrmc);
+    assert_eq!(
+        (
+            fmrmc.chain_designs,
+            fmrmc.chains_reducible,
+            fmrmc.chains_mixed
+        ),
+        (1, 0, 0)
+    );
+}
