@@ -302,6 +302,11 @@ impl Detector {
         self.support.as_ref().and_then(SupportState::last_sizing)
     }
 
+    /// The beliefs, taken out of the detector (no copy).
+    pub fn into_beliefs(self) -> Vec<f64> {
+        self.beliefs
+    }
+
     /// The entropy (nats) of every reference point's belief.
     pub fn entropies(&self) -> Vec<f64> {
         let mut h = vec![0.0; self.beliefs.len()];

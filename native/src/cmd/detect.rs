@@ -359,7 +359,11 @@ pub fn run(args: Args) -> Result<(), CliError> {
         "regions and detector set-up",
         &[("scans read", read_s), ("detector updates", update_s)],
     );
-    let beliefs = detector.beliefs().to_vec();
+    let entropies = detector.entropies();
+    let change = detector.change();
+    // the detector goes now (its beliefs are taken, not copied), so that its memory is free for
+    // the summary and the outputs
+    let beliefs = detector.into_beliefs();
     if let Some(i) = beliefs.iter().position(|b| !(0.0..=1.0).contains(b)) {
         // Never expected: the detector guarantees beliefs in [0, 1]. Refuse to write nonsense.
         return Err(CliError::new(format!(
@@ -368,7 +372,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
         )));
     }
     let observed = folds.observed.iter().filter(|&&o| o).count();
-    let entropies = detector.entropies();
     let summary = DetectSummary {
         format: SUMMARY_FORMAT.into(),
         version: SUMMARY_VERSION,
@@ -392,9 +395,6 @@ pub fn run(args: Args) -> Result<(), CliError> {
         },
         output: show(&args.out),
     };
-    let change = detector.change();
-    // the detector goes first, so that its memory is free for encoding the outputs
-    drop(detector);
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
     stages.lap("summary");
