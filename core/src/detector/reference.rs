@@ -153,9 +153,8 @@ impl ReferenceIndex {
         self.model.get().is_some()
     }
 
-    /// Model point `m` (normalised model: the same bits as `model().points[m]`), without
-    /// rebuilding the model: a writer of the beliefs reads the points through this. Panics for
-    /// `m ≥ len()`.
+    /// Model point `m` (the same bits as `model().points[m]`), without rebuilding the model (for
+    /// a few points, as a summary's spacing and clusters read them). Panics for `m ≥ len()`.
     pub fn point(&self, m: usize) -> [f64; 3] {
         self.tree.point(self.positions()[m] as usize)
     }
