@@ -447,8 +447,8 @@ fn print_summary(result: &StudyResult, out: &std::path::Path) {
         }
         if t.chains_reducible > 0 {
             println!(
-                "  {:<22} {} of {} chains were reducible (used as designed: such a walk stays in \
-                 part of the graph)",
+                "  {:<22} {} of {} chains were reducible even mixed with Metropolis-Hastings's \
+                 (its own chain is: such a walk stays in part of the graph)",
                 "", t.chains_reducible, t.chain_designs
             );
         }

@@ -49,8 +49,8 @@ use super::super::backend::{
 use super::scale::{design_large, is_large};
 use super::{Choice, PlanRecord, Policy, PolicyError, PolicyStats, PolicyView};
 use crate::sequencer::plan::{Plan, rollout_plan_sparse};
-use crate::sequencer::sparse::SparseChain;
-use crate::sequencer::sparse::WarmStart;
+use crate::sequencer::sparse::{CONNECTING_SHARE, SparseChain, WarmStart};
+use crate::sequencer::{Chain, ChainError};
 use crate::sim::error::ScenarioError;
 use nalgebra::DMatrix;
 use rand_chacha::ChaCha8Rng;
@@ -414,8 +414,9 @@ impl ErgodicPolicy {
     }
 }
 
-/// What a design was, beside its chain: reducible and mixed with Metropolis-Hastings's (large
-/// graphs), or reducible and used as designed (small graphs).
+/// What a design was, beside its chain: reducible and mixed with Metropolis-Hastings's, and
+/// whether it was still reducible after that (Metropolis-Hastings's own chain reducible, on a
+/// graph whose openings both ways do not join every region).
 #[derive(Clone, Copy, Debug, Default)]
 struct Reducibility {
     mixed: bool,
@@ -423,8 +424,11 @@ struct Reducibility {
 }
 
 /// `method`'s chain for `w` on the view's graph, its SLEM (`NaN` where not computed) and whether
-/// it was reducible: dense up to the crossover (as before, bit for bit), sparse above it (from
-/// `warm`, which it updates).
+/// it was reducible: dense up to the crossover (as before, bit for bit, where the design is
+/// irreducible), sparse above it (from `warm`, which it updates). A reducible design (the upper
+/// bound's optimum can be) is mixed with Metropolis-Hastings's chain for the same target, a
+/// [`CONNECTING_SHARE`] of it, on both paths: a walk on it would otherwise stay in the part of the
+/// graph it starts in.
 fn design_one(
     view: &PolicyView<'_>,
     w: &[f64],
@@ -439,12 +443,28 @@ fn design_one(
         };
         return Ok((Designed::Sparse(Arc::new(p)), slem, note));
     }
-    let chain = design_chain(view.graph, w, method.method(), &DesignOptions::default())?;
+    let opts = DesignOptions::default();
+    let chain = design_chain(view.graph, w, method.method(), &opts)?;
+    if chain.is_irreducible() {
+        return Ok((
+            Designed::Dense(chain.p),
+            chain.slem,
+            Reducibility::default(),
+        ));
+    }
+    let mh = design_chain(view.graph, w, ChainMethod::MetropolisHastings, &opts)?;
+    let t = CONNECTING_SHARE;
+    let p = &chain.p * (1.0 - t) + &mh.p * t;
+    let slem = crate::sequencer::slem(&p).map_err(|source| ChainError::Spectrum {
+        method: chain.method,
+        source,
+    })?;
+    let mixed = Chain { p, slem, ..chain };
     let note = Reducibility {
-        mixed: false,
-        reducible: !chain.is_irreducible(),
+        mixed: true,
+        reducible: !mixed.is_irreducible(),
     };
-    Ok((Designed::Dense(chain.p), chain.slem, note))
+    Ok((Designed::Dense(mixed.p), slem, note))
 }
 
 /// The target a plan is scored against when it remembers the trial so far: with `c` the visits so

@@ -105,12 +105,13 @@ pub struct PolicyStats {
     pub chain_reuses: usize,
     /// Chain designs that failed and were replaced by the fallback method's chain.
     pub chain_fallbacks: usize,
-    /// Designs on a large graph whose chain was reducible (the upper bound's optimum can be) and
-    /// was mixed with Metropolis-Hastings's ([`crate::sequencer::sparse::CONNECTING_SHARE`]).
+    /// Designs whose chain was reducible (the upper bound's optimum can be) and was mixed with
+    /// Metropolis-Hastings's ([`crate::sequencer::sparse::CONNECTING_SHARE`]), on any graph.
     #[serde(default)]
     pub chains_mixed: usize,
-    /// Designs on a small graph (the dense solver's) whose chain is reducible and was used as
-    /// designed: a walk on it stays in the part of the graph it starts in.
+    /// Designs on a small graph (the dense solver's) whose chain was still reducible after the
+    /// mixing: Metropolis-Hastings's own chain is, where the openings both ways do not join every
+    /// region. Used as they are: such a walk stays in part of the graph.
     #[serde(default)]
     pub chains_reducible: usize,
     /// Plans made (rollout searches or exact searches).

@@ -479,14 +479,16 @@ fn ergodic_on_a_large_graph_walks_the_sparse_metropolis_chain() {
     );
 }
 
-/// The design counters of a trial: on a small graph (the dense solver's) the upper bound's optimum
-/// for a target far from uniform can cut regions off (12-cell double bottom, log-normal region
-/// weights), and is then used as designed: counted reducible, not mixed. FMRMC's optimum for the
-/// same target is irreducible and counts in neither.
+/// On a small graph (the dense solver's) the upper bound's optimum for a target far from uniform
+/// can cut regions off (12-cell double bottom, log-normal region weights). The policy mixes it with
+/// a tenth of Metropolis-Hastings's chain: the chain it walks is irreducible, keeps the target, its
+/// SLEM is below 1, and the design is counted mixed (not reducible). FMRMC's optimum for the same
+/// target is irreducible, used as designed and counted in neither.
 #[test]
-fn reducible_dense_designs_are_counted() {
+fn reducible_dense_designs_are_mixed_and_counted() {
     use crate::sequencer::graph::DoubleBottom;
-    use crate::sequencer::{ChainMethod, DesignOptions, design_chain};
+    use crate::sequencer::{Chain, ChainMethod, DesignOptions, design_chain, slem};
+    use nalgebra::DVector;
     use rand::RngExt;
     let g = DoubleBottom {
         bays: 2,
@@ -503,6 +505,7 @@ fn reducible_dense_designs_are_counted() {
         method,
         ..ErgodicOptions::default()
     };
+    let design = |w: &[f64], m| design_chain(&g, w, m, &DesignOptions::default()).unwrap();
     // the first of a few log-normal weightings whose target has a reducible UB optimum
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let h = (0..8)
@@ -514,22 +517,35 @@ fn reducible_dense_designs_are_counted() {
         .find(|h| {
             let vw = view(&g, 0, h, &v);
             let w = vw.planner.target(h, options(MethodName::Ub).w_min).unwrap();
-            let ub = design_chain(&g, &w, ChainMethod::UpperBound, &DesignOptions::default());
-            !ub.unwrap().is_irreducible()
+            !design(&w, ChainMethod::UpperBound).is_irreducible()
         })
         .expect("a target with a reducible upper-bound optimum");
-    let stats = |method: MethodName| {
+    let walk = |method: MethodName| {
         let mut p = ErgodicPolicy::new(options(method), Planner::Chain);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        p.choose(&view(&g, 0, &h, &v), &mut rng).unwrap();
-        p.stats()
+        let c = p.choose(&view(&g, 0, &h, &v), &mut rng).unwrap();
+        (p.stats(), c.plan.expect("a plan record"))
     };
-    let ub = stats(MethodName::Ub);
+    let (ub, plan) = walk(MethodName::Ub);
     assert_eq!(
         (ub.chain_designs, ub.chains_reducible, ub.chains_mixed),
-        (1, 1, 0)
+        (1, 0, 1)
     );
-    let fmrmc = stats(MethodName::Fmrmc);
+    let p = plan.chain.expect("the dense chain");
+    let w = DVector::from_column_slice(&plan.target_w);
+    let designed = design(&plan.target_w, ChainMethod::UpperBound);
+    let mh = design(&plan.target_w, ChainMethod::MetropolisHastings);
+    assert!((&p - (&designed.p * 0.9 + &mh.p * 0.1)).abs().max() < 1e-15);
+    let e = (&p * &w - &w).abs().max();
+    assert!(e < 1e-9, "P w = w: {e:e}");
+    let walked = Chain {
+        p: p.clone(),
+        ..designed
+    };
+    assert!(walked.is_irreducible());
+    let s = plan.slem.expect("a dense SLEM");
+    assert!(s < 1.0 && (s - slem(&p).unwrap()).abs() < 1e-15, "SLEM {s}");
+    let (fmrmc, plan) = walk(MethodName::Fmrmc);
     assert_eq!(
         (
             fmrmc.chain_designs,
@@ -538,4 +554,6 @@ fn reducible_dense_designs_are_counted() {
         ),
         (1, 0, 0)
     );
+    let designed = design(&plan.target_w, ChainMethod::Fmrmc);
+    assert_eq!(plan.chain.expect("the dense chain"), designed.p);
 }
