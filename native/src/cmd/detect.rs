@@ -398,13 +398,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
     stages.lap("summary");
-    let outputs = Outputs {
-        index,
-        beliefs,
-        entropies,
-        change,
-    };
-    write_outputs(&args, outputs, &json, &mut stages)?;
+    let cloud = belief_cloud(index, beliefs, entropies);
+    write_outputs(&args, &cloud, change.as_deref(), &json, &mut stages)?;
     if args.timings {
         eprintln!("{}", stages.line());
     }
@@ -482,21 +477,30 @@ fn fold_scans(
     Ok(out)
 }
 
-/// What the output files are made of.
-struct Outputs {
+/// The cloud to write, taking the reference model out of the index instead of copying it: the
+/// index keeps the points in its tree's order and rebuilds model order only now (at scanner scale
+/// 48 bytes a point that the run did not hold until here), and goes with it.
+fn belief_cloud(
     index: Arc<ReferenceIndex>,
     beliefs: Vec<f64>,
     entropies: Vec<f64>,
-    change: Option<Vec<f64>>,
+) -> io::BeliefCloud {
+    let model = Arc::try_unwrap(index)
+        .map(ReferenceIndex::into_model)
+        .unwrap_or_else(|shared| shared.model().clone());
+    io::BeliefCloud {
+        points: model.points,
+        normals: model.normals,
+        entropies,
+        beliefs,
+    }
 }
 
-/// The belief PLY, and the LAS and the summary where asked, each written atomically. The model
-/// comes out of the index only now, rebuilt in model order (the index keeps the points in its
-/// tree's order; at scanner scale 48 bytes a point that the run did not hold until here), and the
-/// index goes with it.
+/// The belief PLY, and the LAS and the summary where asked, each written atomically.
 fn write_outputs(
     args: &Flags,
-    out: Outputs,
+    cloud: &io::BeliefCloud,
+    change: Option<&[f64]>,
     json: &str,
     stages: &mut Stages,
 ) -> Result<(), CliError> {
@@ -505,20 +509,11 @@ fn write_outputs(
     } else {
         PlyEncoding::BinaryLittleEndian
     };
-    let model = Arc::try_unwrap(out.index)
-        .map(ReferenceIndex::into_model)
-        .unwrap_or_else(|shared| shared.model().clone());
-    let cloud = io::BeliefCloud {
-        points: model.points,
-        normals: model.normals,
-        beliefs: out.beliefs,
-        entropies: out.entropies,
-    };
-    let ply = io::ply::write_belief_ply_with_change(&cloud, out.change.as_deref(), encoding);
+    let ply = io::ply::write_belief_ply_with_change(cloud, change, encoding);
     stages.lap("belief PLY encoded");
     write_atomic(&args.out, &ply)?;
     if let Some(p) = &args.out_las {
-        write_atomic(p, &io::las::write_belief_las(&cloud).map_err(io_err)?)?;
+        write_atomic(p, &io::las::write_belief_las(cloud).map_err(io_err)?)?;
     }
     if let Some(p) = &args.summary {
         write_atomic(p, format!("{json}\n").as_bytes())?;
