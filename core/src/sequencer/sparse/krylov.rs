@@ -45,8 +45,35 @@ pub struct KrylovSize {
     pub steps: usize,
 }
 
+/// Lanes of [`dot`]'s sum.
+const LANES: usize = 8;
+
+/// `aᵀb` summed in [`LANES`] interleaved partial sums, then the lanes pairwise and the tail: a
+/// fixed order written out, so the same bits on every target and thread count, and independent
+/// additions that the compiler vectorises (a single running sum is one long chain of dependent
+/// additions; the orthogonalisation is mostly dot products).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; LANES];
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for ((s, xi), yi) in acc.iter_mut().zip(x).zip(y) {
+            *s += xi * yi;
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ra.iter().zip(rb) {
+        tail += x * y;
+    }
+    let quads = [
+        acc[0] + acc[4],
+        acc[1] + acc[5],
+        acc[2] + acc[6],
+        acc[3] + acc[7],
+    ];
+    ((quads[0] + quads[2]) + (quads[1] + quads[3])) + tail
 }
 
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
@@ -313,6 +340,25 @@ mod tests {
                 y[i] = s;
             }
         }
+    }
+
+    #[test]
+    fn the_lane_dot_sums_in_its_written_order() {
+        // Whole numbers: exact in any order, for every length around the lane width.
+        for n in 0..40 {
+            let a: Vec<f64> = (0..n).map(|i| (i % 7) as f64 - 3.0).collect();
+            let b: Vec<f64> = (0..n).map(|i| (i % 5) as f64 + 1.0).collect();
+            let want: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert_eq!(dot(&a, &b), want, "n = {n}");
+        }
+        // Values whose sum depends on the order: the lanes, then the pairs, then the tail.
+        let a: Vec<f64> = (0..19).map(|i| 1.0 + (i as f64) * 1e-17).collect();
+        let b = vec![1e16; 19];
+        let lane = |l: usize| a[l] * b[l] + a[l + 8] * b[l + 8];
+        let quads: Vec<f64> = (0..4).map(|l| lane(l) + lane(l + 4)).collect();
+        let tail = a[16] * b[16] + a[17] * b[17] + a[18] * b[18];
+        let want = ((quads[0] + quads[2]) + (quads[1] + quads[3])) + tail;
+        assert_eq!(dot(&a, &b).to_bits(), (want + 0.0).to_bits());
     }
 
     #[test]

@@ -110,6 +110,25 @@ impl ReversibleSpace {
         2.0 + 2.0 * worst
     }
 
+    /// `s` laid out along the adjacency, a value per neighbour slot: what [`Self::apply_slots`]
+    /// reads, so that the many products of one evaluation skip the lookup through the pairs.
+    pub fn slot_values(&self, s: &[f64]) -> Vec<f64> {
+        self.pair_of.iter().map(|&e| s[e]).collect()
+    }
+
+    /// [`Self::apply`] from [`Self::slot_values`]: the same operations in the same order, so
+    /// the same bits.
+    pub fn apply_slots(&self, slots: &[f64], diag: &[f64], x: &[f64], y: &mut [f64]) {
+        for j in 0..self.n() {
+            let mut acc = diag[j] * x[j];
+            let r = self.start[j]..self.start[j + 1];
+            for (&v, &o) in slots[r.clone()].iter().zip(&self.other[r]) {
+                acc += v * x[o];
+            }
+            y[j] = acc;
+        }
+    }
+
     /// `y = A(s) x` with `diag` = the diagonal of `A(s)` (see [`ReversibleSpace::diagonal`]).
     pub fn apply(&self, s: &[f64], diag: &[f64], x: &[f64], y: &mut [f64]) {
         for j in 0..self.n() {
@@ -334,6 +353,24 @@ mod tests {
     /// `P − w1ᵀ`.
     fn deviation(p: &nalgebra::DMatrix<f64>, w: &[f64]) -> nalgebra::DMatrix<f64> {
         nalgebra::DMatrix::from_fn(p.nrows(), p.ncols(), |i, j| p[(i, j)] - w[i])
+    }
+
+    #[test]
+    fn the_slot_product_is_the_product_bit_for_bit() {
+        let (_, space) = grid_space();
+        let s: Vec<f64> = (0..space.m())
+            .map(|e| 0.01 + ((e * 7 % 11) as f64) / 97.0)
+            .collect();
+        let diag = space.linear_diagonal(&s);
+        let x: Vec<f64> = (0..12).map(|i| ((i * 5 % 7) as f64 - 3.0) / 3.0).collect();
+        let (mut y, mut z) = (vec![0.0; 12], vec![0.0; 12]);
+        space.apply(&s, &diag, &x, &mut y);
+        space.apply_slots(&space.slot_values(&s), &diag, &x, &mut z);
+        assert_eq!(
+            y.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            z.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        assert!(y.iter().any(|&v| v != 0.0));
     }
 
     #[test]

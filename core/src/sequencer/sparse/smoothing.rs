@@ -149,7 +149,8 @@ pub(crate) fn evaluate(
     let n = space.n();
     let pairs = krylov.pairs;
     let diag = space.linear_diagonal(s);
-    let apply = |x: &[f64], y: &mut [f64]| space.apply(s, &diag, x, y);
+    let slots = space.slot_values(s);
+    let apply = |x: &[f64], y: &mut [f64]| space.apply_slots(&slots, &diag, x, y);
     let normal = |x: &[f64], y: &mut [f64]| {
         let mut bx = vec![0.0; x.len()];
         space.apply_deviation(s, &diag, x, &mut bx);
