@@ -15,12 +15,13 @@ s = n' Sigma n), build the scan's tree and sum D0, D1 over each point's k neares
 apply the smoothed Bayes updates b <- (L1 + c) b / ((L1 + c) b + (L0 + c)(1 - b)) in scan order.
 Updates of one reference point multiply its odds, so they are applied at once as a sum of log
 odds ratios (np.bincount), the same arithmetic in exact terms. Then write the beliefs (binary
-PLY, float x y z nx ny nz belief entropy). Random numbers differ from ergoscan's (numpy's
+PLY, float x y z nx ny nz belief entropy) as ergoscan does: to a temporary file, fsync, rename. Random numbers differ from ergoscan's (numpy's
 generator), so the beliefs agree in distribution, not bit for bit; `--check FILE` compares the
 flagged points with ergoscan's belief PLY on the same inputs.
 """
 
 import argparse
+import os
 import sys
 import time
 
@@ -79,9 +80,15 @@ def write_ply(path, columns, names, dtype):
     t = "float" if dtype == "<f4" else "double"
     head = "ply\nformat binary_little_endian 1.0\n" + f"element vertex {len(out)}\n" + \
         "".join(f"property {t} {n}\n" for n in names) + "end_header\n"
-    with open(path, "wb") as f:
+    # as ergoscan writes its outputs: a temporary file beside the destination, flushed to disk,
+    # renamed over it (so both tools' times include getting the file onto the disk)
+    tmp = f"{path}.tmp-{os.getpid()}"
+    with open(tmp, "wb") as f:
         f.write(head.encode("ascii"))
         f.write(out.tobytes())
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
 
 
 def write_mesh_ply(path, vertices, faces):

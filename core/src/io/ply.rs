@@ -19,6 +19,8 @@
 //! Writing is hand-rolled: the belief PLY is a fixed layout of eight `float` properties with a standard
 //! header, which CloudCompare (scalar fields `belief`, `entropy`) and Open3D (`x y z nx ny nz`) read.
 
+use std::io::Write;
+
 use ply_rs_bw::parser::{ParseError, Parser, Reader};
 use ply_rs_bw::ply::{Encoding, Header, Property, PropertyAccess, PropertyType};
 
@@ -465,31 +467,56 @@ struct Columns<'a> {
 }
 
 fn write_vertex_ply(cols: &Columns, encoding: PlyEncoding, comments: &[&str]) -> Vec<u8> {
-    let ty = if cols.double { "double" } else { "float" };
-    let mut out = format!("ply\nformat {} 1.0\n", encoding.header_name());
-    for c in comments {
-        out.push_str(&format!("comment {}\n", one_line(c)));
-    }
-    out.push_str(&format!("element vertex {}\n", cols.rows));
-    for n in &cols.names {
-        out.push_str(&format!("property {ty} {n}\n"));
-    }
-    out.push_str("end_header\n");
-    let mut bytes = out.into_bytes();
-    if encoding == PlyEncoding::Ascii {
-        write_ascii_rows(cols, &mut bytes);
-    } else {
-        write_binary_rows(
-            cols,
-            encoding == PlyEncoding::BinaryLittleEndian,
-            &mut bytes,
-        );
-    }
+    let mut bytes = Vec::new();
+    stream_vertex_ply(cols, encoding, comments, &mut bytes)
+        .expect("writing into a Vec<u8> does not fail");
     bytes
 }
 
-fn write_ascii_rows(cols: &Columns, bytes: &mut Vec<u8>) {
-    for r in 0..cols.rows {
+/// Rows encoded at a time by [`stream_vertex_ply`]: 2 MB of eight `float`s, so the buffer stays in
+/// the cache and the file is never held whole.
+const STREAM_ROWS: usize = 1 << 16;
+
+/// The vertex PLY into `w`: the header, then the rows in blocks of [`STREAM_ROWS`], each encoded
+/// into one reused buffer (binary blocks in parallel) and written before the next.
+fn stream_vertex_ply(
+    cols: &Columns,
+    encoding: PlyEncoding,
+    comments: &[&str],
+    w: &mut dyn Write,
+) -> std::io::Result<()> {
+    let ty = if cols.double { "double" } else { "float" };
+    let mut head = format!("ply\nformat {} 1.0\n", encoding.header_name());
+    for c in comments {
+        head.push_str(&format!("comment {}\n", one_line(c)));
+    }
+    head.push_str(&format!("element vertex {}\n", cols.rows));
+    for n in &cols.names {
+        head.push_str(&format!("property {ty} {n}\n"));
+    }
+    head.push_str("end_header\n");
+    w.write_all(head.as_bytes())?;
+    let mut block = Vec::new();
+    for first in (0..cols.rows).step_by(STREAM_ROWS) {
+        let rows = first..(first + STREAM_ROWS).min(cols.rows);
+        block.clear();
+        if encoding == PlyEncoding::Ascii {
+            write_ascii_rows(cols, rows, &mut block);
+        } else {
+            write_binary_rows(
+                cols,
+                rows,
+                encoding == PlyEncoding::BinaryLittleEndian,
+                &mut block,
+            );
+        }
+        w.write_all(&block)?;
+    }
+    Ok(())
+}
+
+fn write_ascii_rows(cols: &Columns, rows: std::ops::Range<usize>, bytes: &mut Vec<u8>) {
+    for r in rows {
         for c in 0..cols.names.len() {
             let x = (cols.value)(r, c);
             if c > 0 {
@@ -506,16 +533,22 @@ fn write_ascii_rows(cols: &Columns, bytes: &mut Vec<u8>) {
     }
 }
 
-/// The binary records, filled in parallel blocks of rows (the same bytes on any thread count).
-fn write_binary_rows(cols: &Columns, little: bool, bytes: &mut Vec<u8>) {
+/// The binary records of `rows`, filled in parallel blocks of rows (the same bytes on any thread
+/// count).
+fn write_binary_rows(
+    cols: &Columns,
+    rows: std::ops::Range<usize>,
+    little: bool,
+    bytes: &mut Vec<u8>,
+) {
     let width = if cols.double { 8 } else { 4 };
-    let row = cols.names.len() * width;
+    let row = (cols.names.len() * width).max(1);
     let start = bytes.len();
-    bytes.resize(start + cols.rows * row, 0);
+    bytes.resize(start + rows.len() * row, 0);
     const ROWS: usize = 8192;
-    for_each_chunk(&mut bytes[start..], ROWS * row.max(1), |first, block| {
-        let first_row = first / row.max(1);
-        for (j, rec) in block.chunks_exact_mut(row.max(1)).enumerate() {
+    for_each_chunk(&mut bytes[start..], ROWS * row, |first, block| {
+        let first_row = rows.start + first / row;
+        for (j, rec) in block.chunks_exact_mut(row).enumerate() {
             for (c, field) in rec.chunks_exact_mut(width).enumerate() {
                 let x = (cols.value)(first_row + j, c);
                 match (cols.double, little) {
@@ -559,6 +592,20 @@ pub fn write_belief_ply_with_change(
     change: Option<&[f64]>,
     encoding: PlyEncoding,
 ) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    write_belief_ply_into(&mut bytes, cloud, change, encoding)
+        .expect("writing into a Vec<u8> does not fail");
+    bytes
+}
+
+/// [`write_belief_ply_with_change`] streamed into `w` (a file: the records go out in blocks of
+/// 65,536 rows, so the file is never held in memory); the same bytes. Fails only as `w` does.
+pub fn write_belief_ply_into(
+    w: &mut dyn Write,
+    cloud: &BeliefCloud,
+    change: Option<&[f64]>,
+    encoding: PlyEncoding,
+) -> std::io::Result<()> {
     let n = cloud.points.len();
     assert!(
         cloud.normals.len() == n
@@ -590,7 +637,7 @@ pub fn write_belief_ply_with_change(
             _ => change.map_or(0.0, |ch| ch[r]),
         }),
     };
-    write_vertex_ply(&cols, encoding, &comments)
+    stream_vertex_ply(&cols, encoding, &comments, w)
 }
 
 /// Reads a belief PLY (as [`write_belief_ply`] writes it, or any PLY with `x y z nx ny nz belief`;
@@ -705,6 +752,62 @@ mod tests {
             let back = read_ply_cloud(&bytes, "c.ply").unwrap();
             assert_eq!(back, cloud(), "{enc:?}");
         }
+    }
+
+    #[test]
+    fn a_belief_ply_of_several_blocks_streams_the_same_bytes_and_reads_back() {
+        // Three blocks of rows and a partial one: every row lands at its place.
+        let n = 2 * STREAM_ROWS + 1234;
+        let f = |i: usize, k: usize| ((i * 7 + k * 13) % 1000) as f64 / 8.0;
+        let b = BeliefCloud {
+            points: (0..n).map(|i| [f(i, 0), f(i, 1), -f(i, 2)]).collect(),
+            normals: (0..n)
+                .map(|i| [0.0, (i % 2) as f64, 1.0 - (i % 2) as f64])
+                .collect(),
+            beliefs: (0..n).map(|i| (i % 257) as f64 / 256.0).collect(),
+            entropies: (0..n)
+                .map(|i| point_entropy((i % 257) as f64 / 256.0))
+                .collect(),
+        };
+        let change: Vec<f64> = (0..n).map(|i| (i as f64) * 1e-3).collect();
+        for enc in [
+            PlyEncoding::Ascii,
+            PlyEncoding::BinaryLittleEndian,
+            PlyEncoding::BinaryBigEndian,
+        ] {
+            let whole = write_belief_ply_with_change(&b, Some(&change), enc);
+            let mut streamed = Vec::new();
+            write_belief_ply_into(&mut streamed, &b, Some(&change), enc).unwrap();
+            assert_eq!(whole, streamed, "{enc:?}");
+            let back = read_belief_ply(&whole, "b.ply").unwrap();
+            assert_eq!(back.points.len(), n);
+            for i in [0, STREAM_ROWS - 1, STREAM_ROWS, 2 * STREAM_ROWS + 7, n - 1] {
+                assert_eq!(
+                    back.points[i],
+                    b.points[i].map(|v| v as f32 as f64),
+                    "{enc:?} {i}"
+                );
+                assert_eq!(back.beliefs[i], b.beliefs[i] as f32 as f64, "{enc:?} {i}");
+            }
+        }
+        // The last record of the little-endian file, byte for byte: its nine floats.
+        let le = write_belief_ply_with_change(&b, Some(&change), PlyEncoding::BinaryLittleEndian);
+        let last = n - 1;
+        let want: Vec<u8> = [
+            b.points[last][0],
+            b.points[last][1],
+            b.points[last][2],
+            b.normals[last][0],
+            b.normals[last][1],
+            b.normals[last][2],
+            b.beliefs[last],
+            b.entropies[last],
+            change[last],
+        ]
+        .iter()
+        .flat_map(|v| (*v as f32).to_le_bytes())
+        .collect();
+        assert_eq!(&le[le.len() - 36..], &want[..]);
     }
 
     #[test]

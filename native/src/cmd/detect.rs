@@ -23,7 +23,7 @@ use ergoscan_core::io::{
 
 use super::detect_scans::{self, ScanOptions};
 use super::error::CliError;
-use super::output::write_atomic;
+use super::output::{write_atomic, write_atomic_with};
 use super::stages::Stages;
 
 const DEFAULT_POINTS: usize = 100_000;
@@ -509,16 +509,18 @@ fn write_outputs(
     } else {
         PlyEncoding::BinaryLittleEndian
     };
-    let ply = io::ply::write_belief_ply_with_change(cloud, change, encoding);
-    stages.lap("belief PLY encoded");
-    write_atomic(&args.out, &ply)?;
+    // streamed: encoded a block at a time into the file, never held whole
+    write_atomic_with(&args.out, |f| {
+        io::ply::write_belief_ply_into(f, cloud, change, encoding)
+    })?;
+    stages.lap("belief PLY written");
     if let Some(p) = &args.out_las {
         write_atomic(p, &io::las::write_belief_las(cloud).map_err(io_err)?)?;
     }
     if let Some(p) = &args.summary {
         write_atomic(p, format!("{json}\n").as_bytes())?;
     }
-    stages.lap("files written");
+    stages.lap("other files written");
     Ok(())
 }
 

@@ -10,6 +10,15 @@ use super::error::CliError;
 
 /// Writes `bytes` to `path` atomically; errors are one line naming `path` and the step that failed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    write_atomic_with(path, |f| f.write_all(bytes))
+}
+
+/// [`write_atomic`] of what `fill` writes into the temporary file (a large output streamed in
+/// blocks instead of held whole). A failing `fill` leaves the destination as it was.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), CliError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -23,7 +32,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         .suffix(".tmp")
         .tempfile_in(&dir)
         .map_err(|e| fail("create a temporary file beside it", e))?;
-    tmp.write_all(bytes).map_err(|e| fail("write", e))?;
+    fill(tmp.as_file_mut()).map_err(|e| fail("write", e))?;
     tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
     #[cfg(unix)]
     {
@@ -59,6 +68,22 @@ mod tests {
             let mode = std::fs::metadata(&path).unwrap().permissions().mode();
             assert_eq!(mode & 0o777, 0o644);
         }
+    }
+
+    #[test]
+    fn a_failing_fill_leaves_the_old_file_and_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.ply");
+        write_atomic(&path, b"old").unwrap();
+        let e = write_atomic_with(&path, |f| {
+            f.write_all(b"half")?;
+            Err(std::io::Error::other("disk full"))
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("out.ply: cannot write: disk full"), "{e}");
+        assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[test]
