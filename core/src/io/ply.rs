@@ -776,9 +776,6 @@ mod tests {
             PlyEncoding::BinaryBigEndian,
         ] {
             let whole = write_belief_ply_with_change(&b, Some(&change), enc);
-            let mut streamed = Vec::new();
-            write_belief_ply_into(&mut streamed, &b, Some(&change), enc).unwrap();
-            assert_eq!(whole, streamed, "{enc:?}");
             let back = read_belief_ply(&whole, "b.ply").unwrap();
             assert_eq!(back.points.len(), n);
             for i in [0, STREAM_ROWS - 1, STREAM_ROWS, 2 * STREAM_ROWS + 7, n - 1] {
@@ -790,24 +787,30 @@ mod tests {
                 assert_eq!(back.beliefs[i], b.beliefs[i] as f32 as f64, "{enc:?} {i}");
             }
         }
-        // The last record of the little-endian file, byte for byte: its nine floats.
-        let le = write_belief_ply_with_change(&b, Some(&change), PlyEncoding::BinaryLittleEndian);
-        let last = n - 1;
-        let want: Vec<u8> = [
-            b.points[last][0],
-            b.points[last][1],
-            b.points[last][2],
-            b.normals[last][0],
-            b.normals[last][1],
-            b.normals[last][2],
-            b.beliefs[last],
-            b.entropies[last],
-            change[last],
-        ]
-        .iter()
-        .flat_map(|v| (*v as f32).to_le_bytes())
-        .collect();
-        assert_eq!(&le[le.len() - 36..], &want[..]);
+        // Every record of the little-endian file, streamed into a writer, byte for byte against
+        // its nine floats encoded here: no row lost, doubled or moved at a block's edge.
+        let mut le = Vec::new();
+        write_belief_ply_into(&mut le, &b, Some(&change), PlyEncoding::BinaryLittleEndian).unwrap();
+        let want: Vec<u8> = (0..n)
+            .flat_map(|r| {
+                let p = b.points[r];
+                let q = b.normals[r];
+                [
+                    p[0],
+                    p[1],
+                    p[2],
+                    q[0],
+                    q[1],
+                    q[2],
+                    b.beliefs[r],
+                    b.entropies[r],
+                    change[r],
+                ]
+            })
+            .flat_map(|v| (v as f32).to_le_bytes())
+            .collect();
+        assert_eq!(&le[le.len() - want.len()..], &want[..]);
+        assert!(le[..le.len() - want.len()].ends_with(b"end_header\n"));
     }
 
     #[test]
