@@ -557,3 +557,70 @@ fn reducible_dense_designs_are_mixed_and_counted() {
     let designed = design(&plan.target_w, ChainMethod::Fmrmc);
     assert_eq!(plan.chain.expect("the dense chain"), designed.p);
 }
+
+/// Above the crossover (a 260-cell double bottom: first-order designs) the upper bound's optimum
+/// for a target far from uniform cuts regions off, as on the small graph above. The policy walks
+/// the design mixed with a tenth of Metropolis-Hastings's chain and counts it mixed: the count a
+/// study's `diagnostics.totals.chains_mixed` sums. The chain it walks is irreducible and keeps
+/// the target, and its SLEM is below 1. The next design, for a target near uniform, is used as
+/// designed and counted in neither.
+#[test]
+fn reducible_first_order_designs_are_mixed_and_counted() {
+    use crate::sequencer::graph::DoubleBottom;
+    let g = DoubleBottom {
+        bays: 13,
+        frames: 10,
+        sides: 2,
+        seed: 1,
+        ..DoubleBottom::default()
+    }
+    .generate()
+    .unwrap();
+    let n = g.len();
+    assert!(n == 260 && super::scale::is_large(&g));
+    let far: Vec<f64> = (0..n)
+        .map(|i| [0.05, 6.0, 0.3, 1.0][i % 4] * (1.0 + 0.1 * i as f64))
+        .collect();
+    let near: Vec<f64> = (0..n).map(|i| 1.0 + 0.01 * (i % 7) as f64).collect();
+    let v = vec![0; n];
+    let options = ErgodicOptions {
+        method: MethodName::Ub,
+        ..ErgodicOptions::default()
+    };
+    let mut policy = ErgodicPolicy::new(options, Planner::Chain);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut walk = |h: &[f64]| {
+        let c = policy.choose(&view(&g, 0, h, &v), &mut rng).unwrap();
+        (policy.stats(), c.plan.expect("a plan record"))
+    };
+    let (stats, plan) = walk(&far);
+    assert_eq!(
+        (
+            stats.chain_designs,
+            stats.chains_reducible,
+            stats.chains_mixed
+        ),
+        (1, 0, 1)
+    );
+    assert!(plan.chain.is_none());
+    let p = plan.sparse_chain.expect("the sparse chain");
+    assert!(p.unreached_regions().is_empty());
+    let e = p
+        .mul_vec(&plan.target_w)
+        .iter()
+        .zip(&plan.target_w)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(e < 1e-12, "P w = w: {e:e}");
+    let s = plan.slem.expect("the design's SLEM");
+    assert!(s < 1.0, "SLEM {s}");
+    let (stats, _) = walk(&near);
+    assert_eq!(
+        (
+            stats.chain_designs,
+            stats.chains_reducible,
+            stats.chains_mixed
+        ),
+        (2, 0, 1)
+    );
+}
