@@ -397,6 +397,11 @@ fn manifests_and_region_files() {
 
 /// Points as LAS 1.2, point format 0, on a grid of 0.001 (the beam is in millimetres).
 fn las_file(points: &[[f64; 3]]) -> Vec<u8> {
+    las_file_with(points, |_| 0)
+}
+
+/// [`las_file`] with point `i`'s intensity `intensity(i)`.
+fn las_file_with(points: &[[f64; 3]], intensity: impl Fn(usize) -> u16) -> Vec<u8> {
     let mut b = las::Builder::from((1, 2));
     let t = las::Transform {
         scale: 0.001,
@@ -405,11 +410,12 @@ fn las_file(points: &[[f64; 3]]) -> Vec<u8> {
     b.transforms = las::Vector { x: t, y: t, z: t };
     let mut w =
         las::Writer::new(std::io::Cursor::new(Vec::new()), b.into_header().unwrap()).unwrap();
-    for p in points {
+    for (i, p) in points.iter().enumerate() {
         w.write_point(las::Point {
             x: p[0],
             y: p[1],
             z: p[2],
+            intensity: intensity(i),
             ..Default::default()
         })
         .unwrap();
@@ -507,6 +513,18 @@ fn scanner_formats() {
         &["--out-las b.txt", ".las"],
     );
     c.fails(&["--scan", "scan.las", "--chunk", "0"], &["--chunk"]);
+    c.fails(
+        &["--scan", "scan.las", "--min-intensity", "1.5"],
+        &["--min-intensity must be in [0, 1], got 1.5"],
+    );
+    c.fails(
+        &["--min-intensity", "0.5"],
+        &["scan.ply: --min-intensity reads the intensity of LAS, LAZ and E57 scans"],
+    );
+    c.fails(
+        &["--scan", "scan.e57", "--min-intensity", "0.5"],
+        &["scan.e57", "scan 0 \"north\" has no intensity"],
+    );
     // LAS and E57 carry no covariance: --sigma is needed.
     for scan in ["scan.las", "scan.e57"] {
         let run = run_ergoscan(
@@ -525,5 +543,134 @@ fn scanner_formats() {
         );
         run.assert_one_line_error(&[scan, "--sigma"], scan);
         assert_eq!(std::fs::read(c.path().join("out.ply")).unwrap(), SENTINEL);
+    }
+}
+
+/// `--min-intensity` on a real LAS file: the scan's own points at a strong intensity and, among
+/// them, 40 weak returns 20 mm outside the beam (stray points that would flag it). With a minimum
+/// of half the range the weak ones are dropped and counted, and the beliefs are those of the scan
+/// without them, to the byte; without the minimum they count, and the beliefs differ.
+#[test]
+fn an_intensity_minimum_drops_weak_returns_from_a_las_scan() {
+    let c = Case::new();
+    let scan = ergoscan_core::io::read_point_cloud(
+        &std::fs::read(c.path().join("scan.ply")).unwrap(),
+        "scan.ply",
+    )
+    .unwrap()
+    .points;
+    let mut mixed = Vec::new();
+    let mut weak = Vec::new();
+    for (i, p) in scan.iter().enumerate() {
+        mixed.push(*p);
+        weak.push(false);
+        if i % 7 == 0 && weak.iter().filter(|&&w| w).count() < 40 {
+            mixed.push([p[0], p[1], p[2] + 20.0]);
+            weak.push(true);
+        }
+    }
+    assert_eq!(weak.iter().filter(|&&w| w).count(), 40);
+    c.write("clean.las", las_file_with(&scan, |_| 60_000));
+    c.write(
+        "mixed.las",
+        las_file_with(&mixed, |i| if weak[i] { 900 } else { 60_000 }),
+    );
+    let detect = |scan: &str, out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "detect",
+            "--reference",
+            "ref.stl",
+            "--points",
+            "500",
+            "--sigma",
+            "9",
+            "--scan",
+            scan,
+            "--out",
+            out,
+            "--summary",
+            "summary.json",
+        ];
+        args.extend_from_slice(extra);
+        let run = run_ergoscan(c.path(), &args);
+        assert_eq!(run.code, Some(0), "{scan} {extra:?}: {}", run.stderr);
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(c.path().join("summary.json")).unwrap()).unwrap();
+        let bytes = std::fs::read(c.path().join(out)).unwrap();
+        (run.stdout, summary["scans"][0].clone(), bytes)
+    };
+    let (_, clean_scan, clean) = detect("clean.las", "clean.ply", &[]);
+    assert!(clean_scan.get("below_min_intensity").is_none());
+    let (stdout, kept_scan, kept) = detect("mixed.las", "kept.ply", &["--min-intensity", "0.5"]);
+    assert_eq!(kept_scan["below_min_intensity"], 40);
+    assert_eq!(kept_scan["points"], scan.len());
+    assert!(
+        stdout.contains(&format!(
+            "{} points (40 below --min-intensity dropped)",
+            scan.len()
+        )),
+        "{stdout}"
+    );
+    assert!(
+        kept == clean,
+        "the weak returns dropped: the clean scan's beliefs"
+    );
+    let (_, all_scan, all) = detect("mixed.las", "all.ply", &[]);
+    assert_eq!(all_scan["points"], mixed.len());
+    assert!(all != clean, "counted, the weak returns change the beliefs");
+}
+
+/// `ergoscan detect ... | head -1`: when the reader of its output has gone, the run goes on,
+/// writes its file and exits 0 without a word (as `chain` did already), instead of a panic and
+/// its backtrace at the first line printed. A full disk on stdout is still an error.
+#[cfg(unix)]
+#[test]
+fn a_closed_output_pipe_is_not_an_error() {
+    use std::process::{Command, Stdio};
+    let c = Case::new();
+    let args = [
+        "detect",
+        "--reference",
+        "ref.stl",
+        "--points",
+        "500",
+        "--scan",
+        "scan.ply",
+        "--sigma",
+        "9",
+        "--out",
+        "piped.ply",
+    ];
+    let mut child = Command::new(ergoscan_tests::ergoscan_bin())
+        .args(args)
+        .current_dir(c.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the read end closes before the run prints anything
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.is_empty(), "{stderr}");
+    assert!(c.path().join("piped.ply").exists());
+    if Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = Command::new(ergoscan_tests::ergoscan_bin())
+            .args(args)
+            .current_dir(c.path())
+            .stdout(full)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.starts_with("error: cannot write to stdout: ") && stderr.lines().count() == 1,
+            "{stderr}"
+        );
     }
 }

@@ -5,8 +5,9 @@
 //! quaternion and a translation that take the scan's points to the file's common frame). Every
 //! scan is read in file order, or those picked by index or name ([`E57File::select`]). Spherical
 //! coordinates are turned into Cartesian ones by the crate; points without a valid Cartesian
-//! position (no return, direction only) are skipped and counted; intensity and colour are not
-//! read.
+//! position (no return, direction only) are skipped and counted. Colour is not read; intensity
+//! only where a minimum is asked for ([`E57Chunks::keep_intensity_at_least`], a fraction of the
+//! scan's intensity limits: weak returns dropped and counted).
 //!
 //! The pose is applied here, not by the crate, so that the same rotation also turns the sensor
 //! noise into the model's frame: `p_world = R p + t`, `Σ_world = R Σ Rᵀ` ([`E57Scan::world_covariance`]).
@@ -206,6 +207,9 @@ impl<R: Read + Seek> E57File<R> {
             name,
             read: 0,
             skipped: 0,
+            has_intensity: pc.has_intensity(),
+            min_intensity: None,
+            dropped: 0,
         })
     }
 }
@@ -217,9 +221,39 @@ pub struct E57Chunks<'a, R: Read + Seek> {
     name: String,
     read: u64,
     skipped: u64,
+    has_intensity: bool,
+    /// Keep only points whose normalised intensity is at least this.
+    min_intensity: Option<f64>,
+    dropped: u64,
 }
 
 impl<R: Read + Seek> E57Chunks<'_, R> {
+    /// From now on, drops the points whose intensity is below `fraction` (in `[0, 1]`) of the
+    /// scan's range: the crate normalises each intensity by the scan's `intensityLimits` (or, where
+    /// the file gives none, by its intensity field's type range), and a point is kept when that is
+    /// at least `fraction`. Points whose intensity is marked invalid are dropped too. A scan
+    /// without intensity is an error naming it (a minimum it cannot check would drop nothing).
+    pub fn keep_intensity_at_least(&mut self, fraction: f64) -> Result<(), IoError> {
+        if !self.has_intensity {
+            return Err(IoError::invalid(
+                &self.name,
+                Location::Field(format!("data3D[{}]", self.scan.index)),
+                format!(
+                    "{} has no intensity, so no intensity minimum can apply to it",
+                    self.scan.label()
+                ),
+            ));
+        }
+        self.points.normalize_intensity(true);
+        self.min_intensity = Some(fraction);
+        Ok(())
+    }
+
+    /// Points dropped so far for an intensity below the minimum.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
     /// The scan being read.
     pub fn scan(&self) -> &E57Scan {
         &self.scan
@@ -256,6 +290,13 @@ impl<R: Read + Seek> E57Chunks<'_, R> {
                             ),
                             "a coordinate",
                         ));
+                    }
+                    let weak = self
+                        .min_intensity
+                        .is_some_and(|min| !point.intensity.is_some_and(|i| f64::from(i) >= min));
+                    if weak {
+                        self.dropped += 1;
+                        continue;
                     }
                     out.push(self.scan.to_world([x, y, z]));
                 }
@@ -365,6 +406,79 @@ mod tests {
         };
         let w = turned.world_covariance(&s);
         assert!((w[0][0] - 4.0).abs() < 1e-12 && (w[1][1] - 1.0).abs() < 1e-12);
+    }
+
+    /// A scan with a 16-bit intensity: with a minimum of half its range, only the points at or
+    /// above it come back (in order, posed, for any chunk size) and the rest are counted; a scan
+    /// without intensity refuses a minimum, naming the scan.
+    #[test]
+    fn an_intensity_minimum_drops_the_weak_returns() {
+        let levels = [1000i64, 30000, 40000, 65000];
+        let mut buf = Cursor::new(Vec::new());
+        {
+            let mut w = e57::E57Writer::new(&mut buf, "guid-file").unwrap();
+            let proto = vec![
+                e57::Record::CARTESIAN_X_F64,
+                e57::Record::CARTESIAN_Y_F64,
+                e57::Record::CARTESIAN_Z_F64,
+                e57::Record::INTENSITY_U16,
+            ];
+            let mut pc = w.add_pointcloud("guid-0", proto).unwrap();
+            pc.set_transform(Some(e57::Transform {
+                rotation: e57::Quaternion {
+                    w: 1.0,
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+                translation: e57::Translation {
+                    x: 1.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+            }));
+            for i in 0..100 {
+                pc.add_point(vec![
+                    e57::RecordValue::Double(i as f64),
+                    e57::RecordValue::Double(0.0),
+                    e57::RecordValue::Double(0.0),
+                    e57::RecordValue::Integer(levels[i % 4]),
+                ])
+                .unwrap();
+            }
+            pc.finalize().unwrap();
+            w.finalize().unwrap();
+        }
+        let bytes = buf.into_inner();
+        let want: Vec<[f64; 3]> = (0..100)
+            .filter(|i| i % 4 >= 2)
+            .map(|i| [i as f64 + 1.0, 0.0, 0.0])
+            .collect();
+        for chunk in [1, 7, 100] {
+            let mut f = E57File::new(Cursor::new(bytes.clone()), "t.e57").unwrap();
+            let mut c = f.chunks(0).unwrap();
+            c.keep_intensity_at_least(0.5).unwrap();
+            let (mut all, mut out) = (Vec::new(), Vec::new());
+            while c.next_chunk(chunk, &mut out).unwrap() {
+                assert!(out.len() <= chunk);
+                all.extend_from_slice(&out);
+            }
+            assert_eq!(all, want, "chunk {chunk}");
+            assert_eq!((c.dropped(), c.position()), (50, 100));
+        }
+        let plain = e57_bytes(&[("west", [1.0, 0.0, 0.0, 0.0], [0.0; 3], vec![[0.0; 3]])]);
+        let mut f = E57File::new(Cursor::new(plain), "p.e57").unwrap();
+        let e = f
+            .chunks(0)
+            .unwrap()
+            .keep_intensity_at_least(0.5)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "p.e57: field `data3D[0]`: scan 0 \"west\" has no intensity, so no intensity minimum \
+             can apply to it"
+        );
     }
 
     #[test]

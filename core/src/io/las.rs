@@ -4,7 +4,9 @@
 //! - [`LasChunks`] reads the points of a LAS/LAZ file a chunk at a time, in file order, with the
 //!   header's scale and offset applied (`x = X · scale + offset`, as the `las` crate does it), so a
 //!   scan of tens of millions of points never needs its whole file in memory. Only the
-//!   coordinates are read; intensity, classification, colour and the rest are ignored.
+//!   coordinates are read, and the intensity where a minimum is asked for
+//!   ([`LasChunks::keep_intensity_at_least`]: weak returns dropped); classification, colour and
+//!   the rest are ignored.
 //! - [`read_las`] reads a whole file into a [`PointCloud`] (no normals, no covariances).
 //! - [`write_belief_las`] writes the detector's beliefs as LAS 1.4, point format 0, with the
 //!   normals, `belief` and `entropy` as extra bytes, described by an Extra Bytes VLR
@@ -50,6 +52,9 @@ pub struct LasChunks {
     name: String,
     total: u64,
     read: u64,
+    /// Keep only points whose intensity is at least this (in the file's 16-bit units).
+    min_intensity: Option<f64>,
+    dropped: u64,
 }
 
 impl LasChunks {
@@ -104,7 +109,22 @@ impl LasChunks {
             name: name.to_owned(),
             total,
             read: 0,
+            min_intensity: None,
+            dropped: 0,
         })
+    }
+
+    /// From now on, drops the points whose intensity is below `fraction` (in `[0, 1]`) of the
+    /// 16-bit range: kept when `intensity ≥ fraction · 65,535` (LAS stores intensity normalised
+    /// to 16 bits). Weak returns (grazing angles, dark or wet surfaces, mixed pixels at edges) are
+    /// the noisiest points of a scan.
+    pub fn keep_intensity_at_least(&mut self, fraction: f64) {
+        self.min_intensity = Some(fraction * f64::from(u16::MAX));
+    }
+
+    /// Points dropped so far for an intensity below the minimum.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
     }
 
     /// The number of points the header announces.
@@ -121,9 +141,10 @@ impl LasChunks {
         self.read
     }
 
-    /// Replaces `out` by the next at most `max` points (`max ≥ 1`); `false` when none remain.
-    /// A file that ends before its header's count is truncated; a non-finite coordinate is an
-    /// error naming the point.
+    /// Replaces `out` by the next at most `max` points (`max ≥ 1`; fewer, even none, where an
+    /// intensity minimum dropped some); `false` when none remain. A file that ends before its
+    /// header's count is truncated; a non-finite coordinate is an error naming the point (also a
+    /// point the intensity minimum would drop).
     pub fn next_chunk(&mut self, max: usize, out: &mut Vec<[f64; 3]>) -> Result<bool, IoError> {
         out.clear();
         let want = (self.total - self.read).min(max.max(1) as u64);
@@ -164,6 +185,13 @@ impl LasChunks {
                 Location::item("point", self.read as usize + i),
                 "a coordinate",
             ));
+        }
+        if let Some(floor) = self.min_intensity {
+            let before = out.len();
+            let mut intensity = self.data.intensity();
+            // (`retain` visits the points once each, in order)
+            out.retain(|_| intensity.next().is_some_and(|i| f64::from(i) >= floor));
+            self.dropped += (before - out.len()) as u64;
         }
         self.read += got;
         Ok(true)
@@ -407,6 +435,15 @@ mod tests {
     use super::*;
 
     fn las_bytes(points: &[[f64; 3]], scale: f64, compressed: bool) -> Vec<u8> {
+        las_bytes_with(points, |_| 0, scale, compressed)
+    }
+
+    fn las_bytes_with(
+        points: &[[f64; 3]],
+        intensity: impl Fn(usize) -> u16,
+        scale: f64,
+        compressed: bool,
+    ) -> Vec<u8> {
         let mut b = las::Builder::from((1, 2));
         b.point_format = las::point::Format::new(if compressed { 1 } else { 0 }).unwrap();
         b.point_format.is_compressed = compressed;
@@ -416,11 +453,12 @@ mod tests {
         };
         b.transforms = las::Vector { x: t, y: t, z: t };
         let mut w = las::Writer::new(Cursor::new(Vec::new()), b.into_header().unwrap()).unwrap();
-        for p in points {
+        for (i, p) in points.iter().enumerate() {
             w.write_point(las::Point {
                 x: p[0],
                 y: p[1],
                 z: p[2],
+                intensity: intensity(i),
                 gps_time: compressed.then_some(0.0),
                 ..Default::default()
             })
@@ -454,6 +492,32 @@ mod tests {
                     all.extend_from_slice(&buf);
                 }
                 assert_eq!(all, cloud.points);
+            }
+        }
+    }
+
+    /// With a minimum, exactly the points at or above `fraction · 65,535` come back, in file
+    /// order, for any chunk size, and the rest are counted; 0 keeps every point.
+    #[test]
+    fn an_intensity_minimum_drops_the_weak_returns_in_any_chunk_size() {
+        let pts: Vec<[f64; 3]> = (0..500).map(|i| [i as f64, 0.0, 1.0]).collect();
+        let intensity = |i: usize| ((i * 7919) % 65536) as u16;
+        for compressed in [false, true] {
+            let bytes = las_bytes_with(&pts, intensity, 0.5, compressed);
+            for (fraction, chunk) in [(0.5, 1), (0.5, 64), (0.5, 500), (0.25, 33), (0.0, 100)] {
+                let mut c = LasChunks::new(Cursor::new(bytes.clone()), "s.las").unwrap();
+                c.keep_intensity_at_least(fraction);
+                let (mut all, mut buf) = (Vec::new(), Vec::new());
+                while c.next_chunk(chunk, &mut buf).unwrap() {
+                    all.extend_from_slice(&buf);
+                }
+                let want: Vec<[f64; 3]> = (0..pts.len())
+                    .filter(|&i| f64::from(intensity(i)) >= fraction * 65535.0)
+                    .map(|i| pts[i])
+                    .collect();
+                assert!(fraction == 0.0 || want.len() < pts.len());
+                assert_eq!(all, want, "{compressed} {fraction} {chunk}");
+                assert_eq!(c.dropped() as usize, pts.len() - want.len());
             }
         }
     }

@@ -60,6 +60,14 @@ pub struct ScanSummary {
     pub read_seconds: f64,
     #[serde(default)]
     pub update_seconds: f64,
+    /// Points dropped before the fold for an intensity below `--min-intensity` (not written
+    /// when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub below_min_intensity: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -4,6 +4,7 @@
 //! and the solver choice.
 
 use super::error::CliError;
+pub use super::stdout::emit;
 use ergoscan_core::sequencer::sparse::{
     Certificate, FIRST_ORDER_CROSSOVER, FirstOrderOptions, SparseDesign, design_sparse,
 };
@@ -11,19 +12,7 @@ use ergoscan_core::sequencer::{
     Chain, ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain, normalise_target,
 };
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::time::Instant;
-
-/// Writes `text` to stdout; a closed pipe (`ergoscan chain ... | head`) is not an error.
-pub fn emit(text: &str) -> Result<(), CliError> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(CliError::new(format!("cannot write to stdout: {e}")))
-        }
-        _ => Ok(()),
-    }
-}
 
 /// `--solver`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

@@ -25,6 +25,7 @@ use super::detect_scans::{self, ScanOptions};
 use super::error::CliError;
 use super::output::{write_atomic, write_atomic_with};
 use super::stages::Stages;
+use super::stdout::outln;
 
 const DEFAULT_POINTS: usize = 100_000;
 
@@ -82,6 +83,15 @@ pub struct Flags {
     /// any value).
     #[arg(long, value_name = "N", default_value_t = 1_000_000)]
     chunk: usize,
+
+    /// Drop the points of LAS, LAZ and E57 scans whose intensity is below F, a fraction of the
+    /// file's range in [0, 1] (LAS: intensity >= F x 65,535; E57: normalised by each scan's
+    /// intensity limits), before they are folded: weak returns (grazing angles, dark or wet
+    /// surfaces, mixed pixels at edges) are a scan's noisiest points. Default: every point
+    /// counts, intensity unread. An E57 scan without intensity is an error, and so are PLY, PCD
+    /// and manifest scans.
+    #[arg(long = "min-intensity", value_name = "F")]
+    min_intensity: Option<f64>,
 
     /// Shared sensor noise, the variances of x, y and z in units squared (e.g. 40,40,40 for
     /// σ ≈ 6.3 mm; one number V means V,V,V). Used for every scan that has neither per-point
@@ -246,6 +256,11 @@ fn check_flags(a: &Flags) -> Result<(DetectorParams, Option<Covariance>), CliErr
     if a.chunk == 0 {
         return Err(CliError::new("--chunk must be at least 1, got 0"));
     }
+    if let Some(f) = a.min_intensity
+        && !(0.0..=1.0).contains(&f)
+    {
+        return bad("min-intensity", "in [0, 1]", f);
+    }
     if !a.e57_scan.is_empty() && !a.scan.iter().any(|p| io::e57::is_e57(&show(p))) {
         return Err(CliError::new(
             "--e57-scan picks scans of E57 files, but no --scan file ends in .e57",
@@ -404,16 +419,18 @@ pub fn run(args: Args) -> Result<(), CliError> {
         eprintln!("{}", stages.line());
     }
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
         for (file, z) in &folds.supports {
-            println!(
+            outln!(
                 "support of {file}: radius {:.4} (density {:.4e} points per unit area, σ {:.3e} \
                  along the normals)",
-                z.radius, z.density, z.sigma
+                z.radius,
+                z.density,
+                z.sigma
             );
         }
-        print_human(&summary, args.summary.as_deref(), stages.seconds());
+        print_human(&summary, args.summary.as_deref(), stages.seconds())?;
     }
     Ok(())
 }
@@ -452,6 +469,7 @@ fn fold_scans(
     let scan_options = ScanOptions {
         sigma,
         chunk: args.chunk,
+        min_intensity: args.min_intensity,
         e57_scans: &args.e57_scan,
         progress: !args.json && detect_scans::stderr_is_terminal(),
     };
@@ -471,6 +489,7 @@ fn fold_scans(
                 updates: folded.report.updates,
                 read_seconds: folded.read_seconds,
                 update_seconds: folded.update_seconds,
+                below_min_intensity: folded.below_min_intensity,
             });
         }
     }
@@ -524,10 +543,14 @@ fn write_outputs(
     Ok(())
 }
 
-fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
+fn print_human(
+    s: &DetectSummary,
+    summary_file: Option<&Path>,
+    seconds: f64,
+) -> Result<(), CliError> {
     let r = &s.reference;
     match (r.triangles, r.area) {
-        (Some(t), Some(area)) => println!(
+        (Some(t), Some(area)) => outln!(
             "reference {}: {} points sampled from {} triangles (area {:.4e}, seed {})",
             r.file,
             r.points,
@@ -535,12 +558,16 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
             area,
             r.seed.unwrap_or(0)
         ),
-        _ => println!("reference {}: {} points with normals", r.file, r.points),
+        _ => outln!("reference {}: {} points with normals", r.file, r.points),
     }
     for sc in &s.scans {
-        println!(
-            "scan {} ({} frame): {} points, {} reference points updated (read {:.2} s, detector \
-             {:.2} s)",
+        let weak = match sc.below_min_intensity {
+            0 => String::new(),
+            n => format!(" ({n} below --min-intensity dropped)"),
+        };
+        outln!(
+            "scan {} ({} frame): {} points{weak}, {} reference points updated (read {:.2} s, \
+             detector {:.2} s)",
             sc.file,
             sc.frame,
             sc.points,
@@ -550,7 +577,7 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
         );
     }
     let b = &s.beliefs;
-    println!(
+    outln!(
         "beliefs: {} of {} reference points observed; {} flagged (belief > {}){}",
         b.observed,
         r.points,
@@ -563,7 +590,7 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
         }
     );
     for (i, c) in b.clusters.iter().enumerate().take(10) {
-        println!(
+        outln!(
             "  {}. {} points around ({:.4}, {:.4}, {:.4}), x {:.4}..{:.4}, y {:.4}..{:.4}, z \
              {:.4}..{:.4}, max belief {:.3}",
             i + 1,
@@ -581,7 +608,7 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
         );
     }
     if b.clusters.len() > 10 {
-        println!("  ... and {} smaller clusters", b.clusters.len() - 10);
+        outln!("  ... and {} smaller clusters", b.clusters.len() - 10);
     }
     if !s.regions.is_empty() {
         let w = s
@@ -591,19 +618,30 @@ fn print_human(s: &DetectSummary, summary_file: Option<&Path>, seconds: f64) {
             .max()
             .unwrap_or(6)
             .max(6);
-        println!(
+        outln!(
             "  {:<w$}  {:>7}  {:>11}  {:>11}  {:>11}  {:>7}",
-            "region", "points", "anomaly P", "max H (nat)", "mean belief", "flagged"
+            "region",
+            "points",
+            "anomaly P",
+            "max H (nat)",
+            "mean belief",
+            "flagged"
         );
         for g in &s.regions {
-            println!(
+            outln!(
                 "  {:<w$}  {:>7}  {:>11.4}  {:>11.4}  {:>11.4}  {:>7}",
-                g.name, g.points, g.anomaly_probability, g.max_entropy, g.mean_belief, g.flagged
+                g.name,
+                g.points,
+                g.anomaly_probability,
+                g.max_entropy,
+                g.mean_belief,
+                g.flagged
             );
         }
     }
     match summary_file {
-        Some(p) => println!("wrote {} and {} in {seconds:.2} s", s.output, show(p)),
-        None => println!("wrote {} in {seconds:.2} s", s.output),
+        Some(p) => outln!("wrote {} and {} in {seconds:.2} s", s.output, show(p)),
+        None => outln!("wrote {} in {seconds:.2} s", s.output),
     }
+    Ok(())
 }

@@ -35,6 +35,8 @@ pub struct Folded {
     pub report: UpdateReport,
     pub read_seconds: f64,
     pub update_seconds: f64,
+    /// Points dropped for an intensity below `--min-intensity`.
+    pub below_min_intensity: u64,
 }
 
 /// How scans are read.
@@ -44,6 +46,9 @@ pub struct ScanOptions<'a> {
     pub chunk: usize,
     /// E57 scans to fold (index or name); empty: all, in file order.
     pub e57_scans: &'a [String],
+    /// `--min-intensity`: keep LAS/LAZ/E57 points whose intensity is at least this fraction of
+    /// the file's range.
+    pub min_intensity: Option<f64>,
     /// Show a progress bar (stderr is a terminal and no `--json`).
     pub progress: bool,
 }
@@ -76,12 +81,42 @@ pub fn fold_file(
         let sigma = need_sigma(&name, opts.sigma)?;
         let t0 = Instant::now();
         let mut chunks = LasChunks::new(open(path)?, &name).map_err(io_err)?;
+        if let Some(f) = opts.min_intensity {
+            chunks.keep_intensity_at_least(f);
+        }
         let bar = progress(opts.progress, chunks.len(), &name);
         let mut reader = |buf: &mut Vec<[f64; 3]>| chunks.next_chunk(opts.chunk, buf);
-        let folded = fold_chunks(detector, &name, "world", sigma, &mut reader, &bar, t0)?;
+        let folded = fold_chunks(detector, &name, "world", sigma, &mut reader, &bar, t0);
+        let (dropped, usable) = (chunks.dropped(), chunks.position());
+        let mut folded = all_weak(folded, &name, opts, dropped, usable)?;
+        folded.below_min_intensity = dropped;
         return Ok(vec![folded]);
     }
+    if opts.min_intensity.is_some() {
+        return Err(CliError::new(format!(
+            "{name}: --min-intensity reads the intensity of LAS, LAZ and E57 scans; this scan is \
+             not one"
+        )));
+    }
     fold_whole(detector, path, opts.sigma).map(|f| vec![f])
+}
+
+/// A fold that failed with every point read dropped by `--min-intensity` (`dropped` of them)
+/// fails saying so, rather than only that the scan has no points.
+fn all_weak(
+    folded: Result<Folded, CliError>,
+    file: &str,
+    opts: &ScanOptions,
+    dropped: u64,
+    usable: u64,
+) -> Result<Folded, CliError> {
+    match (folded, opts.min_intensity) {
+        (Err(_), Some(min)) if dropped > 0 && dropped == usable => Err(CliError::new(format!(
+            "{file}: every point ({dropped}) is below --min-intensity {min}: the file's \
+             intensities are lower than that fraction of their range (or it records none: all 0)"
+        ))),
+        (folded, _) => folded,
+    }
 }
 
 fn need_sigma(name: &str, sigma: Option<Covariance>) -> Result<Covariance, CliError> {
@@ -154,6 +189,7 @@ fn fold_chunks(
         report,
         read_seconds: reading.as_secs_f64(),
         update_seconds: (total - reading).as_secs_f64(),
+        below_min_intensity: 0,
     })
 }
 
@@ -174,6 +210,9 @@ fn fold_e57(
         let label = format!("{name} {}", scan.label());
         let covariance = scan.world_covariance(&sigma);
         let mut chunks = file.chunks(i).map_err(io_err)?;
+        if let Some(f) = opts.min_intensity {
+            chunks.keep_intensity_at_least(f).map_err(io_err)?;
+        }
         let bar = progress(opts.progress, scan.records, &label);
         let mut reader = |buf: &mut Vec<[f64; 3]>| chunks.next_chunk(opts.chunk, buf);
         let folded = fold_chunks(
@@ -184,7 +223,10 @@ fn fold_e57(
             &mut reader,
             &bar,
             t0,
-        )?;
+        );
+        let (dropped, usable) = (chunks.dropped(), chunks.position() - chunks.skipped());
+        let mut folded = all_weak(folded, &label, opts, dropped, usable)?;
+        folded.below_min_intensity = dropped;
         out.push(folded);
     }
     Ok(out)
@@ -211,6 +253,7 @@ fn fold_whole(
         report,
         read_seconds: (t1 - t0).as_secs_f64(),
         update_seconds: (t2 - t1).as_secs_f64(),
+        below_min_intensity: 0,
     })
 }
 

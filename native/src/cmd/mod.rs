@@ -12,4 +12,5 @@ pub mod scenario_arg;
 pub mod simulate;
 pub mod slem_study;
 mod stages;
+pub mod stdout;
 pub mod view;

@@ -23,6 +23,7 @@ use ergoscan_core::sim::{
 use super::error::CliError;
 use super::output::write_atomic;
 use super::scenario_arg::{build_scenario, load_scenario_file};
+use super::stdout::outln;
 
 #[derive(clap::Args)]
 #[command(
@@ -204,7 +205,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         apply_overrides(&args, &mut file);
         write_atomic(path, file.to_json().as_bytes())?;
         if !args.quiet {
-            println!("wrote {}", path.display());
+            outln!("wrote {}", path.display());
         }
         return Ok(());
     }
@@ -229,7 +230,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
             .ok_or_else(|| CliError::new("give --out DIR"))?;
         let (result, _) = study(&args, &pool, &scenario, policies, &out, built)?;
         if !args.quiet {
-            print_summary(&result, &out);
+            print_summary(&result, &out)?;
         }
         return Ok(());
     };
@@ -257,8 +258,8 @@ pub fn run(args: Args) -> Result<(), CliError> {
             .join(reading.name());
         let (result, outcomes) = study(&args, &pool, &scenario, policies, &dir, built)?;
         if !args.quiet {
-            println!("reading {} ({}):", reading.name(), reading.title());
-            print_summary(&result, &dir);
+            outln!("reading {} ({}):", reading.name(), reading.title());
+            print_summary(&result, &dir)?;
         }
         results.push(ReadingResult::new(reading, result, &outcomes));
     }
@@ -269,7 +270,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
         .map_err(|e| CliError::new(format!("readings.json: {e}")))?;
     write_atomic(&out.join("readings.json"), json.as_bytes())?;
     if !args.quiet {
-        println!("wrote {}/readings.md, readings.json", out.display());
+        outln!("wrote {}/readings.md, readings.json", out.display());
     }
     Ok(())
 }
@@ -337,7 +338,7 @@ fn record(
     write_atomic(path, &episode::to_bytes(&ep))?;
     if !args.quiet {
         let last = ep.steps.last();
-        println!(
+        outln!(
             "wrote {} ({} of {}, trial {}, {} steps; route {}; BCE after the last step: anomalous {}, all {:.3})",
             path.display(),
             policy.label(),
@@ -407,7 +408,7 @@ fn study(
     let png = plot_bce_by_step(&result)?;
     write_atomic(&out.join("bce_by_step.png"), &png)?;
     if !args.quiet {
-        println!(
+        outln!(
             "{}: {} trials x {} policies, {} moves, seed {} ({:.1} s on {} threads; scenario built in {:.2} s)",
             scenario.name,
             config.trials,
@@ -422,41 +423,53 @@ fn study(
     Ok((result, outcomes))
 }
 
-fn print_summary(result: &StudyResult, out: &std::path::Path) {
+fn print_summary(result: &StudyResult, out: &std::path::Path) -> Result<(), CliError> {
     for p in &result.policies {
         let paper = p.paper.map_or(String::new(), |f| {
             format!("   (paper {:.3} / {:.3})", f.anomalous, f.all)
         });
-        println!(
+        outln!(
             "  {:<22} BCE anomalous {:.3} ± {:.3}   all {:.3} ± {:.3}{}",
-            p.label, p.anomalous.mean, p.anomalous.se, p.all.mean, p.all.se, paper
+            p.label,
+            p.anomalous.mean,
+            p.anomalous.se,
+            p.all.mean,
+            p.all.se,
+            paper
         );
         let t = p.diagnostics.totals;
         if t.chain_fallbacks > 0 {
-            println!(
+            outln!(
                 "  {:<22} {} of {} chain designs failed and fell back to Metropolis-Hastings",
-                "", t.chain_fallbacks, t.chain_designs
+                "",
+                t.chain_fallbacks,
+                t.chain_designs
             );
         }
         if t.chains_mixed > 0 {
-            println!(
+            outln!(
                 "  {:<22} {} of {} chains were reducible and were mixed with a tenth of \
                  Metropolis-Hastings's, so that every region is reached",
-                "", t.chains_mixed, t.chain_designs
+                "",
+                t.chains_mixed,
+                t.chain_designs
             );
         }
         if t.chains_reducible > 0 {
-            println!(
+            outln!(
                 "  {:<22} {} of {} chains were reducible even mixed with Metropolis-Hastings's \
                  (its own chain is: such a walk stays in part of the graph)",
-                "", t.chains_reducible, t.chain_designs
+                "",
+                t.chains_reducible,
+                t.chain_designs
             );
         }
     }
-    println!(
+    outln!(
         "wrote {}/tables.md, study.json, bce_by_step.png",
         out.display()
     );
+    Ok(())
 }
 
 fn err(e: impl std::fmt::Display) -> CliError {

@@ -9,6 +9,7 @@ use ergoscan_core::sim::MethodName;
 
 use super::error::CliError;
 use super::scenario_arg::load_scenario;
+use super::stdout::outln;
 
 /// The flags of `ergoscan view` (boxed: the subcommand enum stays small).
 #[derive(clap::Args)]
@@ -310,7 +311,7 @@ pub fn run(args: Args) -> Result<(), CliError> {
     };
     let outcome = ergoscan_app::run_native(options).map_err(|e| CliError::new(e.to_string()))?;
     if let Some(lines) = outcome.bench {
-        println!("{lines}");
+        outln!("{lines}");
     }
     Ok(())
 }
