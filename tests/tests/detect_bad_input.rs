@@ -38,6 +38,16 @@ impl Case {
         self.dir.path()
     }
 
+    /// The points of the valid scan, `scan.ply`.
+    fn scan_points(&self) -> Vec<[f64; 3]> {
+        ergoscan_core::io::read_point_cloud(
+            &std::fs::read(self.path().join("scan.ply")).unwrap(),
+            "scan.ply",
+        )
+        .unwrap()
+        .points
+    }
+
     fn write(&self, name: &str, bytes: impl AsRef<[u8]>) {
         std::fs::write(self.path().join(name), bytes).unwrap();
     }
@@ -449,12 +459,7 @@ fn e57_file(points: &[[f64; 3]]) -> Vec<u8> {
 #[test]
 fn scanner_formats() {
     let c = Case::new();
-    let scan = ergoscan_core::io::read_point_cloud(
-        &std::fs::read(c.path().join("scan.ply")).unwrap(),
-        "scan.ply",
-    )
-    .unwrap()
-    .points;
+    let scan = c.scan_points();
     let las = las_file(&scan);
     let e57 = e57_file(&scan);
     c.write("scan.las", &las);
@@ -553,12 +558,7 @@ fn scanner_formats() {
 #[test]
 fn an_intensity_minimum_drops_weak_returns_from_a_las_scan() {
     let c = Case::new();
-    let scan = ergoscan_core::io::read_point_cloud(
-        &std::fs::read(c.path().join("scan.ply")).unwrap(),
-        "scan.ply",
-    )
-    .unwrap()
-    .points;
+    let scan = c.scan_points();
     let mut mixed = Vec::new();
     let mut weak = Vec::new();
     for (i, p) in scan.iter().enumerate() {
