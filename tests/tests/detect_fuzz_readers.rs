@@ -7,7 +7,7 @@
 //! seconds in debug builds); the count actually run is printed.
 //!
 //! The scanner formats (issue 12) have their own test: LAS 1.2, LAZ and the belief LAS 1.4 through
-//! the LAS readers, and E57 files with two scans through the E57 reader, every scan read to the
+//! the LAS readers (one of them with `--min-intensity`'s filter, so the intensity is read too), and E57 files with two scans through the E57 reader, every scan read to the
 //! end. E57 guards every 1024-byte page with a CRC-32C, so half the E57 mutants get their page
 //! checksums recomputed: those reach the XML and the binary sections behind it.
 
@@ -383,6 +383,18 @@ fn read_e57(bytes: &[u8], name: &str) -> Result<usize, IoError> {
     Ok(n)
 }
 
+/// A LAS/LAZ file read in chunks with `--min-intensity 0.0002`'s filter (kept: intensity ≥
+/// 13.1, so its intensity is read too); `Ok(points kept)` or the first error.
+fn read_las_strong(bytes: &[u8], name: &str) -> Result<usize, IoError> {
+    let mut c = io::las::LasChunks::new(std::io::Cursor::new(bytes.to_vec()), name)?;
+    c.keep_intensity_at_least(0.0002);
+    let (mut n, mut buf) = (0, Vec::new());
+    while c.next_chunk(16, &mut buf)? {
+        n += buf.len();
+    }
+    Ok(n)
+}
+
 #[test]
 fn scanner_readers_never_panic_on_mutated_files() {
     // a panic the readers catch prints nothing, as in the binary
@@ -427,6 +439,9 @@ fn scanner_readers_never_panic_on_mutated_files() {
             .beliefs,
         belief.beliefs
     );
+    // intensities 0, 1, ..., 29 and 0, ..., 59: those from 14 are kept
+    assert_eq!(read_las_strong(&seeds[0].1, "s.las").unwrap(), 16);
+    assert_eq!(read_las_strong(&seeds[1].1, "s.laz").unwrap(), 46);
     // 65 records, 7 of them without a valid position (cartesianInvalidState 2)
     assert_eq!(read_e57(&seeds[3].1, "s.e57").unwrap(), 65 - 7);
     let n = iters();
@@ -444,14 +459,15 @@ fn scanner_readers_never_panic_on_mutated_files() {
             } else {
                 let a = check(io::read_point_cloud(&bytes, name), name);
                 let b = check(io::las::read_belief_las(&bytes, name), name);
-                a || b
+                let c = check(read_las_strong(&bytes, name), name);
+                a || b || c
             };
             accepted += ok as usize;
         }
     }
     println!(
         "fuzzed {tried} mutated scanner files ({n} per seed: LAS 1.2, LAZ, belief LAS 1.4, E57 \
-         with two scans) through 3 readers: {accepted} read, the rest refused with a one-line error"
+         with two scans) through 4 readers (LAS also with an intensity minimum): {accepted} read, the rest refused with a one-line error"
     );
     assert_eq!(tried, n * seeds.len());
 }
