@@ -4,7 +4,7 @@
 //! and the solver choice.
 
 use super::error::CliError;
-pub use super::stdout::emit;
+use super::stdout::emit;
 use ergoscan_core::sequencer::sparse::{
     Certificate, FIRST_ORDER_CROSSOVER, FirstOrderOptions, SparseDesign, design_sparse,
 };

@@ -88,7 +88,7 @@ pub fn fold_file(
         let mut reader = |buf: &mut Vec<[f64; 3]>| chunks.next_chunk(opts.chunk, buf);
         let folded = fold_chunks(detector, &name, "world", sigma, &mut reader, &bar, t0);
         let (dropped, usable) = (chunks.dropped(), chunks.position());
-        let mut folded = all_weak(folded, &name, opts, dropped, usable)?;
+        let mut folded = all_weak(folded, &name, opts.min_intensity, dropped, usable)?;
         folded.below_min_intensity = dropped;
         return Ok(vec![folded]);
     }
@@ -106,11 +106,11 @@ pub fn fold_file(
 fn all_weak(
     folded: Result<Folded, CliError>,
     file: &str,
-    opts: &ScanOptions,
+    min_intensity: Option<f64>,
     dropped: u64,
     usable: u64,
 ) -> Result<Folded, CliError> {
-    match (folded, opts.min_intensity) {
+    match (folded, min_intensity) {
         (Err(_), Some(min)) if dropped > 0 && dropped == usable => Err(CliError::new(format!(
             "{file}: every point ({dropped}) is below --min-intensity {min}: the file's \
              intensities are lower than that fraction of their range (or it records none: all 0)"
@@ -225,7 +225,7 @@ fn fold_e57(
             t0,
         );
         let (dropped, usable) = (chunks.dropped(), chunks.position() - chunks.skipped());
-        let mut folded = all_weak(folded, &label, opts, dropped, usable)?;
+        let mut folded = all_weak(folded, &label, opts.min_intensity, dropped, usable)?;
         folded.below_min_intensity = dropped;
         out.push(folded);
     }

@@ -1,9 +1,9 @@
 //! `ergoscan graph`: generate a large region graph (a ship's double bottom or a random geometric
 //! graph) and write it in the region-graph JSON format (docs/FORMATS.md).
 
-use super::chain::emit;
 use super::error::CliError;
 use super::output::write_atomic;
+use super::stdout::emit;
 use ergoscan_core::sequencer::RegionGraph;
 use ergoscan_core::sequencer::graph::{DoubleBottom, RandomGeometric};
 use std::path::PathBuf;

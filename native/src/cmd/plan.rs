@@ -1,8 +1,9 @@
 //! `ergoscan plan`: a sequence of regions from the current one, by rollouts of a designed chain
 //! (SPEC 2.4) or by the exact TV-optimal search on the graph (`--exact`).
 
-use super::chain::{Designed, GraphTarget, SolverArg, design_any, emit, parse_method};
+use super::chain::{Designed, GraphTarget, SolverArg, design_any, parse_method};
 use super::error::CliError;
+use super::stdout::emit;
 use ergoscan_core::sequencer::plan::exact::MAX_EXACT_HORIZON;
 use ergoscan_core::sequencer::{ChainMethod, exact_plan, rollout_plan, rollout_plan_sparse};
 use rand::SeedableRng;

@@ -5,9 +5,10 @@
 //! comparisons the paper makes) and `slem_undirected.png`, `slem_directed.png` (histograms).
 //! Every file is written to a temporary file in `--out` and renamed, so a failure loses nothing.
 
-use super::chain::{SolverArg, emit};
+use super::chain::SolverArg;
 use super::error::CliError;
 use super::output::write_atomic;
+use super::stdout::emit;
 use ergoscan_core::sequencer::study::{SlemStudy, SlemStudyConfig, StudyGraph, run_slem_study};
 use ergoscan_core::sequencer::{ChainMethod, DesignOptions};
 use indicatif::{ProgressBar, ProgressStyle};
