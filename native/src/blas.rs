@@ -1,9 +1,19 @@
-//! A guard against Debian 12's OpenBLAS (0.3.21) on AVX-512 processors: its AVX-512 ("SkylakeX")
-//! kernels give wrong results on some Xeons, and Clarabel's SDP solves (the reference and fallback
-//! solver of the chain designs) then stop "Inaccurate". OpenBLAS picks its kernels when the library
-//! loads, before `main`, from `OPENBLAS_CORETYPE`; so when that is unset on such a processor the
-//! binary sets it to the AVX2 kernels (`Haswell`) and runs itself again, once. A core type chosen
-//! by the user or the environment is left as it is.
+//! OpenBLAS as the binary loads it (Clarabel's SDP solves call it; nothing else does), and two
+//! things it does when it loads that the binary undoes at start.
+//!
+//! **Kernels.** Debian 12's OpenBLAS (0.3.21) has AVX-512 ("SkylakeX") kernels that give wrong
+//! results on some Xeons, and Clarabel's SDP solves (the reference and fallback solver of the chain
+//! designs) then stop "Inaccurate". OpenBLAS picks its kernels when the library loads, before
+//! `main`, from `OPENBLAS_CORETYPE`; so when that is unset on such a processor the binary sets it to
+//! the AVX2 kernels (`Haswell`) and runs itself again, once. A core type chosen by the user or the
+//! environment is left as it is.
+//!
+//! **Threads.** Its pthreads build also starts a worker thread per extra core when it loads, and
+//! each spins (`sched_yield`) for about 2²⁸ cycles waiting for work before it sleeps: on this
+//! project's 2-core machines, a tenth of a second of CPU taken from the rayon threads of every
+//! command, none of which calls BLAS in that time (issue 12: `detect`'s reference tree 0.10 →
+//! 0.07 s). [`stop_idle_threads`] stops them at start; OpenBLAS starts them again by itself on the
+//! first BLAS call that wants threads, so Clarabel's solves are as before.
 
 /// The variable that marks the second run (so it never loops).
 const GUARD: &str = "ERGOSCAN_BLAS_CHECKED";
@@ -32,5 +42,33 @@ pub fn ensure_safe_kernels() {
             .env("OPENBLAS_CORETYPE", "Haswell")
             .env(GUARD, "1")
             .exec();
+    }
+}
+
+/// Stops the worker threads OpenBLAS's pthreads build started when it loaded (see the module
+/// comment). Looked up at run time, so that a sequential or OpenMP build of the library (which
+/// Debian's alternatives may put in its place) is left alone, and a build without the functions
+/// is not a link error.
+pub fn stop_idle_threads() {
+    #[cfg(target_os = "linux")]
+    {
+        use std::ffi::{CStr, c_int};
+        /// `openblas_get_parallel()`'s value for the pthreads build.
+        const PTHREADS: c_int = 1;
+        let find = |name: &CStr| {
+            // SAFETY: `dlsym` with `RTLD_DEFAULT` and a NUL-terminated name only looks a symbol up.
+            let f = unsafe { libc::dlsym(libc::RTLD_DEFAULT, name.as_ptr()) };
+            // SAFETY: where present, both are OpenBLAS's `int f(void)` (its exported interface).
+            (!f.is_null()).then(|| unsafe {
+                std::mem::transmute::<*mut libc::c_void, extern "C" fn() -> c_int>(f)
+            })
+        };
+        if let (Some(parallel), Some(shutdown)) = (
+            find(c"openblas_get_parallel"),
+            find(c"blas_thread_shutdown_"),
+        ) && parallel() == PTHREADS
+        {
+            shutdown();
+        }
     }
 }

@@ -41,6 +41,7 @@ enum Command {
 
 fn main() -> ExitCode {
     blas::ensure_safe_kernels();
+    blas::stop_idle_threads();
     // a malformed LAS/LAZ/E57 file may panic inside its reader crate: that panic becomes the one
     // error line below, without the default hook's message above it
     ergoscan_core::io::guard::install_quiet_panic_hook();
