@@ -51,24 +51,80 @@ pub fn ensure_safe_kernels() {
 /// is not a link error.
 pub fn stop_idle_threads() {
     #[cfg(target_os = "linux")]
+    if pthreads_build()
+        && let Some(shutdown) = openblas_function(c"blas_thread_shutdown_")
     {
-        use std::ffi::{CStr, c_int};
-        /// `openblas_get_parallel()`'s value for the pthreads build.
-        const PTHREADS: c_int = 1;
-        let find = |name: &CStr| {
-            // SAFETY: `dlsym` with `RTLD_DEFAULT` and a NUL-terminated name only looks a symbol up.
-            let f = unsafe { libc::dlsym(libc::RTLD_DEFAULT, name.as_ptr()) };
-            // SAFETY: where present, both are OpenBLAS's `int f(void)` (its exported interface).
-            (!f.is_null()).then(|| unsafe {
-                std::mem::transmute::<*mut libc::c_void, extern "C" fn() -> c_int>(f)
-            })
+        shutdown();
+    }
+}
+
+/// Whether the OpenBLAS loaded is its pthreads build (`openblas_get_parallel() == 1`).
+#[cfg(target_os = "linux")]
+fn pthreads_build() -> bool {
+    openblas_function(c"openblas_get_parallel").is_some_and(|parallel| parallel() == 1)
+}
+
+/// One of OpenBLAS's exported `int f(void)` functions, where the process has it.
+#[cfg(target_os = "linux")]
+fn openblas_function(name: &std::ffi::CStr) -> Option<extern "C" fn() -> std::ffi::c_int> {
+    // SAFETY: `dlsym` with `RTLD_DEFAULT` and a NUL-terminated name only looks a symbol up.
+    let f = unsafe { libc::dlsym(libc::RTLD_DEFAULT, name.as_ptr()) };
+    // SAFETY: the names asked for are OpenBLAS functions of type `int f(void)`.
+    (!f.is_null()).then(|| unsafe {
+        std::mem::transmute::<*mut libc::c_void, extern "C" fn() -> std::ffi::c_int>(f)
+    })
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+
+    /// Threads of this process that carry the process's own name: the main thread, and threads
+    /// started before `main` (OpenBLAS's) or by them. The test harness names its threads after
+    /// the tests, and rayon's threads take the name of the test thread that started them.
+    fn threads_named_as_the_process() -> usize {
+        let own = std::fs::read_to_string("/proc/self/comm").expect("/proc/self/comm");
+        std::fs::read_dir("/proc/self/task")
+            .expect("/proc/self/task")
+            .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
+            .filter(|c| *c == own)
+            .count()
+    }
+
+    #[test]
+    fn openblas_workers_are_stopped_and_blas_runs_after() {
+        // (this test binary links OpenBLAS through Clarabel; its pthreads build starts a worker
+        // for every thread it may use beyond the caller's, before `main`)
+        let workers = if pthreads_build() {
+            let threads = openblas_function(c"openblas_get_num_threads").map_or(1, |f| f());
+            threads.max(1) as usize - 1
+        } else {
+            0
         };
-        if let (Some(parallel), Some(shutdown)) = (
-            find(c"openblas_get_parallel"),
-            find(c"blas_thread_shutdown_"),
-        ) && parallel() == PTHREADS
-        {
-            shutdown();
-        }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        assert!(
+            cores == 1 || !pthreads_build() || workers >= 1,
+            "no OpenBLAS worker on {cores} cores"
+        );
+        let before = threads_named_as_the_process();
+        stop_idle_threads();
+        assert_eq!(threads_named_as_the_process(), before - workers);
+        // BLAS still answers after it (Clarabel's SDP solve calls it): the fastest-mixing chain
+        // on a path of 5 regions has SLEM cos(π/5).
+        use ergoscan_core::sequencer::{
+            ChainMethod, DesignOptions, RegionGraph, SolverChoice, design_chain,
+        };
+        let options = DesignOptions {
+            solver: SolverChoice::Clarabel,
+            ..DesignOptions::default()
+        };
+        let path = RegionGraph::path(5).expect("a path graph");
+        let chain = design_chain(&path, &[1.0; 5], ChainMethod::Fmrmc, &options).expect("a chain");
+        let expected = (std::f64::consts::PI / 5.0).cos();
+        assert!(
+            (chain.slem - expected).abs() < 1e-6,
+            "SLEM {} vs {expected}",
+            chain.slem
+        );
     }
 }
