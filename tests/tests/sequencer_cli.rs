@@ -393,3 +393,86 @@ fn a_target_from_a_file_equals_the_same_list_on_the_command_line() {
         "cannot read weights file /no/such/weights.txt",
     );
 }
+
+/// Whether process `pid` is blocked reading a pipe (x86-64 Linux: system call 0, `read`, whose
+/// first argument is a descriptor that `/proc` shows as a pipe).
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+fn reading_a_pipe(pid: u32) -> bool {
+    let Ok(call) = std::fs::read_to_string(format!("/proc/{pid}/syscall")) else {
+        return false;
+    };
+    let mut fields = call.split_whitespace();
+    if fields.next() != Some("0") {
+        return false;
+    }
+    let Some(fd) = fields
+        .next()
+        .and_then(|a| u64::from_str_radix(a.trim_start_matches("0x"), 16).ok())
+    else {
+        return false;
+    };
+    std::fs::read_link(format!("/proc/{pid}/fd/{fd}"))
+        .is_ok_and(|l| l.to_string_lossy().starts_with("pipe:"))
+}
+
+/// OpenBLAS (which Clarabel links) starts a worker thread per extra core when it loads, and each
+/// spins before it sleeps; the binary stops them at the start of `main` (native/src/blas.rs). So
+/// while `chain` waits for its graph on a pipe, before any work, the process has one thread (on
+/// the 2-core CI machine it had two before the fix); and Clarabel, whose BLAS starts its workers
+/// again when it wants them, still solves: the 4-path's fastest-mixing SLEM is cos(π/4).
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+#[test]
+fn no_blas_worker_runs_beside_a_command_and_clarabel_still_solves() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let mut child = Command::new(ergoscan_tests::ergoscan_bin())
+        .args([
+            "chain",
+            "--graph",
+            "/dev/stdin",
+            "--target",
+            "uniform",
+            "--method",
+            "fmrmc",
+            "--solver",
+            "clarabel",
+            "--json",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run ergoscan");
+    let pid = child.id();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while !reading_a_pipe(pid) {
+        assert!(
+            Instant::now() < deadline,
+            "ergoscan never read its graph from the pipe"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let threads: Vec<String> = std::fs::read_dir(format!("/proc/{pid}/task"))
+        .expect("/proc/PID/task")
+        .map(|t| {
+            t.expect("a task")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    assert_eq!(threads.len(), 1, "threads {threads:?}");
+    let graph = r#"{"regions": [{"name": "a"}, {"name": "b"}, {"name": "c"}, {"name": "d"}],
+        "undirected": [[0, 1], [1, 2], [2, 3]]}"#;
+    let mut stdin = child.stdin.take().expect("stdin");
+    stdin.write_all(graph.as_bytes()).expect("write the graph");
+    drop(stdin);
+    let out = child.wait_with_output().expect("ergoscan ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let slem = v["slem"].as_f64().expect("slem");
+    let expected = (std::f64::consts::PI / 4.0).cos();
+    assert!((slem - expected).abs() < 1e-6, "SLEM {slem} vs {expected}");
+}
