@@ -6,6 +6,7 @@
 //! trial), each region's member indices, the graph and the parameters. Trials then only draw numbers.
 
 mod builtin;
+mod check;
 mod file;
 #[cfg(test)]
 mod tests;
