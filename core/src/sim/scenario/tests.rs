@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::sequencer::RegionGraph;
+use crate::sim::ScenarioError;
 use crate::sim::seeds::{Stream, rng};
 
 fn paper() -> Scenario {
