@@ -55,15 +55,38 @@ struct Header {
     lines: usize,
 }
 
+/// The header's lines as read, before their values are checked together.
+#[derive(Default)]
+struct HeaderLines {
+    names: Option<Vec<String>>,
+    sizes: Option<Vec<usize>>,
+    types: Option<Vec<Kind>>,
+    counts: Option<Vec<usize>>,
+    width: Option<usize>,
+    height: Option<usize>,
+    points: Option<usize>,
+}
+
 fn header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
-    let mut names: Option<Vec<String>> = None;
-    let mut sizes: Option<Vec<usize>> = None;
-    let mut types: Option<Vec<Kind>> = None;
-    let mut counts: Option<Vec<usize>> = None;
-    let (mut width, mut height, mut points) = (None, None, None);
+    let (lines, data, start, line_no) = header_lines(bytes, name)?;
+    let fields = fields(&lines, name)?;
+    let points = point_count(&lines, name)?;
+    Ok(Header {
+        fields,
+        points,
+        data,
+        start,
+        lines: line_no,
+    })
+}
+
+/// Reads the header up to and including its `DATA` line: the lines, the data's encoding, the byte
+/// offset of the data and the number of header lines.
+fn header_lines(bytes: &[u8], name: &str) -> Result<(HeaderLines, Data, usize, usize), IoError> {
+    let mut h = HeaderLines::default();
     let mut pos = 0;
     let mut line_no = 0;
-    let data = loop {
+    loop {
         if pos >= bytes.len() {
             return Err(IoError::truncated(
                 name,
@@ -88,19 +111,7 @@ fn header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
         let mut words = line.split_ascii_whitespace();
         let key = words.next().unwrap_or("");
         let rest: Vec<&str> = words.collect();
-        let uints = |what: &str| -> Result<Vec<usize>, IoError> {
-            rest.iter()
-                .map(|w| {
-                    w.parse::<usize>().map_err(|_| {
-                        IoError::malformed(
-                            name,
-                            at.clone(),
-                            format!("{what}: expected a whole number, found `{}`", clip(w)),
-                        )
-                    })
-                })
-                .collect()
-        };
+        let uints = |what: &str| whole_numbers(&rest, what, name, &at);
         let one = |what: &str| -> Result<usize, IoError> {
             let v = uints(what)?;
             if v.len() != 1 {
@@ -114,45 +125,14 @@ fn header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
         };
         match key.to_ascii_uppercase().as_str() {
             "VERSION" | "VIEWPOINT" => {}
-            "FIELDS" => names = Some(rest.iter().map(|s| s.to_string()).collect()),
-            "SIZE" => sizes = Some(uints("SIZE")?),
-            "COUNT" => counts = Some(uints("COUNT")?),
-            "TYPE" => {
-                let mut v = Vec::new();
-                for w in &rest {
-                    v.push(match *w {
-                        "I" | "i" => Kind::I,
-                        "U" | "u" => Kind::U,
-                        "F" | "f" => Kind::F,
-                        _ => {
-                            return Err(IoError::malformed(
-                                name,
-                                at,
-                                format!("TYPE: expected I, U or F, found `{}`", clip(w)),
-                            ));
-                        }
-                    });
-                }
-                types = Some(v);
-            }
-            "WIDTH" => width = Some(one("WIDTH")?),
-            "HEIGHT" => height = Some(one("HEIGHT")?),
-            "POINTS" => points = Some(one("POINTS")?),
-            "DATA" => {
-                let d = match rest.first().map(|s| s.to_ascii_lowercase()).as_deref() {
-                    Some("ascii") => Data::Ascii,
-                    Some("binary") => Data::Binary,
-                    Some("binary_compressed") => Data::Compressed,
-                    _ => {
-                        return Err(IoError::malformed(
-                            name,
-                            at,
-                            "DATA must be ascii, binary or binary_compressed",
-                        ));
-                    }
-                };
-                break d;
-            }
+            "FIELDS" => h.names = Some(rest.iter().map(|s| s.to_string()).collect()),
+            "SIZE" => h.sizes = Some(uints("SIZE")?),
+            "COUNT" => h.counts = Some(uints("COUNT")?),
+            "TYPE" => h.types = Some(kinds(&rest, name, &at)?),
+            "WIDTH" => h.width = Some(one("WIDTH")?),
+            "HEIGHT" => h.height = Some(one("HEIGHT")?),
+            "POINTS" => h.points = Some(one("POINTS")?),
+            "DATA" => return Ok((h, encoding(&rest, name, at)?, pos, line_no)),
             _ => {
                 return Err(IoError::malformed(
                     name,
@@ -161,15 +141,76 @@ fn header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
                 ));
             }
         }
+    }
+}
+
+/// The words of a `SIZE`, `COUNT`, `WIDTH`, `HEIGHT` or `POINTS` line as whole numbers.
+fn whole_numbers(
+    words: &[&str],
+    what: &str,
+    name: &str,
+    at: &Location,
+) -> Result<Vec<usize>, IoError> {
+    words
+        .iter()
+        .map(|w| {
+            w.parse::<usize>().map_err(|_| {
+                IoError::malformed(
+                    name,
+                    at.clone(),
+                    format!("{what}: expected a whole number, found `{}`", clip(w)),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The words of the `TYPE` line.
+fn kinds(words: &[&str], name: &str, at: &Location) -> Result<Vec<Kind>, IoError> {
+    words
+        .iter()
+        .map(|w| match *w {
+            "I" | "i" => Ok(Kind::I),
+            "U" | "u" => Ok(Kind::U),
+            "F" | "f" => Ok(Kind::F),
+            _ => Err(IoError::malformed(
+                name,
+                at.clone(),
+                format!("TYPE: expected I, U or F, found `{}`", clip(w)),
+            )),
+        })
+        .collect()
+}
+
+/// The word of the `DATA` line.
+fn encoding(words: &[&str], name: &str, at: Location) -> Result<Data, IoError> {
+    match words.first().map(|s| s.to_ascii_lowercase()).as_deref() {
+        Some("ascii") => Ok(Data::Ascii),
+        Some("binary") => Ok(Data::Binary),
+        Some("binary_compressed") => Ok(Data::Compressed),
+        _ => Err(IoError::malformed(
+            name,
+            at,
+            "DATA must be ascii, binary or binary_compressed",
+        )),
+    }
+}
+
+/// The fields from `FIELDS`, `SIZE`, `TYPE` and `COUNT` (1 each when absent), which must agree in
+/// number, with their offsets in a record.
+fn fields(h: &HeaderLines, name: &str) -> Result<Vec<Field>, IoError> {
+    let missing = |line: &str| {
+        IoError::malformed(
+            name,
+            Location::File,
+            format!("the header has no {line} line"),
+        )
     };
-    let names = names
-        .ok_or_else(|| IoError::malformed(name, Location::File, "the header has no FIELDS line"))?;
+    let names = h.names.as_ref().ok_or_else(|| missing("FIELDS"))?;
     let n = names.len();
-    let sizes = sizes
-        .ok_or_else(|| IoError::malformed(name, Location::File, "the header has no SIZE line"))?;
-    let types = types
-        .ok_or_else(|| IoError::malformed(name, Location::File, "the header has no TYPE line"))?;
-    let counts = counts.unwrap_or_else(|| vec![1; n]);
+    let sizes = h.sizes.as_ref().ok_or_else(|| missing("SIZE"))?;
+    let types = h.types.as_ref().ok_or_else(|| missing("TYPE"))?;
+    let counts = h.counts.clone().unwrap_or_else(|| vec![1; n]);
     if sizes.len() != n || types.len() != n || counts.len() != n {
         return Err(IoError::malformed(
             name,
@@ -216,38 +257,33 @@ fn header(bytes: &[u8], name: &str) -> Result<Header, IoError> {
         offset += f.width();
         fields.push(f);
     }
+    Ok(fields)
+}
+
+/// The number of points: `POINTS`, or `WIDTH × HEIGHT` (`HEIGHT` 1 when absent); both must agree
+/// where both are given.
+fn point_count(h: &HeaderLines, name: &str) -> Result<usize, IoError> {
     let wh =
-        match (width, height) {
-            (Some(w), h) => Some(w.checked_mul(h.unwrap_or(1)).ok_or_else(|| {
+        match h.width {
+            Some(w) => Some(w.checked_mul(h.height.unwrap_or(1)).ok_or_else(|| {
                 IoError::malformed(name, Location::File, "WIDTH × HEIGHT overflows")
             })?),
-            _ => None,
+            None => None,
         };
-    let points = match (points, wh) {
-        (Some(p), Some(wh)) if p != wh => {
-            return Err(IoError::malformed(
-                name,
-                Location::File,
-                format!("POINTS {p} differs from WIDTH × HEIGHT = {wh}"),
-            ));
-        }
-        (Some(p), _) => p,
-        (None, Some(wh)) => wh,
-        (None, None) => {
-            return Err(IoError::malformed(
-                name,
-                Location::File,
-                "the header gives neither POINTS nor WIDTH",
-            ));
-        }
-    };
-    Ok(Header {
-        fields,
-        points,
-        data,
-        start: pos,
-        lines: line_no,
-    })
+    match (h.points, wh) {
+        (Some(p), Some(wh)) if p != wh => Err(IoError::malformed(
+            name,
+            Location::File,
+            format!("POINTS {p} differs from WIDTH × HEIGHT = {wh}"),
+        )),
+        (Some(p), _) => Ok(p),
+        (None, Some(wh)) => Ok(wh),
+        (None, None) => Err(IoError::malformed(
+            name,
+            Location::File,
+            "the header gives neither POINTS nor WIDTH",
+        )),
+    }
 }
 
 fn value(bytes: &[u8], kind: Kind) -> f64 {
@@ -787,5 +823,72 @@ mod tests {
         let text = "FIELDS x y\nSIZE 4 4\nTYPE F F\nPOINTS 1\nDATA ascii\n1 2\n";
         let msg = read_pcd(text.as_bytes(), "a.pcd").unwrap_err().to_string();
         assert_eq!(msg, "a.pcd: FIELDS has no property `z`");
+    }
+
+    #[test]
+    fn header_errors_name_the_line_or_the_field() {
+        let ok = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\n";
+        let cases: [(String, &str); 13] = [
+            (
+                format!("{ok}COLOR 3\nDATA ascii\n"),
+                "a.pcd: line 5: unknown header line `COLOR`",
+            ),
+            (
+                format!("{ok}DATA zip\n"),
+                "a.pcd: line 5: DATA must be ascii, binary or binary_compressed",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4 4\nTYPE F F D\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: line 3: TYPE: expected I, U or F, found `D`",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 four 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: line 2: SIZE: expected a whole number, found `four`",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1 2\nDATA ascii\n".into(),
+                "a.pcd: line 4: WIDTH takes one number",
+            ),
+            (
+                "SIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: the header has no FIELDS line",
+            ),
+            (
+                "FIELDS x y z\nTYPE F F F\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: the header has no SIZE line",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: FIELDS names 3 fields but SIZE has 2, TYPE 3, COUNT 3",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4 2\nTYPE F F F\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: field `z`: SIZE 2 is not valid for TYPE F",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 0 1\nPOINTS 1\nDATA ascii\n".into(),
+                "a.pcd: field `y`: COUNT 0 out of range",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n"
+                    .into(),
+                "a.pcd: POINTS 3 differs from WIDTH × HEIGHT = 4",
+            ),
+            (
+                "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\n".into(),
+                "a.pcd: the header gives neither POINTS nor WIDTH",
+            ),
+            (
+                ok.into(),
+                "a.pcd: line 4: file is truncated: the header ends before its `DATA` line",
+            ),
+        ];
+        for (text, expected) in cases {
+            let msg = read_pcd(text.as_bytes(), "a.pcd").unwrap_err().to_string();
+            assert_eq!(msg, expected, "{text:?}");
+        }
+        // WIDTH alone gives the count (HEIGHT 1)
+        let text = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nDATA ascii\n1 2 3\n4 5 6\n";
+        assert_eq!(read_pcd(text.as_bytes(), "a.pcd").unwrap().points.len(), 2);
     }
 }
