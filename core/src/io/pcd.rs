@@ -362,140 +362,165 @@ pub fn read_pcd(bytes: &[u8], name: &str) -> Result<PointCloud, IoError> {
     let h = header(bytes, name)?;
     let w = wanted(&h, name)?;
     let record: usize = h.fields.iter().map(Field::width).sum();
-    let data = &bytes[h.start..];
-    // `values[i]` holds, per point, the scalar values of the fields we read (by field index).
-    let mut rows: Vec<Vec<f64>> = Vec::new();
-    let nf = h.fields.len();
     let needed = h.points.checked_mul(record).ok_or_else(|| {
         IoError::malformed(name, Location::File, "POINTS × record size overflows")
     })?;
-    match h.data {
-        Data::Ascii => {
-            let text = std::str::from_utf8(data)
-                .map_err(|_| IoError::malformed(name, Location::File, "ASCII data is not text"))?;
-            let mut lines = text
-                .lines()
-                .enumerate()
-                .filter(|(_, l)| !l.trim().is_empty());
-            rows.reserve(h.points.min(1 << 20));
-            for p in 0..h.points {
-                let Some((li, line)) = lines.next() else {
-                    return Err(IoError::truncated(
+    let rows = match h.data {
+        Data::Ascii => ascii_rows(&h, &bytes[h.start..], name)?,
+        Data::Binary => binary_rows(&h, bytes, record, needed, name)?,
+        Data::Compressed => compressed_rows(&h, bytes, record, needed, name)?,
+    };
+    cloud(&rows, &w, name)
+}
+
+/// Per point, the first value of every field (by field index), from ASCII data: one point a line
+/// (blank lines skipped), every value of every field present and a number.
+fn ascii_rows(h: &Header, data: &[u8], name: &str) -> Result<Vec<Vec<f64>>, IoError> {
+    let text = std::str::from_utf8(data)
+        .map_err(|_| IoError::malformed(name, Location::File, "ASCII data is not text"))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let mut rows = Vec::with_capacity(h.points.min(1 << 20));
+    for p in 0..h.points {
+        let Some((li, line)) = lines.next() else {
+            return Err(IoError::truncated(
+                name,
+                Location::item("point", p),
+                format!("POINTS says {}, the file has {p}", h.points),
+            ));
+        };
+        let at = Location::Line(h.lines + li + 1);
+        let mut words = line.split_ascii_whitespace();
+        let mut row = vec![0.0; h.fields.len()];
+        for (fi, f) in h.fields.iter().enumerate() {
+            for c in 0..f.count {
+                let word = words.next().ok_or_else(|| {
+                    IoError::malformed(
                         name,
-                        Location::item("point", p),
-                        format!("POINTS says {}, the file has {p}", h.points),
-                    ));
-                };
-                let at = Location::Line(h.lines + li + 1);
-                let mut words = line.split_ascii_whitespace();
-                let mut row = vec![0.0; nf];
-                for (fi, f) in h.fields.iter().enumerate() {
-                    for c in 0..f.count {
-                        let word = words.next().ok_or_else(|| {
-                            IoError::malformed(
-                                name,
-                                at.clone(),
-                                format!("expected {} values per point", record_values(&h)),
-                            )
-                        })?;
-                        let x: f64 = word.parse().map_err(|_| {
-                            IoError::malformed(
-                                name,
-                                at.clone(),
-                                format!(
-                                    "field `{}`: expected a number, found `{}`",
-                                    f.name,
-                                    clip(word)
-                                ),
-                            )
-                        })?;
-                        if c == 0 {
-                            row[fi] = x;
-                        }
-                    }
+                        at.clone(),
+                        format!("expected {} values per point", record_values(h)),
+                    )
+                })?;
+                let x: f64 = word.parse().map_err(|_| {
+                    IoError::malformed(
+                        name,
+                        at.clone(),
+                        format!(
+                            "field `{}`: expected a number, found `{}`",
+                            f.name,
+                            clip(word)
+                        ),
+                    )
+                })?;
+                if c == 0 {
+                    row[fi] = x;
                 }
-                rows.push(row);
             }
         }
-        Data::Binary => {
-            if data.len() < needed {
-                return Err(IoError::truncated(
-                    name,
-                    Location::Byte(bytes.len() as u64),
-                    format!(
-                        "POINTS {} × {record} bytes needs {needed} bytes of data, the file has {} \
-                         (point {} is incomplete)",
-                        h.points,
-                        data.len(),
-                        data.len() / record.max(1)
-                    ),
-                ));
-            }
-            rows.reserve(h.points);
-            for p in 0..h.points {
-                let rec = &data[p * record..(p + 1) * record];
-                let row = h
-                    .fields
-                    .iter()
-                    .map(|f| value(&rec[f.offset..f.offset + f.size], f.kind))
-                    .collect();
-                rows.push(row);
-            }
-        }
-        Data::Compressed => {
-            if data.len() < 8 {
-                return Err(IoError::truncated(
-                    name,
-                    Location::Byte(bytes.len() as u64),
-                    "binary_compressed data needs its two 4-byte sizes",
-                ));
-            }
-            let compressed = u32::from_le_bytes([data[0], data[1], data[2], data[3]]) as usize;
-            let uncompressed = u32::from_le_bytes([data[4], data[5], data[6], data[7]]) as usize;
-            if uncompressed != needed {
-                return Err(IoError::malformed(
-                    name,
-                    Location::Byte(h.start as u64 + 4),
-                    format!(
-                        "uncompressed size {uncompressed} differs from POINTS {} × {record} bytes",
-                        h.points
-                    ),
-                ));
-            }
-            if data.len() - 8 < compressed {
-                return Err(IoError::truncated(
-                    name,
-                    Location::Byte(bytes.len() as u64),
-                    format!(
-                        "the compressed block has {compressed} bytes, the file has {} after the sizes",
-                        data.len() - 8
-                    ),
-                ));
-            }
-            let raw = lzf_decompress(&data[8..8 + compressed], uncompressed)
-                .map_err(|m| IoError::malformed(name, Location::Byte(h.start as u64 + 8), m))?;
-            // Column-major: all of field 0, then all of field 1, ...
-            let mut col_start = Vec::with_capacity(nf);
-            let mut off = 0;
-            for f in &h.fields {
-                col_start.push(off);
-                off += f.width() * h.points;
-            }
-            rows.reserve(h.points);
-            for p in 0..h.points {
-                let row = h
-                    .fields
-                    .iter()
-                    .enumerate()
-                    .map(|(fi, f)| {
-                        let s = col_start[fi] + p * f.width();
-                        value(&raw[s..s + f.size], f.kind)
-                    })
-                    .collect();
-                rows.push(row);
-            }
-        }
+        rows.push(row);
     }
+    Ok(rows)
+}
+
+/// The rows of binary data: `record` bytes a point, `needed` bytes in all.
+fn binary_rows(
+    h: &Header,
+    bytes: &[u8],
+    record: usize,
+    needed: usize,
+    name: &str,
+) -> Result<Vec<Vec<f64>>, IoError> {
+    let data = &bytes[h.start..];
+    if data.len() < needed {
+        return Err(IoError::truncated(
+            name,
+            Location::Byte(bytes.len() as u64),
+            format!(
+                "POINTS {} × {record} bytes needs {needed} bytes of data, the file has {} \
+                 (point {} is incomplete)",
+                h.points,
+                data.len(),
+                data.len() / record.max(1)
+            ),
+        ));
+    }
+    Ok((0..h.points)
+        .map(|p| {
+            let rec = &data[p * record..(p + 1) * record];
+            h.fields
+                .iter()
+                .map(|f| value(&rec[f.offset..f.offset + f.size], f.kind))
+                .collect()
+        })
+        .collect())
+}
+
+/// The rows of `binary_compressed` data: the two sizes, then one LZF block holding the fields
+/// column by column (all of field 0, then all of field 1, ...).
+fn compressed_rows(
+    h: &Header,
+    bytes: &[u8],
+    record: usize,
+    needed: usize,
+    name: &str,
+) -> Result<Vec<Vec<f64>>, IoError> {
+    let data = &bytes[h.start..];
+    if data.len() < 8 {
+        return Err(IoError::truncated(
+            name,
+            Location::Byte(bytes.len() as u64),
+            "binary_compressed data needs its two 4-byte sizes",
+        ));
+    }
+    let compressed = u32::from_le_bytes([data[0], data[1], data[2], data[3]]) as usize;
+    let uncompressed = u32::from_le_bytes([data[4], data[5], data[6], data[7]]) as usize;
+    if uncompressed != needed {
+        return Err(IoError::malformed(
+            name,
+            Location::Byte(h.start as u64 + 4),
+            format!(
+                "uncompressed size {uncompressed} differs from POINTS {} × {record} bytes",
+                h.points
+            ),
+        ));
+    }
+    if data.len() - 8 < compressed {
+        return Err(IoError::truncated(
+            name,
+            Location::Byte(bytes.len() as u64),
+            format!(
+                "the compressed block has {compressed} bytes, the file has {} after the sizes",
+                data.len() - 8
+            ),
+        ));
+    }
+    let raw = lzf_decompress(&data[8..8 + compressed], uncompressed)
+        .map_err(|m| IoError::malformed(name, Location::Byte(h.start as u64 + 8), m))?;
+    let mut col_start = Vec::with_capacity(h.fields.len());
+    let mut off = 0;
+    for f in &h.fields {
+        col_start.push(off);
+        off += f.width() * h.points;
+    }
+    Ok((0..h.points)
+        .map(|p| {
+            h.fields
+                .iter()
+                .enumerate()
+                .map(|(fi, f)| {
+                    let s = col_start[fi] + p * f.width();
+                    value(&raw[s..s + f.size], f.kind)
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// The cloud from the rows: finite coordinates, and the normals and covariances where the file
+/// has them.
+fn cloud(rows: &[Vec<f64>], w: &Wanted, name: &str) -> Result<PointCloud, IoError> {
     let mut points = Vec::with_capacity(rows.len());
     for (p, r) in rows.iter().enumerate() {
         let q = w.xyz.map(|f| r[f]);
