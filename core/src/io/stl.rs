@@ -423,6 +423,30 @@ mod tests {
     }
 
     #[test]
+    fn ascii_syntax_errors_name_the_line_and_what_was_expected() {
+        let facet = "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n";
+        let cases: [(String, &str); 9] = [
+            (format!("solid x\n{facet}endsolid x\nmesh y\n"), "b.stl: line 10: expected `solid`, found `mesh`"),
+            (format!("solid x\n{facet}"), "b.stl: line 8: file is truncated: the file ends where `endsolid` was expected"),
+            ("solid x\nfacet vertex 0 0 1\n".into(), "b.stl: line 2: expected `normal`, found `vertex`"),
+            ("solid x\nfacet normal 0 z 1\n".into(), "b.stl: line 2: expected a number (facet normal), found `z`"),
+            ("solid x\nfacet normal 0 0\n".into(), "b.stl: line 2: file is truncated: the file ends where `normal` was expected"),
+            ("solid x\nfacet normal 0 0 1\nouter ring\n".into(), "b.stl: line 3: expected `loop`, found `ring`"),
+            ("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\nendfacet\nendsolid\n".into(), "b.stl: line 2: facet with 2 vertices (a triangle needs 3)"),
+            ("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\ncorner 1 0 0\n".into(), "b.stl: line 5: expected `vertex` or `endloop`, found `corner`"),
+            (format!("solid x\n{facet}triangle\n"), "b.stl: line 9: expected `facet` or `endsolid`, found `triangle`"),
+        ];
+        for (text, expected) in cases {
+            let msg = read_stl(text.as_bytes(), "b.stl").unwrap_err().to_string();
+            assert_eq!(msg, expected, "{text:?}");
+        }
+        // two solids, each named, one facet each
+        let text = format!("solid a\n{facet}endsolid a\nsolid b\n{facet}endsolid b\n");
+        let mesh = read_stl(text.as_bytes(), "b.stl").unwrap();
+        assert_eq!((mesh.vertices.len(), mesh.triangles.len()), (6, 2));
+    }
+
+    #[test]
     fn binary_nan_is_an_error() {
         let mut t = TRI;
         t[2][1] = f32::INFINITY;
