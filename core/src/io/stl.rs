@@ -151,154 +151,159 @@ fn read_ascii(bytes: &[u8], name: &str) -> Result<Mesh, IoError> {
         }
     };
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut tok = Tokens {
-        text,
-        pos: 0,
-        line: 1,
+    let mut parser = AsciiStl {
+        tok: Tokens {
+            text,
+            pos: 0,
+            line: 1,
+        },
+        name,
+        last_line: 1,
+        mesh: Mesh {
+            vertices: Vec::new(),
+            triangles: Vec::new(),
+        },
     };
-    let mut vertices: Vec<[f64; 3]> = Vec::new();
-    let mut triangles = Vec::new();
-    let mut last_line = 1;
-    let eof = |line: usize, expected: &str| {
+    parser.solids()?;
+    Ok(parser.mesh)
+}
+
+/// The ASCII STL grammar, read token by token: `solid`, facets, `endsolid`, once or more.
+struct AsciiStl<'a> {
+    tok: Tokens<'a>,
+    name: &'a str,
+    /// The line of the last token read (where the file ended, if it ends early).
+    last_line: usize,
+    mesh: Mesh,
+}
+
+impl AsciiStl<'_> {
+    fn eof(&self, expected: &str) -> IoError {
         IoError::truncated(
-            name,
-            Location::Line(line),
+            self.name,
+            Location::Line(self.last_line),
             format!("the file ends where `{expected}` was expected"),
         )
-    };
-    let expect = |tok: &mut Tokens, word: &str, last: &mut usize| -> Result<(), IoError> {
-        match tok.next() {
+    }
+
+    fn unexpected(&self, line: usize, expected: &str, found: &str) -> IoError {
+        IoError::malformed(
+            self.name,
+            Location::Line(line),
+            format!("expected {expected}, found `{}`", clip(found)),
+        )
+    }
+
+    /// The next token, which must be `word` (any case).
+    fn expect(&mut self, word: &str) -> Result<(), IoError> {
+        match self.tok.next() {
             Some((w, l)) if w.eq_ignore_ascii_case(word) => {
-                *last = l;
+                self.last_line = l;
                 Ok(())
             }
-            Some((w, l)) => Err(IoError::malformed(
-                name,
-                Location::Line(l),
-                format!("expected `{word}`, found `{}`", clip(w)),
-            )),
-            None => Err(eof(*last, word)),
+            Some((w, l)) => Err(self.unexpected(l, &format!("`{word}`"), w)),
+            None => Err(self.eof(word)),
         }
-    };
-    let number = |tok: &mut Tokens, last: &mut usize, what: &str| -> Result<f64, IoError> {
-        match tok.next() {
-            Some((w, l)) => {
-                *last = l;
-                let x: f64 = w.parse().map_err(|_| {
-                    IoError::malformed(
-                        name,
-                        Location::Line(l),
-                        format!("expected a number ({what}), found `{}`", clip(w)),
-                    )
-                })?;
-                if !x.is_finite() {
-                    return Err(IoError::non_finite(name, Location::Line(l), what));
-                }
-                Ok(x)
-            }
-            None => Err(eof(*last, what)),
-        }
-    };
+    }
 
-    // One or more `solid ... endsolid` blocks.
-    let mut solids = 0;
-    loop {
-        match tok.next() {
-            None if solids > 0 => break,
-            None => return Err(eof(last_line, "solid")),
-            Some((w, l)) if w.eq_ignore_ascii_case("solid") => {
-                last_line = l;
-                tok.skip_line();
-            }
-            Some((w, l)) => {
-                return Err(IoError::malformed(
-                    name,
-                    Location::Line(l),
-                    format!("expected `solid`, found `{}`", clip(w)),
-                ));
-            }
+    /// The next token as a finite number.
+    fn number(&mut self, what: &str) -> Result<f64, IoError> {
+        let (w, l) = self.tok.next().ok_or_else(|| self.eof(what))?;
+        self.last_line = l;
+        let x: f64 = w
+            .parse()
+            .map_err(|_| self.unexpected(l, &format!("a number ({what})"), w))?;
+        if !x.is_finite() {
+            return Err(IoError::non_finite(self.name, Location::Line(l), what));
         }
-        solids += 1;
+        Ok(x)
+    }
+
+    /// One or more `solid ... endsolid` blocks, to the end of the file.
+    fn solids(&mut self) -> Result<(), IoError> {
+        let mut solids = 0;
         loop {
-            match tok.next() {
-                None => return Err(eof(last_line, "endsolid")),
+            match self.tok.next() {
+                None if solids > 0 => return Ok(()),
+                None => return Err(self.eof("solid")),
+                Some((w, l)) if w.eq_ignore_ascii_case("solid") => {
+                    self.last_line = l;
+                    // (the rest of the line is the solid's name)
+                    self.tok.skip_line();
+                }
+                Some((w, l)) => return Err(self.unexpected(l, "`solid`", w)),
+            }
+            solids += 1;
+            self.facets()?;
+        }
+    }
+
+    /// Facets up to and including the solid's `endsolid` line.
+    fn facets(&mut self) -> Result<(), IoError> {
+        loop {
+            match self.tok.next() {
+                None => return Err(self.eof("endsolid")),
                 Some((w, l)) if w.eq_ignore_ascii_case("endsolid") => {
-                    last_line = l;
-                    tok.skip_line();
-                    break;
+                    self.last_line = l;
+                    self.tok.skip_line();
+                    return Ok(());
                 }
                 Some((w, l)) if w.eq_ignore_ascii_case("facet") => {
-                    last_line = l;
-                    expect(&mut tok, "normal", &mut last_line)?;
-                    for _ in 0..3 {
-                        // Read and checked for syntax, not used: normals come from the winding.
-                        let (w, l) = tok.next().ok_or_else(|| eof(last_line, "normal"))?;
-                        last_line = l;
-                        if w.parse::<f64>().is_err() {
-                            return Err(IoError::malformed(
-                                name,
-                                Location::Line(l),
-                                format!("expected a number (facet normal), found `{}`", clip(w)),
-                            ));
-                        }
-                    }
-                    expect(&mut tok, "outer", &mut last_line)?;
-                    expect(&mut tok, "loop", &mut last_line)?;
-                    let first = vertices.len();
-                    let facet_line = l;
-                    loop {
-                        match tok.next() {
-                            Some((w, l)) if w.eq_ignore_ascii_case("vertex") => {
-                                last_line = l;
-                                let x = number(&mut tok, &mut last_line, "vertex coordinate")?;
-                                let y = number(&mut tok, &mut last_line, "vertex coordinate")?;
-                                let z = number(&mut tok, &mut last_line, "vertex coordinate")?;
-                                vertices.push([x, y, z]);
-                            }
-                            Some((w, l)) if w.eq_ignore_ascii_case("endloop") => {
-                                last_line = l;
-                                break;
-                            }
-                            Some((w, l)) => {
-                                return Err(IoError::malformed(
-                                    name,
-                                    Location::Line(l),
-                                    format!("expected `vertex` or `endloop`, found `{}`", clip(w)),
-                                ));
-                            }
-                            None => return Err(eof(last_line, "endloop")),
-                        }
-                    }
-                    let n = vertices.len() - first;
-                    if n < 3 {
-                        return Err(IoError::malformed(
-                            name,
-                            Location::Line(facet_line),
-                            format!("facet with {n} vertices (a triangle needs 3)"),
-                        ));
-                    }
-                    let first = u32::try_from(first).map_err(|_| too_big(name))?;
-                    let n = u32::try_from(n).map_err(|_| too_big(name))?;
-                    // A polygon facet (some exporters write them) becomes a fan of triangles.
-                    for k in 1..n - 1 {
-                        triangles.push([first, first + k, first + k + 1]);
-                    }
-                    expect(&mut tok, "endfacet", &mut last_line)?;
+                    self.last_line = l;
+                    self.facet(l)?;
                 }
-                Some((w, l)) => {
-                    return Err(IoError::malformed(
-                        name,
-                        Location::Line(l),
-                        format!("expected `facet` or `endsolid`, found `{}`", clip(w)),
-                    ));
-                }
+                Some((w, l)) => return Err(self.unexpected(l, "`facet` or `endsolid`", w)),
             }
         }
     }
-    Ok(Mesh {
-        vertices,
-        triangles,
-    })
+
+    /// A facet after its `facet` word (on line `facet_line`): its normal, its loop of vertices
+    /// (a polygon becomes a fan of triangles) and `endfacet`.
+    fn facet(&mut self, facet_line: usize) -> Result<(), IoError> {
+        self.expect("normal")?;
+        for _ in 0..3 {
+            // Read and checked for syntax, not used: normals come from the winding.
+            let (w, l) = self.tok.next().ok_or_else(|| self.eof("normal"))?;
+            self.last_line = l;
+            if w.parse::<f64>().is_err() {
+                return Err(self.unexpected(l, "a number (facet normal)", w));
+            }
+        }
+        self.expect("outer")?;
+        self.expect("loop")?;
+        let first = self.mesh.vertices.len();
+        loop {
+            match self.tok.next() {
+                Some((w, l)) if w.eq_ignore_ascii_case("vertex") => {
+                    self.last_line = l;
+                    let x = self.number("vertex coordinate")?;
+                    let y = self.number("vertex coordinate")?;
+                    let z = self.number("vertex coordinate")?;
+                    self.mesh.vertices.push([x, y, z]);
+                }
+                Some((w, l)) if w.eq_ignore_ascii_case("endloop") => {
+                    self.last_line = l;
+                    break;
+                }
+                Some((w, l)) => return Err(self.unexpected(l, "`vertex` or `endloop`", w)),
+                None => return Err(self.eof("endloop")),
+            }
+        }
+        let n = self.mesh.vertices.len() - first;
+        if n < 3 {
+            return Err(IoError::malformed(
+                self.name,
+                Location::Line(facet_line),
+                format!("facet with {n} vertices (a triangle needs 3)"),
+            ));
+        }
+        let first = u32::try_from(first).map_err(|_| too_big(self.name))?;
+        let n = u32::try_from(n).map_err(|_| too_big(self.name))?;
+        for k in 1..n - 1 {
+            self.mesh.triangles.push([first, first + k, first + k + 1]);
+        }
+        self.expect("endfacet")
+    }
 }
 
 /// Writes a binary STL (`f32` coordinates; the stored normal is the unit winding normal, zero for a
