@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 
 use super::colormap::{Rgba8, entropy_tint, luminance};
 use super::overlay::{Overlay, P2, add, length, normalise, perp, scale, sub};
-use super::scene::GraphLayer;
+use super::scene::{GraphEdge, GraphLayer};
 use crate::math;
 
 pub const EDGE: Rgba8 = [45, 45, 45, 255];
@@ -82,199 +82,303 @@ pub fn draw_graph(
     ui_scale: u32,
     edge_labels: bool,
 ) -> GraphLegend {
-    let sz = Sizes {
-        s: ui_scale as f64,
-        node_r: 9.0 * ui_scale as f64,
-    };
-    let s = sz.s;
-    let screen: Vec<Option<(P2, f64)>> = graph.nodes.iter().map(|n| project(n.position)).collect();
-    let touching = touching_lists(graph);
-    let radius: Vec<f64> = (0..graph.nodes.len())
-        .map(|i| node_radius(&screen, &touching[i], i, &sz))
-        .collect();
-    let directed: std::collections::HashSet<(usize, usize)> =
-        graph.edges.iter().map(|e| (e.from, e.to)).collect();
-    let visible: Vec<P2> = screen.iter().flatten().map(|(p, _)| *p).collect();
-    let centroid = if visible.is_empty() {
-        [0.0, 0.0]
-    } else {
-        scale(
-            visible.iter().fold([0.0, 0.0], |acc, p| add(acc, *p)),
-            1.0 / visible.len() as f64,
-        )
-    };
-
-    // Planned moves: (from, to) -> step numbers (1-based).
-    let mut steps: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
-    for (k, w) in graph.planned.windows(2).enumerate() {
-        steps.entry((w[0], w[1])).or_default().push(k + 1);
-    }
-
+    let layout = Layout::new(graph, &project, ui_scale);
+    let s = layout.sz.s;
     let mut legend = GraphLegend {
         current: graph.current.is_some(),
-        route: !steps.is_empty(),
+        route: !layout.steps.is_empty(),
         entropy: graph.nodes.iter().any(|n| n.entropy.is_some()),
         ..Default::default()
     };
+    layout.draw_stems(out, &project);
+    let mut edges = EdgeLayers::default();
+    let mut seen = std::collections::BTreeSet::new();
+    for e in &graph.edges {
+        if seen.insert((e.from, e.to)) {
+            layout.draw_edge(e, edge_labels, &mut edges, &mut legend);
+        }
+    }
+    out.vertices.extend(edges.bands.vertices);
+    out.vertices.extend(edges.arrows.vertices);
+    layout.draw_nodes(out);
+    for (p, text) in edges.badges {
+        out.label(p, &text, ui_scale, WHITE, ROUTE, 2.0 * s);
+    }
+    if let Some((c, _)) = graph.robot.and_then(&project) {
+        // The robot between regions: the ring of the current node, on its own.
+        let r_full = layout.sz.node_r;
+        out.disc(c, 0.6 * r_full + 4.5 * s, ROUTE);
+        out.disc(c, 0.6 * r_full, WHITE);
+    }
+    legend
+}
 
-    // Stems from floating nodes down to their structure.
-    for (i, node) in graph.nodes.iter().enumerate() {
-        if let (Some(anchor), Some((c, _))) = (node.anchor, screen[i])
-            && let Some((a, _)) = project(anchor)
-        {
-            out.segment(c, a, s, STEM);
-            out.disc(a, 2.0 * s, STEM);
+/// One drawing's view of the graph: where each node is on screen, its disc's radius, and the
+/// planned moves.
+struct Layout<'a> {
+    graph: &'a GraphLayer,
+    sz: Sizes,
+    ui_scale: u32,
+    screen: Vec<Option<(P2, f64)>>,
+    touching: Vec<Vec<usize>>,
+    radius: Vec<f64>,
+    directed: std::collections::HashSet<(usize, usize)>,
+    /// Of the visible nodes on screen (self-loops turn away from it when nothing else decides).
+    centroid: P2,
+    /// Planned moves: (from, to) -> step numbers (1-based).
+    steps: BTreeMap<(usize, usize), Vec<usize>>,
+}
+
+/// The edges' geometry, kept apart until the nodes are drawn: the route bands go under the arrows,
+/// and the step badges over everything.
+#[derive(Default)]
+struct EdgeLayers {
+    arrows: Overlay,
+    bands: Overlay,
+    badges: Vec<(P2, String)>,
+}
+
+impl<'a> Layout<'a> {
+    fn new(
+        graph: &'a GraphLayer,
+        project: &impl Fn([f64; 3]) -> Option<(P2, f64)>,
+        ui_scale: u32,
+    ) -> Self {
+        let sz = Sizes {
+            s: ui_scale as f64,
+            node_r: 9.0 * ui_scale as f64,
+        };
+        let screen: Vec<Option<(P2, f64)>> =
+            graph.nodes.iter().map(|n| project(n.position)).collect();
+        let touching = touching_lists(graph);
+        let radius = (0..graph.nodes.len())
+            .map(|i| node_radius(&screen, &touching[i], i, &sz))
+            .collect();
+        let directed = graph.edges.iter().map(|e| (e.from, e.to)).collect();
+        let visible: Vec<P2> = screen.iter().flatten().map(|(p, _)| *p).collect();
+        let centroid = if visible.is_empty() {
+            [0.0, 0.0]
+        } else {
+            scale(
+                visible.iter().fold([0.0, 0.0], |acc, p| add(acc, *p)),
+                1.0 / visible.len() as f64,
+            )
+        };
+        let mut steps: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+        for (k, w) in graph.planned.windows(2).enumerate() {
+            steps.entry((w[0], w[1])).or_default().push(k + 1);
+        }
+        Layout {
+            graph,
+            sz,
+            ui_scale,
+            screen,
+            touching,
+            radius,
+            directed,
+            centroid,
+            steps,
         }
     }
 
-    let mut badges: Vec<(P2, String)> = Vec::new();
-    let mut arrows = Overlay::default();
-    let mut bands = Overlay::default();
-    let mut seen = std::collections::BTreeSet::new();
-    for e in &graph.edges {
-        if !seen.insert((e.from, e.to)) {
-            continue;
+    /// Stems from floating nodes down to their structure.
+    fn draw_stems(&self, out: &mut Overlay, project: &impl Fn([f64; 3]) -> Option<(P2, f64)>) {
+        let s = self.sz.s;
+        for (i, node) in self.graph.nodes.iter().enumerate() {
+            if let (Some(anchor), Some((c, _))) = (node.anchor, self.screen[i])
+                && let Some((a, _)) = project(anchor)
+            {
+                out.segment(c, a, s, STEM);
+                out.disc(a, 2.0 * s, STEM);
+            }
         }
-        let (Some((pa, _)), Some((pb, _))) = (screen[e.from], screen[e.to]) else {
-            continue;
+    }
+
+    /// One edge (the first of its kind): a self-loop or an arrow, with its route band, badge and
+    /// label; nothing where its ends are off screen, too small or overlapping.
+    fn draw_edge(
+        &self,
+        e: &GraphEdge,
+        edge_labels: bool,
+        layers: &mut EdgeLayers,
+        legend: &mut GraphLegend,
+    ) {
+        let (Some((pa, _)), Some((pb, _))) = (self.screen[e.from], self.screen[e.to]) else {
+            return;
         };
+        let sz = &self.sz;
         // How far the ends shrank (1: full size): thinner, fainter edges between small nodes.
-        let shrink = radius[e.from].min(radius[e.to]) / sz.node_r;
+        let shrink = self.radius[e.from].min(self.radius[e.to]) / sz.node_r;
         let fade = ((shrink - 0.25) / 0.5).clamp(0.0, 1.0);
         if fade <= 0.0 {
-            continue;
+            return;
         }
         legend.probabilities |= e.probability.is_some();
         let unused = e.probability.is_some_and(|p| p <= 0.0);
         legend.unused_edges |= unused;
-        let w = sz.width(e.probability) * shrink.max(0.3);
-        let mut colour = if unused { EDGE_UNUSED } else { EDGE };
-        colour[3] = (colour[3] as f64 * fade).round() as u8;
-        let planned = steps.get(&(e.from, e.to));
-        let label = (edge_labels && shrink >= 1.0)
-            .then(|| e.probability.map(format_probability))
-            .flatten();
+        let style = EdgeStyle {
+            width: sz.width(e.probability) * shrink.max(0.3),
+            colour: {
+                let mut c = if unused { EDGE_UNUSED } else { EDGE };
+                c[3] = (c[3] as f64 * fade).round() as u8;
+                c
+            },
+            unused,
+            planned: self.steps.get(&(e.from, e.to)),
+            label: (edge_labels && shrink >= 1.0)
+                .then(|| e.probability.map(format_probability))
+                .flatten(),
+        };
         if e.from == e.to {
-            if shrink < 1.0 {
-                continue; // no room for a loop
+            if shrink >= 1.0 {
+                // (no room for a loop on a shrunken node)
+                self.draw_self_loop(e.from, pa, &style, layers);
             }
-            let u = loop_direction_with(&touching[e.from], &screen, e.from, centroid);
-            let (mid, label_at) = self_loop(
-                &mut arrows,
-                &mut bands,
-                pa,
-                u,
-                &sz,
-                w,
-                colour,
-                unused,
-                planned.is_some(),
-            );
-            if let Some(st) = planned {
-                badges.push((mid, join(st)));
-            }
-            if let Some(l) = label {
-                text_on_box(&mut arrows, label_at, &l, ui_scale);
-            }
-            continue;
+        } else {
+            self.draw_arrow(e, pa, pb, &style, layers);
         }
-        let two_way = directed.contains(&(e.to, e.from));
+    }
+
+    fn draw_self_loop(&self, node: usize, at: P2, style: &EdgeStyle, layers: &mut EdgeLayers) {
+        let u = loop_direction_with(&self.touching[node], &self.screen, node, self.centroid);
+        let (mid, label_at) = self_loop(
+            &mut layers.arrows,
+            &mut layers.bands,
+            at,
+            u,
+            &self.sz,
+            style.width,
+            style.colour,
+            style.unused,
+            style.planned.is_some(),
+        );
+        if let Some(st) = style.planned {
+            layers.badges.push((mid, join(st)));
+        }
+        if let Some(l) = &style.label {
+            text_on_box(&mut layers.arrows, label_at, l, self.ui_scale);
+        }
+    }
+
+    /// An arrow from disc to disc: on the centre line when one-way, beside its twin when two-way.
+    fn draw_arrow(
+        &self,
+        e: &GraphEdge,
+        pa: P2,
+        pb: P2,
+        style: &EdgeStyle,
+        layers: &mut EdgeLayers,
+    ) {
+        let (s, w) = (self.sz.s, style.width);
+        let two_way = self.directed.contains(&(e.to, e.from));
         let d = sub(pb, pa);
-        if length(d) < radius[e.from] + radius[e.to] + 4.0 * s {
-            continue; // the nodes overlap on screen: no room for an arrow
+        if length(d) < self.radius[e.from] + self.radius[e.to] + 4.0 * s {
+            return; // the nodes overlap on screen: no room for an arrow
         }
         let dir = normalise(d);
         let n = perp(dir);
         let offset = if two_way { w * 0.5 + 1.5 * s } else { 0.0 };
         let start = add(
-            add(pa, scale(dir, radius[e.from] + 2.0 * s)),
+            add(pa, scale(dir, self.radius[e.from] + 2.0 * s)),
             scale(n, offset),
         );
         let tip = add(
-            sub(pb, scale(dir, radius[e.to] + 2.0 * s)),
+            sub(pb, scale(dir, self.radius[e.to] + 2.0 * s)),
             scale(n, offset),
         );
-        let (hl, hw) = sz.head(w);
+        let (hl, hw) = self.sz.head(w);
         let shaft_end = sub(tip, scale(dir, hl * 0.9));
-        if planned.is_some() {
-            bands.segment(start, tip, w + 6.0 * s, ROUTE);
+        if style.planned.is_some() {
+            layers.bands.segment(start, tip, w + 6.0 * s, ROUTE);
         }
         if length(sub(shaft_end, start)) > 0.0 && length(sub(tip, start)) > hl {
-            if unused {
-                arrows.dashed_segment(start, shaft_end, w, 4.0 * s, 3.0 * s, colour);
+            if style.unused {
+                layers
+                    .arrows
+                    .dashed_segment(start, shaft_end, w, 4.0 * s, 3.0 * s, style.colour);
             } else {
-                arrows.segment(start, shaft_end, w, colour);
+                layers.arrows.segment(start, shaft_end, w, style.colour);
             }
         }
-        arrows.arrowhead(tip, dir, hl, hw, colour);
+        layers.arrows.arrowhead(tip, dir, hl, hw, style.colour);
         let mid = scale(add(start, tip), 0.5);
-        if let Some(st) = planned {
-            badges.push((add(mid, scale(n, -(offset + w * 0.5 + 7.0 * s))), join(st)));
+        if let Some(st) = style.planned {
+            layers
+                .badges
+                .push((add(mid, scale(n, -(offset + w * 0.5 + 7.0 * s))), join(st)));
         }
-        if let Some(l) = label {
+        if let Some(l) = &style.label {
             let side = if two_way { 1.0 } else { -1.0 };
-            let (tw, _) = Overlay::text_size(&l, ui_scale);
+            let (tw, _) = Overlay::text_size(l, self.ui_scale);
             let away =
                 offset + w * 0.5 + 4.0 * s + (tw * 0.5 * n[0].abs()).max(3.5 * s * n[1].abs());
-            text_on_box(&mut arrows, add(mid, scale(n, side * away)), &l, ui_scale);
-        }
-    }
-
-    out.vertices.extend(bands.vertices);
-    out.vertices.extend(arrows.vertices);
-
-    // Nodes, far to near.
-    let mut order: Vec<usize> = (0..graph.nodes.len())
-        .filter(|&i| screen[i].is_some())
-        .collect();
-    order.sort_by(|&a, &b| {
-        let (da, db) = (
-            screen[a].map(|x| x.1).unwrap_or(0.0),
-            screen[b].map(|x| x.1).unwrap_or(0.0),
-        );
-        db.total_cmp(&da).then(a.cmp(&b))
-    });
-    let r_full = sz.node_r;
-    for i in order {
-        let Some((c, _)) = screen[i] else { continue };
-        let r = radius[i];
-        let node = &graph.nodes[i];
-        let fill = node
-            .entropy
-            .map(|h| entropy_tint(h, graph.entropy_max))
-            .unwrap_or(NODE_NO_ENTROPY);
-        if graph.current == Some(i) && graph.robot.is_none() {
-            out.disc(c, r + 4.5 * s, ROUTE);
-        }
-        out.disc(c, r, NODE_OUTLINE);
-        out.disc(c, (r - 1.5 * s).max(0.5 * r), fill);
-        if r < r_full {
-            continue; // labels only on full-size nodes
-        }
-        let ink = if luminance(fill) > 0.5 { BLACK } else { WHITE };
-        let (tw, _) = Overlay::text_size(&node.label, ui_scale);
-        if tw <= 2.0 * r - 4.0 * s {
-            out.text_centred(c, &node.label, ui_scale, ink);
-        } else {
-            out.label(
-                add(c, [0.0, r + 9.0 * s]),
-                &node.label,
-                ui_scale,
-                BLACK,
-                [255, 255, 255, 220],
-                2.0 * s,
+            text_on_box(
+                &mut layers.arrows,
+                add(mid, scale(n, side * away)),
+                l,
+                self.ui_scale,
             );
         }
     }
-    for (p, text) in badges {
-        out.label(p, &text, ui_scale, WHITE, ROUTE, 2.0 * s);
+
+    /// The nodes, far to near: discs tinted by entropy, the current one ringed, labels on the
+    /// full-size ones (inside the disc where they fit, below it where not).
+    fn draw_nodes(&self, out: &mut Overlay) {
+        let (s, ui_scale) = (self.sz.s, self.ui_scale);
+        let graph = self.graph;
+        let screen = &self.screen;
+        let mut order: Vec<usize> = (0..graph.nodes.len())
+            .filter(|&i| screen[i].is_some())
+            .collect();
+        order.sort_by(|&a, &b| {
+            let (da, db) = (
+                screen[a].map(|x| x.1).unwrap_or(0.0),
+                screen[b].map(|x| x.1).unwrap_or(0.0),
+            );
+            db.total_cmp(&da).then(a.cmp(&b))
+        });
+        for i in order {
+            let Some((c, _)) = screen[i] else { continue };
+            let r = self.radius[i];
+            let node = &graph.nodes[i];
+            let fill = node
+                .entropy
+                .map(|h| entropy_tint(h, graph.entropy_max))
+                .unwrap_or(NODE_NO_ENTROPY);
+            if graph.current == Some(i) && graph.robot.is_none() {
+                out.disc(c, r + 4.5 * s, ROUTE);
+            }
+            out.disc(c, r, NODE_OUTLINE);
+            out.disc(c, (r - 1.5 * s).max(0.5 * r), fill);
+            if r < self.sz.node_r {
+                continue; // labels only on full-size nodes
+            }
+            let ink = if luminance(fill) > 0.5 { BLACK } else { WHITE };
+            let (tw, _) = Overlay::text_size(&node.label, ui_scale);
+            if tw <= 2.0 * r - 4.0 * s {
+                out.text_centred(c, &node.label, ui_scale, ink);
+            } else {
+                out.label(
+                    add(c, [0.0, r + 9.0 * s]),
+                    &node.label,
+                    ui_scale,
+                    BLACK,
+                    [255, 255, 255, 220],
+                    2.0 * s,
+                );
+            }
+        }
     }
-    if let Some((c, _)) = graph.robot.and_then(&project) {
-        // The robot between regions: the ring of the current node, on its own.
-        out.disc(c, 0.6 * r_full + 4.5 * s, ROUTE);
-        out.disc(c, 0.6 * r_full, WHITE);
-    }
-    legend
+}
+
+/// How one edge is drawn.
+struct EdgeStyle<'a> {
+    width: f64,
+    colour: Rgba8,
+    unused: bool,
+    /// The step numbers of the route's moves along it.
+    planned: Option<&'a Vec<usize>>,
+    label: Option<String>,
 }
 
 /// Per node, the other end of every edge at it (self-loops left out), in edge order.
