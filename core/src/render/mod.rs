@@ -5,7 +5,8 @@
 //!   solid colour, the graph layer, the camera, the style). An episode step maps onto it directly.
 //! - [`camera`]: look-at perspective camera, default 3/4 framing from the bounds.
 //! - [`colormap`]: viridis for beliefs, white-to-orange for region entropy.
-//! - [`renderer`]: pipelines and buffers on any `wgpu::Device` (WebGL2 limits, no storage buffers).
+//! - [`renderer`]: pipelines and buffers on any `wgpu::Device` (WebGL2 limits, no storage buffers);
+//!   its three pipelines (points, overlay, blit) are made in `pipelines`.
 //! - [`offscreen`]: its own device (respecting `WGPU_BACKEND`), render to a texture, read back.
 //! - [`graph`], [`legend`], [`overlay`], [`font`]: the 2-D annotation layer, tessellated on the CPU.
 //! - [`simulation`]: scenes of the simulation: a scenario at step 0, a recorded episode at step `N`.
@@ -35,6 +36,7 @@ pub mod inputs;
 pub mod legend;
 pub mod offscreen;
 pub mod overlay;
+mod pipelines;
 pub mod png;
 pub mod present;
 pub mod renderer;

@@ -30,6 +30,9 @@ use super::error::RenderError;
 use super::graph::{GraphLegend, draw_graph};
 use super::legend::{Layout, draw_legend, draw_title, layout};
 use super::overlay::{Overlay, OverlayVertex};
+use super::pipelines::{
+    blit_pipeline, overlay_pipeline, points_pipeline, uniform_buffer, uniform_group, uniform_layout,
+};
 use super::scene::{PointColour, PointLayer, PointSize, Scene};
 
 /// The depth buffer's format.
@@ -154,55 +157,6 @@ pub struct Renderer {
     points_drawn: u64,
 }
 
-fn uniform_layout(
-    device: &wgpu::Device,
-    label: &str,
-    visibility: wgpu::ShaderStages,
-) -> wgpu::BindGroupLayout {
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(label),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }],
-    })
-}
-
-/// A fragment-stage 2-D texture read with `textureLoad` (no sampler, no filtering).
-fn image_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
-
-fn uniform_group(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    buffer: &wgpu::Buffer,
-) -> wgpu::BindGroup {
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: buffer.as_entire_binding(),
-        }],
-    })
-}
-
 impl Renderer {
     /// Creates the pipelines for colour targets of `format` whose overlay pass has `sample_count`
     /// samples per pixel (1 or 4; anything else counts as 1).
@@ -223,170 +177,18 @@ impl Renderer {
             mask: !0,
             alpha_to_coverage_enabled: false,
         };
-        let single = wgpu::MultisampleState::default();
-
-        let points_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("points.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(POINTS_WGSL.into()),
-        });
-        let points_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("ergoscan points"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&layer_layout)],
-            immediate_size: 0,
-        });
-        let point_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Unorm8x4];
-        let points_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("ergoscan points"),
-            layout: Some(&points_layout),
-            vertex: wgpu::VertexState {
-                module: &points_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<PointInstance>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &point_attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: single,
-            fragment: Some(wgpu::FragmentState {
-                module: &points_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: POINTS_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
-        let overlay_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("overlay.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(OVERLAY_WGSL.into()),
-        });
-        let overlay_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("ergoscan overlay"),
-            bind_group_layouts: &[Some(&screen_layout)],
-            immediate_size: 0,
-        });
-        let overlay_attributes = wgpu::vertex_attr_array![0 => Float32x2, 1 => Unorm8x4];
-        let overlay_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("ergoscan overlay"),
-            layout: Some(&overlay_layout),
-            vertex: wgpu::VertexState {
-                module: &overlay_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<OverlayVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &overlay_attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &overlay_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
-        let blit_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(BLIT_WGSL.into()),
-        });
-        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("ergoscan points image"),
-            entries: &[
-                image_entry(0),
-                // The depth buffer as an unfilterable float texture (see blit.wgsl for why).
-                image_entry(1),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
-        });
-        let blit_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("ergoscan blit"),
-            bind_group_layouts: &[Some(&blit_layout)],
-            immediate_size: 0,
-        });
-        let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("ergoscan blit"),
-            layout: Some(&blit_pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &blit_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample,
-            fragment: Some(wgpu::FragmentState {
-                module: &blit_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("ergoscan frame uniform"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let points_pipeline = points_pipeline(device, &frame_layout, &layer_layout);
+        let overlay_pipeline = overlay_pipeline(device, &screen_layout, format, multisample);
+        let (blit_pipeline, blit_layout) = blit_pipeline(device, format, multisample);
+        let frame_buffer = uniform_buffer(
+            device,
+            "ergoscan frame uniform",
+            std::mem::size_of::<FrameUniform>() as u64,
+        );
         let frame_group = uniform_group(device, &frame_layout, &frame_buffer);
-        let screen_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("ergoscan screen uniform"),
-            size: 16,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let screen_buffer = uniform_buffer(device, "ergoscan screen uniform", 16);
         let screen_group = uniform_group(device, &screen_layout, &screen_buffer);
-        let edl_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("ergoscan edl uniform"),
-            size: 16,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let edl_buffer = uniform_buffer(device, "ergoscan edl uniform", 16);
 
         Self {
             device: device.clone(),
