@@ -116,130 +116,21 @@ pub(super) fn run(
     let mut h = ConeVec::zeros(n_lp, &sizes);
     op.offset(&mut h);
     let c0 = c_full.dot(&op.red.x0);
-
-    // Directions of u that no cone sees: drop them; if the objective moves along one, the programme
-    // is unbounded as soon as it is feasible (`leak` is the improving ray).
-    let mut leak: Option<DVector<f64>> = None;
-    let mut gram = DMatrix::zeros(op.dim(), op.dim());
-    let mut l = DMatrix::zeros(op.dim(), op.dim());
-    if op.dim() > 0 {
-        op.schur(None, &mut gram);
-        l.copy_from(&gram);
-        if !well_conditioned_cholesky(&mut l, &gram) {
-            let nz = op.dim();
-            let mut vectors = gram.clone();
-            let (mut values, mut scratch) = (vec![0.0; nz], vec![0.0; nz]);
-            if !symmetric_eigen(&mut vectors, &mut values, &mut scratch) {
-                return finish_numerical(&op);
-            }
-            let max = values.iter().copied().fold(0.0, f64::max);
-            let keep: Vec<usize> = (0..nz)
-                .filter(|&i| values[i] > GRAM_RANK_TOL * max)
-                .collect();
-            let mut c_u = DVector::zeros(nz);
-            op.red.project(&c_full, &mut c_u);
-            let mut dropped = DVector::zeros(nz);
-            for i in (0..nz).filter(|i| !keep.contains(i)) {
-                let v = vectors.column(i);
-                dropped.axpy(v.dot(&c_u), &v, 1.0);
-            }
-            let dn2 = dropped.norm_squared();
-            if dn2.sqrt() > 1e-9 * (1.0 + c_u.norm()) {
-                let mut ray = DVector::zeros(compiled.n_vars);
-                op.red.expand_direction(&(-dropped / dn2), &mut ray);
-                leak = Some(ray);
-            }
-            let mut vk = DMatrix::zeros(nz, keep.len());
-            for (k, &i) in keep.iter().enumerate() {
-                vk.column_mut(k).copy_from(&vectors.column(i));
-            }
-            op.restrict(&vk);
-            let nz = op.dim();
-            gram = DMatrix::zeros(nz, nz);
-            l = DMatrix::zeros(nz, nz);
-            if nz > 0 {
-                op.schur(None, &mut gram);
-                l.copy_from(&gram);
-                if !cholesky_in_place(&mut l) {
-                    return finish_numerical(&op);
-                }
-            }
-        }
-    }
+    let Some((l, leak)) = drop_unseen_directions(&mut op, compiled, &c_full) else {
+        return finish_numerical(&op);
+    };
     let nz = op.dim();
     if nz == 0 {
         return fixed_point(problem, &op, &h, leak, opts);
     }
-
     let mut c = DVector::zeros(nz);
     op.red.project(&c_full, &mut c);
     let norm_c = c.norm();
     let norm_h = h.norm();
     let degree = compiled.degree() as f64;
-    let cone = || ConeVec::zeros(n_lp, &sizes);
-    let vec = || DVector::<f64>::zeros(nz);
-    let mut w = Work {
-        c,
-        h,
-        x: vec(),
-        s: cone(),
-        z: cone(),
-        tau: 1.0,
-        kappa: 1.0,
-        rx: vec(),
-        rz: cone(),
-        rtau: 0.0,
-        atz: vec(),
-        rzt: cone(),
-        ax: cone(),
-        x1: vec(),
-        z1t: cone(),
-        adx1: cone(),
-        ht: cone(),
-        m: DMatrix::zeros(nz, nz),
-        l,
-        u: cone(),
-        t: cone(),
-        rhs: vec(),
-        du: vec(),
-        adu: cone(),
-        ddzt: cone(),
-        ddz: cone(),
-        dx: vec(),
-        adx: cone(),
-        dzt: cone(),
-        dst: cone(),
-        rc: cone(),
-        dzt_aff: cone(),
-        dst_aff: cone(),
-        ds: cone(),
-        dz: cone(),
-        dtau: 0.0,
-        dkappa: 0.0,
-        s_new: cone(),
-        z_new: cone(),
-    };
-
-    // Initial point (CVXOPT): the least-squares primal point ŝ = h + A û, the least-norm dual point
-    // ẑ = −A v̂ with Aᵀẑ = c, each shifted into the interior of the cone when it is not inside.
-    op.adjoint(&w.h, &mut w.x);
-    w.x.neg_mut();
-    cholesky_solve(&w.l, &mut w.x);
-    op.apply(&w.x, &mut w.s);
-    w.s.axpy(1.0, &w.h);
-    w.rhs.copy_from(&w.c);
-    w.rhs.neg_mut();
-    cholesky_solve(&w.l, &mut w.rhs);
-    op.apply(&w.rhs, &mut w.z);
-    w.z.scale(-1.0);
-    for v in [&mut w.s, &mut w.z] {
-        if !v.is_finite() {
-            return finish_numerical(&op);
-        }
-        let alpha = v.max_violation();
-        if alpha >= 0.0 {
-            v.add_identity(1.0 + alpha);
-        }
+    let mut w = Work::new(c, h, l, n_lp, &sizes);
+    if !initial_point(&mut op, &mut w) {
+        return finish_numerical(&op);
     }
 
     let mut scaling = Scaling::new(n_lp, &sizes);
@@ -253,82 +144,16 @@ pub(super) fn run(
             break Stop::Numerical;
         }
         last = Some(metrics);
-        if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
-            break Stop::Solved;
-        }
-        if metrics.kt_ratio > 1.0 {
-            if metrics.pinf <= opts.tol_infeas {
-                break Stop::PrimalInfeasible;
-            }
-            if metrics.dinf <= opts.tol_infeas {
-                break Stop::DualInfeasible;
-            }
-        }
-        if iterations >= opts.max_iter {
-            break Stop::MaxIterations;
+        if let Some(stop) = converged(&metrics, opts, iterations) {
+            break stop;
         }
         if !interior {
             break Stop::Numerical;
         }
-        op.schur(Some(&scaling), &mut w.m);
-        if !factor_regularised(&w.m, &mut w.l) {
-            break Stop::Numerical;
+        if let Err(stop) = step(&mut op, &mut scaling, &mut w, &metrics, opts, degree) {
+            break stop;
         }
-        shared_solve(&mut op, &mut scaling, &mut w);
-
-        let mu = (w.s.dot(&w.z) + w.tau * w.kappa) / (degree + 1.0);
-        // Predictor (affine scaling): σ = 0, r_c = −λ.
-        scaling.complementarity_rhs(0.0, None, &mut w.rc);
-        let rkappa = -w.tau * w.kappa;
-        let alpha_aff = newton_direction(&mut op, &mut scaling, &mut w, 1.0, rkappa, None);
-        let gap = 1.0 - alpha_aff.min(1.0);
-        let sigma = gap * gap * gap;
-        // Corrector: centring plus Mehrotra's second-order term.
-        std::mem::swap(&mut w.dst_aff, &mut w.dst);
-        std::mem::swap(&mut w.dzt_aff, &mut w.dzt);
-        let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
-        scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
-        let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
-        let refine = metrics.dres <= REFINE_BELOW;
-        let alpha_max = newton_direction(
-            &mut op,
-            &mut scaling,
-            &mut w,
-            1.0 - sigma,
-            rkappa,
-            Some(refine),
-        );
-        let mut alpha = (opts.step_fraction * alpha_max).min(1.0);
-        if alpha.is_nan() || alpha <= STALL_STEP {
-            break Stop::Numerical;
-        }
-        // ds from the primal equation −A dx + ds − h dτ = −η r_z, so that the primal residual falls
-        // by exactly (1 − αη).
-        w.ds.copy_from(&w.adx);
-        w.ds.axpy(w.dtau, &w.h);
-        w.ds.axpy(-(1.0 - sigma), &w.rz);
-        // The step, shortened if round-off put the new point on the boundary (the next scaling
-        // needs Cholesky factors of s and z).
-        interior = false;
-        for _ in 0..BACKTRACKS {
-            w.s_new.copy_from(&w.s);
-            w.s_new.axpy(alpha, &w.ds);
-            w.z_new.copy_from(&w.z);
-            w.z_new.axpy(alpha, &w.dz);
-            if scaling.compute(&w.s_new, &w.z_new).is_ok() {
-                interior = true;
-                break;
-            }
-            alpha *= 0.5;
-        }
-        if !interior {
-            break Stop::Numerical;
-        }
-        std::mem::swap(&mut w.s, &mut w.s_new);
-        std::mem::swap(&mut w.z, &mut w.z_new);
-        w.x.axpy(alpha, &w.dx, 1.0);
-        w.tau += alpha * w.dtau;
-        w.kappa += alpha * w.dkappa;
+        interior = true;
         iterations += 1;
     };
 
@@ -343,6 +168,226 @@ pub(super) fn run(
         Stop::Numerical => SolveStatus::NumericalError,
     };
     finish(problem, &op, &w, status, leak, iterations)
+}
+
+/// The Cholesky factor of the Gram matrix `AᵀA` of the directions of `u` the cones see. Directions
+/// no cone sees are dropped from `op` first (when the Gram matrix is ill-conditioned); if the
+/// objective moves along one, the programme is unbounded as soon as it is feasible, and that
+/// improving ray comes back with the factor. `None` when a factorisation fails.
+fn drop_unseen_directions(
+    op: &mut Operator,
+    compiled: &Compiled,
+    c_full: &DVector<f64>,
+) -> Option<(DMatrix<f64>, Option<DVector<f64>>)> {
+    let mut leak: Option<DVector<f64>> = None;
+    let mut gram = DMatrix::zeros(op.dim(), op.dim());
+    let mut l = DMatrix::zeros(op.dim(), op.dim());
+    if op.dim() == 0 {
+        return Some((l, leak));
+    }
+    op.schur(None, &mut gram);
+    l.copy_from(&gram);
+    if well_conditioned_cholesky(&mut l, &gram) {
+        return Some((l, leak));
+    }
+    let nz = op.dim();
+    let mut vectors = gram.clone();
+    let (mut values, mut scratch) = (vec![0.0; nz], vec![0.0; nz]);
+    if !symmetric_eigen(&mut vectors, &mut values, &mut scratch) {
+        return None;
+    }
+    let max = values.iter().copied().fold(0.0, f64::max);
+    let keep: Vec<usize> = (0..nz)
+        .filter(|&i| values[i] > GRAM_RANK_TOL * max)
+        .collect();
+    let mut c_u = DVector::zeros(nz);
+    op.red.project(c_full, &mut c_u);
+    let mut dropped = DVector::zeros(nz);
+    for i in (0..nz).filter(|i| !keep.contains(i)) {
+        let v = vectors.column(i);
+        dropped.axpy(v.dot(&c_u), &v, 1.0);
+    }
+    let dn2 = dropped.norm_squared();
+    if dn2.sqrt() > 1e-9 * (1.0 + c_u.norm()) {
+        let mut ray = DVector::zeros(compiled.n_vars);
+        op.red.expand_direction(&(-dropped / dn2), &mut ray);
+        leak = Some(ray);
+    }
+    let mut vk = DMatrix::zeros(nz, keep.len());
+    for (k, &i) in keep.iter().enumerate() {
+        vk.column_mut(k).copy_from(&vectors.column(i));
+    }
+    op.restrict(&vk);
+    let nz = op.dim();
+    gram = DMatrix::zeros(nz, nz);
+    l = DMatrix::zeros(nz, nz);
+    if nz > 0 {
+        op.schur(None, &mut gram);
+        l.copy_from(&gram);
+        if !cholesky_in_place(&mut l) {
+            return None;
+        }
+    }
+    Some((l, leak))
+}
+
+impl Work {
+    /// Every vector zero (τ = κ = 1), for `c`, `h` and the Gram factor `l` (of `c.len()` rows).
+    fn new(c: DVector<f64>, h: ConeVec, l: DMatrix<f64>, n_lp: usize, sizes: &[usize]) -> Self {
+        let nz = c.len();
+        let cone = || ConeVec::zeros(n_lp, sizes);
+        let vec = || DVector::<f64>::zeros(nz);
+        Work {
+            c,
+            h,
+            x: vec(),
+            s: cone(),
+            z: cone(),
+            tau: 1.0,
+            kappa: 1.0,
+            rx: vec(),
+            rz: cone(),
+            rtau: 0.0,
+            atz: vec(),
+            rzt: cone(),
+            ax: cone(),
+            x1: vec(),
+            z1t: cone(),
+            adx1: cone(),
+            ht: cone(),
+            m: DMatrix::zeros(nz, nz),
+            l,
+            u: cone(),
+            t: cone(),
+            rhs: vec(),
+            du: vec(),
+            adu: cone(),
+            ddzt: cone(),
+            ddz: cone(),
+            dx: vec(),
+            adx: cone(),
+            dzt: cone(),
+            dst: cone(),
+            rc: cone(),
+            dzt_aff: cone(),
+            dst_aff: cone(),
+            ds: cone(),
+            dz: cone(),
+            dtau: 0.0,
+            dkappa: 0.0,
+            s_new: cone(),
+            z_new: cone(),
+        }
+    }
+}
+
+/// The initial point (CVXOPT): the least-squares primal point ŝ = h + A û, the least-norm dual
+/// point ẑ = −A v̂ with Aᵀẑ = c, each shifted into the interior of the cone when it is not inside
+/// (with the Gram factor in `w.l`). False when either is not finite.
+fn initial_point(op: &mut Operator, w: &mut Work) -> bool {
+    op.adjoint(&w.h, &mut w.x);
+    w.x.neg_mut();
+    cholesky_solve(&w.l, &mut w.x);
+    op.apply(&w.x, &mut w.s);
+    w.s.axpy(1.0, &w.h);
+    w.rhs.copy_from(&w.c);
+    w.rhs.neg_mut();
+    cholesky_solve(&w.l, &mut w.rhs);
+    op.apply(&w.rhs, &mut w.z);
+    w.z.scale(-1.0);
+    for v in [&mut w.s, &mut w.z] {
+        if !v.is_finite() {
+            return false;
+        }
+        let alpha = v.max_violation();
+        if alpha >= 0.0 {
+            v.add_identity(1.0 + alpha);
+        }
+    }
+    true
+}
+
+/// Where the iteration stops at an iterate of `metrics`, if it does: solved, a certificate of
+/// infeasibility (once `κ/τ > 1`), or out of iterations.
+fn converged(metrics: &Metrics, opts: &DenseOptions, iterations: usize) -> Option<Stop> {
+    if metrics.solved(opts.tol_feas, opts.tol_gap_abs, opts.tol_gap_rel) {
+        return Some(Stop::Solved);
+    }
+    if metrics.kt_ratio > 1.0 {
+        if metrics.pinf <= opts.tol_infeas {
+            return Some(Stop::PrimalInfeasible);
+        }
+        if metrics.dinf <= opts.tol_infeas {
+            return Some(Stop::DualInfeasible);
+        }
+    }
+    (iterations >= opts.max_iter).then_some(Stop::MaxIterations)
+}
+
+/// One predictor-corrector step from an interior iterate (`scaling` computed at it), to an
+/// interior point again (`scaling` computed there). `Err` when a factorisation fails, the step
+/// stalls, or no shortened step stays inside the cone.
+fn step(
+    op: &mut Operator,
+    scaling: &mut Scaling,
+    w: &mut Work,
+    metrics: &Metrics,
+    opts: &DenseOptions,
+    degree: f64,
+) -> Result<(), Stop> {
+    op.schur(Some(scaling), &mut w.m);
+    if !factor_regularised(&w.m, &mut w.l) {
+        return Err(Stop::Numerical);
+    }
+    shared_solve(op, scaling, w);
+
+    let mu = (w.s.dot(&w.z) + w.tau * w.kappa) / (degree + 1.0);
+    // Predictor (affine scaling): σ = 0, r_c = −λ.
+    scaling.complementarity_rhs(0.0, None, &mut w.rc);
+    let rkappa = -w.tau * w.kappa;
+    let alpha_aff = newton_direction(op, scaling, w, 1.0, rkappa, None);
+    let gap = 1.0 - alpha_aff.min(1.0);
+    let sigma = gap * gap * gap;
+    // Corrector: centring plus Mehrotra's second-order term.
+    std::mem::swap(&mut w.dst_aff, &mut w.dst);
+    std::mem::swap(&mut w.dzt_aff, &mut w.dzt);
+    let (dtau_aff, dkappa_aff) = (w.dtau, w.dkappa);
+    scaling.complementarity_rhs(sigma * mu, Some((&w.dst_aff, &w.dzt_aff)), &mut w.rc);
+    let rkappa = sigma * mu - w.tau * w.kappa - dtau_aff * dkappa_aff;
+    let refine = metrics.dres <= REFINE_BELOW;
+    let alpha_max = newton_direction(op, scaling, w, 1.0 - sigma, rkappa, Some(refine));
+    let mut alpha = (opts.step_fraction * alpha_max).min(1.0);
+    if alpha.is_nan() || alpha <= STALL_STEP {
+        return Err(Stop::Numerical);
+    }
+    // ds from the primal equation −A dx + ds − h dτ = −η r_z, so that the primal residual falls
+    // by exactly (1 − αη).
+    w.ds.copy_from(&w.adx);
+    w.ds.axpy(w.dtau, &w.h);
+    w.ds.axpy(-(1.0 - sigma), &w.rz);
+    // The step, shortened if round-off put the new point on the boundary (the next scaling
+    // needs Cholesky factors of s and z).
+    let mut interior = false;
+    for _ in 0..BACKTRACKS {
+        w.s_new.copy_from(&w.s);
+        w.s_new.axpy(alpha, &w.ds);
+        w.z_new.copy_from(&w.z);
+        w.z_new.axpy(alpha, &w.dz);
+        if scaling.compute(&w.s_new, &w.z_new).is_ok() {
+            interior = true;
+            break;
+        }
+        alpha *= 0.5;
+    }
+    if !interior {
+        return Err(Stop::Numerical);
+    }
+    std::mem::swap(&mut w.s, &mut w.s_new);
+    std::mem::swap(&mut w.z, &mut w.z_new);
+    w.x.axpy(alpha, &w.dx, 1.0);
+    w.tau += alpha * w.dtau;
+    w.kappa += alpha * w.dkappa;
+    Ok(())
 }
 
 /// Relative eigenvalue threshold of the Gram matrix `AᵀA` below which a direction counts as unseen.
