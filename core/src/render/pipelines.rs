@@ -30,7 +30,7 @@ pub(super) fn uniform_layout(
 }
 
 /// A fragment-stage 2-D texture read with `textureLoad` (no sampler, no filtering).
-fn image_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+pub(super) fn image_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::FRAGMENT,

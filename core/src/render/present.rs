@@ -7,6 +7,8 @@
 //! lavapipe). This pass reads the texture and writes it unchanged, scaled with the nearest texel
 //! when the view is drawn at reduced resolution while the camera moves.
 
+use super::pipelines::image_entry;
+
 /// WGSL: a triangle covering the viewport, sampling the view with texture coordinates 0..1.
 pub const VIEW_WGSL: &str = include_str!("../../../shaders/view.wgsl");
 
@@ -25,16 +27,7 @@ impl ViewBlit {
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ergoscan view blit"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
+            entries: &[image_entry(0)],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ergoscan view blit"),
