@@ -49,6 +49,26 @@ pub fn update_weights(ln_l0: f64, ln_l1: f64, c: f64) -> Option<(f64, f64)> {
     }
 }
 
+/// [`update_weights`] from the likelihoods themselves, for a smoothing `c > 0` (both weights
+/// are then at least `c`, so likelihoods that underflowed to 0 lose nothing): `(L0 + c,
+/// L1 + c)` scaled so that the larger is 1, or `None` for a NaN likelihood. The detector's scan
+/// mode uses it with [`super::chi2::ChiSquareTail::sf`], so that no likelihood is taken to a
+/// logarithm and back.
+#[inline]
+pub fn update_weights_linear(l0: f64, l1: f64, c: f64) -> Option<(f64, f64)> {
+    debug_assert!(c > 0.0, "linear weights need a smoothing c > 0");
+    if l0.is_nan() || l1.is_nan() {
+        return None;
+    }
+    let a0 = l0 + c;
+    let a1 = l1 + c;
+    Some(if a1 >= a0 {
+        (a0 / a1, 1.0)
+    } else {
+        (1.0, a1 / a0)
+    })
+}
+
 /// `b ← w1 b / (w1 b + w0 (1 − b))` for weights from [`update_weights`] (the larger is 1, so the
 /// denominator is at least `min(b, 1 − b)`); a belief of exactly 0 or 1 stays.
 #[inline]
@@ -123,6 +143,29 @@ mod tests {
             let w = update_weights(l0, l1, c);
             assert_eq!(unpack_weights(pack_weights(w)), w);
         }
+    }
+
+    #[test]
+    fn linear_weights_are_the_log_weights() {
+        for (l0, l1, c) in [
+            (0.2_f64, 0.6_f64, 0.5),
+            (0.6, 0.2, 0.01),
+            (0.0, 0.3, 0.01),
+            (0.3, 0.0, 1e-6),
+            (0.0, 0.0, 0.01),
+            (1.0, 1.0, 0.5),
+        ] {
+            let (w0, w1) = update_weights_linear(l0, l1, c).unwrap();
+            let (v0, v1) = update_weights(l0.ln(), l1.ln(), c).unwrap();
+            assert!(
+                (w0 - v0).abs() < 1e-15 && (w1 - v1).abs() < 1e-15,
+                "{l0} {l1} {c}"
+            );
+            // the larger is exactly 1
+            assert_eq!(w0.max(w1), 1.0);
+        }
+        assert_eq!(update_weights_linear(f64::NAN, 0.5, 0.01), None);
+        assert_eq!(update_weights_linear(0.5, f64::NAN, 0.01), None);
     }
 
     #[test]

@@ -293,6 +293,37 @@ impl ChiSquareTail {
         hi
     }
 
+    /// `P(χ²_ν > x)` itself: 1 for `x ≤ 0`, 0 for `x = +∞`, NaN for NaN, in `[0, 1]` otherwise.
+    /// Where the finite sums hold it is their value (`Q`, or `1 − P`), with none of the
+    /// logarithm and exponential a caller would pay to get it back from [`ChiSquareTail::ln_sf`]
+    /// (and their rounding); elsewhere `exp(ln_sf(x))`. For callers that add the likelihood to a
+    /// smoothing `c > 0`: below about `1e-300` it may underflow to 0, which `c` absorbs.
+    #[inline]
+    pub fn sf(&self, x: f64) -> f64 {
+        if x.is_nan() {
+            return f64::NAN;
+        }
+        if x <= 0.0 {
+            return 1.0;
+        }
+        if x == f64::INFINITY {
+            return 0.0;
+        }
+        let a = self.a;
+        let y = 0.5 * x;
+        if let Some(sums) = &self.sums
+            && y <= CLOSED_MAX_Y
+        {
+            if y >= a + 1.0 {
+                return sums.q(y);
+            }
+            if let Some(p) = sums.p(a, y, self.max_iter) {
+                return 1.0 - p;
+            }
+        }
+        math::exp(self.ln_q_expansion(y))
+    }
+
     /// `ln P(χ²_ν > x)`: 0 for `x ≤ 0`, `−∞` for `x = +∞`, NaN for NaN; finite and ≤ 0 otherwise.
     #[inline]
     pub fn ln_sf(&self, x: f64) -> f64 {
@@ -507,6 +538,45 @@ mod tests {
         for (nu, x, want) in cases {
             let got = ln_chi2_sf(nu, x);
             assert!(rel(got, want) < 1e-12, "ν={nu} x={x}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn sf_is_the_tail_itself() {
+        // The references above (mpmath), in linear space: (15, 15) takes the finite sum's Q,
+        // (15, 10) and (7, 3.3) its 1 − P, (0.2, 5) the expansions.
+        for (nu, x, ln_want) in [
+            (15.0, 10.0, -0.198_768_160_370_376_255_43),
+            (15.0, 15.0, -0.795_363_286_779_441_500_84),
+            (7.0, 3.3, -0.155_563_121_727_107_273_75),
+            (0.2, 5.0, -5.828_054_829_144_652_201),
+            (2.0, 1.0, -0.5),
+        ] {
+            let got = ChiSquareTail::new(nu).unwrap().sf(x);
+            let want = f64::exp(ln_want);
+            assert!(rel(got, want) < 1e-13, "ν={nu} x={x}: {got} vs {want}");
+        }
+        // Everywhere else it agrees with exp(ln_sf), both sides of y = a + 1 and past the sums'
+        // range, for whole, half-whole and other degrees of freedom.
+        for nu in [1.0, 2.0, 3.0, 5.0, 7.3, 15.0, 30.0, 150.0] {
+            let t = ChiSquareTail::new(nu).unwrap();
+            for x in [
+                1e-6, 0.3, 1.0, 4.0, 9.0, 15.0, 16.5, 17.0, 40.0, 150.0, 599.0, 601.0,
+            ] {
+                let want = t.ln_sf(x).exp();
+                if want > 1e-290 {
+                    assert!(
+                        rel(t.sf(x), want) < 1e-13,
+                        "ν={nu} x={x}: {} vs {want}",
+                        t.sf(x)
+                    );
+                }
+            }
+            assert_eq!(t.sf(0.0), 1.0);
+            assert_eq!(t.sf(-1.0), 1.0);
+            assert_eq!(t.sf(f64::INFINITY), 0.0);
+            assert!(t.sf(f64::NAN).is_nan());
+            assert!((0.0..=1.0).contains(&t.sf(1e5)));
         }
     }
 

@@ -2,7 +2,10 @@
 
 use std::sync::Arc;
 
-use super::bayes::{apply_weights, bayes_update, pack_weights, unpack_weights, update_weights};
+use super::bayes::{
+    apply_weights, bayes_update, pack_weights, unpack_weights, update_weights,
+    update_weights_linear,
+};
 use super::chi2::ChiSquareTail;
 use super::kdtree::KdTree;
 use super::likelihood::{
@@ -167,14 +170,11 @@ impl Detector {
         let c = self.params.smoothing;
         // The weights of every update, packed in one number each, in tree order (where the
         // likelihoods are computed) …
-        let steps: Vec<f64> = scan_neighbourhood_map(
-            &obs.tree,
-            &obs.evidence,
-            self.params.k,
-            &self.tail,
-            self.negligible,
-            |_, ll| pack_weights(update_weights(ll.ln_l0, ll.ln_l1, c)),
-        )?;
+        let (tail, negligible) = (&self.tail, self.negligible);
+        let steps: Vec<f64> =
+            scan_neighbourhood_map(&obs.tree, &obs.evidence, self.params.k, |_, s0, s1| {
+                pack_weights(scan_weights(tail, negligible, c, s0, s1))
+            })?;
         // … gathered into scan order with the reference point each updates (the tree goes
         // first: at scanner scale it is the largest thing held, and the gather would otherwise
         // hold it, the evidence, the steps and the gathered steps at once) …
@@ -343,5 +343,25 @@ impl Detector {
             support.reset();
         }
         Ok(())
+    }
+}
+
+/// The update weights of one scan-mode neighbourhood from its sums `Σ D0`, `Σ D1`: with a
+/// smoothing `c > 0` from the tail's probabilities themselves (0 from `negligible` on, where
+/// `c` absorbs them to the bit), with `c = 0` from their logarithms, so that two astronomically
+/// small likelihoods still compare.
+#[inline]
+fn scan_weights(
+    tail: &ChiSquareTail,
+    negligible: f64,
+    c: f64,
+    s0: f64,
+    s1: f64,
+) -> Option<(f64, f64)> {
+    if c > 0.0 {
+        let l = |s: f64| if s >= negligible { 0.0 } else { tail.sf(s) };
+        update_weights_linear(l(s0), l(s1), c)
+    } else {
+        update_weights(tail.ln_sf(s0), tail.ln_sf(s1), 0.0)
     }
 }

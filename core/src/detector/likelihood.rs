@@ -266,25 +266,26 @@ pub(crate) fn scan_neighbourhood_sorted(
     k: usize,
     tail: &ChiSquareTail,
 ) -> Result<Vec<LogLikelihoods>, DetectorError> {
-    scan_neighbourhood_map(tree, evidence, k, tail, f64::INFINITY, |_, ll| ll)
+    scan_neighbourhood_map(tree, evidence, k, |_, s0, s1| LogLikelihoods {
+        ln_l0: tail.ln_sf(s0),
+        ln_l1: tail.ln_sf(s1),
+    })
 }
 
-/// [`scan_neighbourhood_sorted`], with `f(t, log-likelihoods)` of every tree position `t`
-/// stored instead (so that the detector computes its update weights in the same pass). A sum at
-/// or above `negligible` gets the log-likelihood `−∞` without evaluating the tail: pass
-/// [`ChiSquareTail::negligible_beyond`] of the smoothing when only `exp(ln L) + c` is used (the
-/// same bits), `+∞` for the exact logarithms.
+/// The scan-mode neighbourhood sums of every tree position `t` of `tree` (`evidence` in tree
+/// order): `f(t, Σ D0, Σ D1)` over `t` and its `k − 1` nearest other scan points, `t`'s own
+/// `D` first, then the others nearest first, stored in tree order. The detector turns the sums
+/// into its update weights in the same pass; [`scan_neighbourhood_sorted`] into the
+/// log-likelihoods.
 pub(crate) fn scan_neighbourhood_map<T, F>(
     tree: &KdTree,
     evidence: &[PointEvidence],
     k: usize,
-    tail: &ChiSquareTail,
-    negligible: f64,
     f: F,
 ) -> Result<Vec<T>, DetectorError>
 where
     T: Clone + Default + Send,
-    F: Fn(usize, LogLikelihoods) -> T + Sync + Send,
+    F: Fn(usize, f64, f64) -> T + Sync + Send,
 {
     check_k(k, tree.len())?;
     let mut out = vec![T::default(); tree.len()];
@@ -303,21 +304,7 @@ where
                         s1 += evidence[u as usize].d1;
                     }
                 }
-                chunk[t - start] = f(
-                    t,
-                    LogLikelihoods {
-                        ln_l0: if s0 >= negligible {
-                            f64::NEG_INFINITY
-                        } else {
-                            tail.ln_sf(s0)
-                        },
-                        ln_l1: if s1 >= negligible {
-                            f64::NEG_INFINITY
-                        } else {
-                            tail.ln_sf(s1)
-                        },
-                    },
-                );
+                chunk[t - start] = f(t, s0, s1);
             }
         }
     });

@@ -446,7 +446,9 @@ proptest! {
 /// The same beliefs, to the bit, with and without the `parallel` feature: this test passes under
 /// both `cargo test -p ergoscan-core` and `cargo test -p ergoscan-core --no-default-features`.
 /// The constant is the bitwise checksum of this case; if the algorithm changes on purpose, record
-/// the new value (it is printed). (Recorded with `crate::math`'s libm functions; with std's `exp`
+/// the new value (it is printed). (Recorded with the scan mode's weights from the tail's
+/// probabilities, `ChiSquareTail::sf`; from `exp(ln_sf)` the scan sum was
+/// 7_056_926_784_839_030_769. Recorded with `crate::math`'s libm functions; with std's `exp`
 /// and `ln`, glibc's, the sums were 7_056_926_784_839_441_797 and 707_359_020_735_605_091; before the χ² tail's
 /// finite sums for whole degrees of freedom, 7_056_926_784_845_577_324 and
 /// 707_359_020_735_749_954.)
@@ -468,7 +470,7 @@ fn parallel_feature_does_not_change_a_bit() {
     assert_eq!(sums, GOLDEN_CHECKSUMS);
 }
 
-const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_030_769, 707_359_020_735_735_781];
+const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_065_251, 707_359_020_735_735_781];
 
 /// The seed code's normal tail (`ReferenceTail::Normal`): three points above reference point 4 of a
 /// plane (variance 0.25, so `s = 0.25`), `k = 1`: reference point 4 alone gets
