@@ -88,6 +88,12 @@ impl Aabb {
         u
     }
 
+    /// The centre of the box (NaN for the empty box).
+    #[inline]
+    pub fn centre(&self) -> [f64; 3] {
+        [0, 1, 2].map(|a| 0.5 * (self.lo[a] + self.hi[a]))
+    }
+
     /// A lower bound on the computed squared distance from `p` to any point in the box (`+∞`
     /// for the empty box). Each per-axis gap is no larger than the rounded difference to any
     /// point inside (rounding is monotone), so `dist2_to_point(p) ≤ dist2(p, q)` holds for the

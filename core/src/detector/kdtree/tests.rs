@@ -30,6 +30,9 @@ fn check(pts: &[[f64; 3]], queries: &[[f64; 3]], c: usize) {
     assert_eq!(seen, (0..pts.len() as u32).collect::<Vec<_>>());
     for t in 0..tree.len() {
         assert_eq!(tree.point(t), pts[tree.id(t) as usize]);
+        // the descent towards a point ends in a real leaf (never a padding one); the searches
+        // below start there and stay exact
+        assert!(tree.leaf_towards(&tree.point(t)) < tree.leaves());
     }
     let mut nb = Neighbours::new(c);
     for leaf in 0..tree.leaves() {
