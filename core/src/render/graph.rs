@@ -22,6 +22,7 @@
 use std::collections::BTreeMap;
 
 use super::colormap::{Rgba8, entropy_tint, luminance};
+use super::labels::{LabelRequest, Rect, place};
 use super::overlay::{Overlay, P2, add, length, normalise, perp, scale, sub};
 use super::scene::{GraphEdge, GraphLayer};
 use crate::math;
@@ -82,6 +83,19 @@ pub fn draw_graph(
     ui_scale: u32,
     edge_labels: bool,
 ) -> GraphLegend {
+    draw_graph_clear_of(out, graph, project, ui_scale, edge_labels, &[])
+}
+
+/// [`draw_graph`], with the edge labels kept off the boxes of `keep_clear` (the title, the legend
+/// panel) as well as off the nodes and each other where they can be ([`super::labels`]).
+pub fn draw_graph_clear_of(
+    out: &mut Overlay,
+    graph: &GraphLayer,
+    project: impl Fn([f64; 3]) -> Option<(P2, f64)>,
+    ui_scale: u32,
+    edge_labels: bool,
+    keep_clear: &[Rect],
+) -> GraphLegend {
     let layout = Layout::new(graph, &project, ui_scale);
     let s = layout.sz.s;
     let mut legend = GraphLegend {
@@ -101,6 +115,7 @@ pub fn draw_graph(
     out.vertices.extend(edges.bands.vertices);
     out.vertices.extend(edges.arrows.vertices);
     layout.draw_nodes(out);
+    layout.draw_labels(out, &edges.labels, keep_clear);
     for (p, text) in edges.badges {
         out.label(p, &text, ui_scale, WHITE, ROUTE, 2.0 * s);
     }
@@ -136,6 +151,8 @@ struct EdgeLayers {
     arrows: Overlay,
     bands: Overlay,
     badges: Vec<(P2, String)>,
+    /// The probabilities to write, placed once every edge and node is known.
+    labels: Vec<LabelRequest>,
 }
 
 impl<'a> Layout<'a> {
@@ -256,7 +273,23 @@ impl<'a> Layout<'a> {
             layers.badges.push((mid, join(st)));
         }
         if let Some(l) = &style.label {
-            text_on_box(&mut layers.arrows, label_at, l, self.ui_scale);
+            // beyond the loop, else turned a little either way about the node, else farther out
+            let (r, s) = (length(sub(label_at, at)), self.sz.s);
+            let around = |turn: f64, by: f64| {
+                let a = math::atan2(u[1], u[0]) + turn;
+                add(at, scale([math::cos(a), math::sin(a)], r + by))
+            };
+            let candidates = vec![
+                label_at,
+                around(0.6, 0.0),
+                around(-0.6, 0.0),
+                around(1.2, 0.0),
+                around(-1.2, 0.0),
+                around(0.0, 10.0 * s),
+            ];
+            layers
+                .labels
+                .push(label_request(l, self.ui_scale, candidates));
         }
     }
 
@@ -308,16 +341,51 @@ impl<'a> Layout<'a> {
                 .push((add(mid, scale(n, -(offset + w * 0.5 + 7.0 * s))), join(st)));
         }
         if let Some(l) = &style.label {
+            // Beside the middle of the arrow (a two-way arrow's on its own outer side), else
+            // nearer either end; a one-way arrow's also on its other side, a two-way one's
+            // farther out.
             let side = if two_way { 1.0 } else { -1.0 };
-            let (tw, _) = Overlay::text_size(l, self.ui_scale);
+            let (tw, th) = Overlay::text_size(l, self.ui_scale);
             let away =
                 offset + w * 0.5 + 4.0 * s + (tw * 0.5 * n[0].abs()).max(3.5 * s * n[1].abs());
-            text_on_box(
-                &mut layers.arrows,
-                add(mid, scale(n, side * away)),
-                l,
-                self.ui_scale,
-            );
+            let at = |t: f64, side: f64, away: f64| {
+                add(add(start, scale(sub(tip, start), t)), scale(n, side * away))
+            };
+            let other = if two_way {
+                (side, away + th + 4.0 * s)
+            } else {
+                (-side, away)
+            };
+            let mut candidates = Vec::with_capacity(6);
+            for (side, away) in [(side, away), other] {
+                for t in [0.5, 0.32, 0.68] {
+                    candidates.push(at(t, side, away));
+                }
+            }
+            layers
+                .labels
+                .push(label_request(l, self.ui_scale, candidates));
+        }
+    }
+
+    /// The edge labels, each where it covers no node, no box of `keep_clear` and no label before
+    /// it if one of its places allows (on top of the nodes, under the route's step badges).
+    fn draw_labels(&self, out: &mut Overlay, labels: &[LabelRequest], keep_clear: &[Rect]) {
+        if labels.is_empty() {
+            return;
+        }
+        let s = self.sz.s;
+        let mut clear: Vec<Rect> = keep_clear.to_vec();
+        for (i, at) in self.screen.iter().enumerate() {
+            if let Some((c, _)) = at {
+                let r = self.radius[i] + 1.5 * s;
+                clear.push([c[0] - r, c[1] - r, 2.0 * r, 2.0 * r]);
+            }
+        }
+        for (req, at) in labels.iter().zip(place(labels, &clear)) {
+            if let Some(c) = at {
+                text_on_box(out, c, &req.text, self.ui_scale);
+            }
         }
     }
 
@@ -470,6 +538,17 @@ pub fn format_probability(p: f64) -> String {
         "0".into()
     } else {
         format!("{:.2}", p).trim_start_matches('0').to_string()
+    }
+}
+
+/// A label of `text` in a [`text_on_box`], to be placed at one of `candidates`.
+fn label_request(text: &str, ui_scale: u32, candidates: Vec<P2>) -> LabelRequest {
+    let (tw, th) = Overlay::text_size(text, ui_scale);
+    let pad = 2.0 * ui_scale as f64;
+    LabelRequest {
+        text: text.to_string(),
+        size: (tw + pad, th + pad),
+        candidates,
     }
 }
 

@@ -270,31 +270,39 @@ fn frame(out: &mut Overlay, x: f64, y: f64, w: f64, h: f64, t: f64, c: Rgba8) {
     out.rect(x + w, y, t, h, c);
 }
 
-/// The title at the top left of the scene, on a light box; `\n` starts another line.
+/// The title at the top left of the scene, on a light box ([`title_box`]); `\n` starts another
+/// line.
 pub fn draw_title(out: &mut Overlay, title: &str, layout: &Layout) {
+    let s = layout.ui_scale;
+    let sf = s as f64;
+    let [bx, by, bw, bh] = title_box(title, layout);
+    out.rect(bx, by, bw, bh, [255, 255, 255, 200]);
+    let (x, y) = (bx + 3.0 * sf, by + 3.0 * sf);
+    for (k, line) in title.lines().enumerate() {
+        out.text(x, y + title_pitch(s) * k as f64, line, s, INK);
+    }
+}
+
+/// Cap height plus the descenders and a pixel of air between a title's lines.
+fn title_pitch(s: u32) -> f64 {
+    ((super::font::GLYPH_HEIGHT + 2) * s) as f64
+}
+
+/// The box [`draw_title`] draws the title on: `[x, y, width, height]` in pixels (what the graph's
+/// edge labels keep clear of).
+pub fn title_box(title: &str, layout: &Layout) -> [f64; 4] {
     let s = layout.ui_scale;
     let sf = s as f64;
     let lines: Vec<&str> = title.lines().collect();
     let (_, th) = Overlay::text_size("", s);
-    // Cap height plus the descenders and a pixel of air between lines.
-    let pitch = ((super::font::GLYPH_HEIGHT + 2) * s) as f64;
     let tw = lines
         .iter()
         .map(|l| Overlay::text_size(l, s).0)
         .fold(0.0, f64::max);
-    let height = th + pitch * lines.len().saturating_sub(1) as f64;
+    let height = th + title_pitch(s) * lines.len().saturating_sub(1) as f64;
     let [x, y, _, _] = layout.scene;
     let (x, y) = ((x + 8.0 * sf).round(), (y + 8.0 * sf).round());
-    out.rect(
-        x - 3.0 * sf,
-        y - 3.0 * sf,
-        tw + 6.0 * sf,
-        height + 6.0 * sf,
-        [255, 255, 255, 200],
-    );
-    for (k, line) in lines.iter().enumerate() {
-        out.text(x, y + pitch * k as f64, line, s, INK);
-    }
+    [x - 3.0 * sf, y - 3.0 * sf, tw + 6.0 * sf, height + 6.0 * sf]
 }
 
 #[cfg(test)]

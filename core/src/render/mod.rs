@@ -33,6 +33,7 @@ pub mod error;
 pub mod font;
 pub mod graph;
 pub mod inputs;
+pub mod labels;
 pub mod legend;
 pub mod offscreen;
 pub mod overlay;

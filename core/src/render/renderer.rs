@@ -27,8 +27,8 @@ use wgpu::util::DeviceExt;
 use super::camera::View;
 use super::colormap::{viridis_index, viridis_uniform};
 use super::error::RenderError;
-use super::graph::{GraphLegend, draw_graph};
-use super::legend::{Layout, draw_legend, draw_title, layout};
+use super::graph::{GraphLegend, draw_graph_clear_of};
+use super::legend::{Layout, draw_legend, draw_title, layout, title_box};
 use super::overlay::{Overlay, OverlayVertex};
 use super::pipelines::{
     blit_pipeline, overlay_pipeline, points_pipeline, uniform_buffer, uniform_group, uniform_layout,
@@ -465,12 +465,20 @@ impl Renderer {
                 let c = view.to_camera(p);
                 (c[2] >= view.near()).then(|| (view.camera_to_pixel(c), c[2]))
             };
-            draw_graph(
+            let keep_clear: Vec<[f64; 4]> = scene
+                .title
+                .as_deref()
+                .map(|t| title_box(t, &layout))
+                .into_iter()
+                .chain(layout.panel)
+                .collect();
+            draw_graph_clear_of(
                 &mut overlay,
                 g,
                 project,
                 layout.ui_scale,
                 scene.style.edge_labels,
+                &keep_clear,
             );
         }
         if let Some(title) = &scene.title {
