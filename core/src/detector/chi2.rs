@@ -120,6 +120,22 @@ const CLOSED_MAX_DOF: usize = 60;
 /// `y = x/2` up to this takes the finite sums (`e^{−y}` and `erfc(√y)` are far from underflow).
 const CLOSED_MAX_Y: f64 = 300.0;
 
+/// The χ² tail at one `x`, before it is given as a probability or its logarithm.
+enum Tail {
+    /// `x` is NaN.
+    Nan,
+    /// `x ≤ 0`: the whole distribution lies beyond it.
+    All,
+    /// `x = +∞`.
+    None,
+    /// `Q(a, x/2)` by the finite sums (`x/2 ≥ a + 1`).
+    Q(f64),
+    /// `P(a, x/2)` by the finite sums (below `a + 1`).
+    P(f64),
+    /// Where the sums do not hold: `ln Q` by the expansions, at `y = x/2`.
+    Expansion(f64),
+}
+
 /// Reciprocals `1/(a + i)` kept for the series' first terms (it needs at most ~60 below
 /// `y = a + 1` for `a ≤ 30`; later terms divide).
 const SERIES_TABLE: usize = 64;
@@ -300,41 +316,41 @@ impl ChiSquareTail {
     /// smoothing `c > 0`: below about `1e-300` it may underflow to 0, which `c` absorbs.
     #[inline]
     pub fn sf(&self, x: f64) -> f64 {
-        if x.is_nan() {
-            return f64::NAN;
+        match self.tail_at(x) {
+            Tail::Nan => f64::NAN,
+            Tail::All => 1.0,
+            Tail::None => 0.0,
+            Tail::Q(q) => q,
+            Tail::P(p) => 1.0 - p,
+            Tail::Expansion(y) => math::exp(self.ln_q_expansion(y)),
         }
-        if x <= 0.0 {
-            return 1.0;
-        }
-        if x == f64::INFINITY {
-            return 0.0;
-        }
-        let a = self.a;
-        let y = 0.5 * x;
-        if let Some(sums) = &self.sums
-            && y <= CLOSED_MAX_Y
-        {
-            if y >= a + 1.0 {
-                return sums.q(y);
-            }
-            if let Some(p) = sums.p(a, y, self.max_iter) {
-                return 1.0 - p;
-            }
-        }
-        math::exp(self.ln_q_expansion(y))
     }
 
     /// `ln P(χ²_ν > x)`: 0 for `x ≤ 0`, `−∞` for `x = +∞`, NaN for NaN; finite and ≤ 0 otherwise.
     #[inline]
     pub fn ln_sf(&self, x: f64) -> f64 {
+        match self.tail_at(x) {
+            Tail::Nan => f64::NAN,
+            Tail::All => 0.0,
+            Tail::None => f64::NEG_INFINITY,
+            // Q ≤ ~½ here, so ln Q keeps the sum's relative precision
+            Tail::Q(q) => math::ln(q),
+            Tail::P(p) => math::ln_1p(-p),
+            Tail::Expansion(y) => self.ln_q_expansion(y),
+        }
+    }
+
+    /// What the tail at `x` is, and the finite sums' value where they hold.
+    #[inline]
+    fn tail_at(&self, x: f64) -> Tail {
         if x.is_nan() {
-            return f64::NAN;
+            return Tail::Nan;
         }
         if x <= 0.0 {
-            return 0.0;
+            return Tail::All;
         }
         if x == f64::INFINITY {
-            return f64::NEG_INFINITY;
+            return Tail::None;
         }
         let a = self.a;
         let y = 0.5 * x;
@@ -342,14 +358,13 @@ impl ChiSquareTail {
             && y <= CLOSED_MAX_Y
         {
             if y >= a + 1.0 {
-                // Q ≤ ~½ here, so ln Q keeps the sum's relative precision
-                return math::ln(sums.q(y));
+                return Tail::Q(sums.q(y));
             }
             if let Some(p) = sums.p(a, y, self.max_iter) {
-                return math::ln_1p(-p);
+                return Tail::P(p);
             }
         }
-        self.ln_q_expansion(y)
+        Tail::Expansion(y)
     }
 
     /// `ln Q(a, y)` by the series or the continued fraction (module doc), for `y > 0` finite.
