@@ -4,6 +4,7 @@
 mod allocator;
 mod blas;
 mod cmd;
+mod vulkan_env;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -42,6 +43,7 @@ enum Command {
 fn main() -> ExitCode {
     blas::ensure_safe_kernels();
     blas::stop_idle_threads();
+    vulkan_env::quiet_headless_device_select();
     // a malformed LAS/LAZ/E57 file may panic inside its reader crate: that panic becomes the one
     // error line below, without the default hook's message above it
     ergoscan_core::io::guard::install_quiet_panic_hook();

@@ -284,3 +284,31 @@ fn edl_strength_changes_the_picture_and_zero_turns_it_off() {
         assert!(!d.join("bad.png").exists());
     }
 }
+
+/// On a machine with no display session (a container, CI) a render says one line, its own: Mesa's
+/// Vulkan device-selection layer would have libwayland print two `error:` lines about
+/// `XDG_RUNTIME_DIR` before it (native/src/vulkan_env.rs).
+#[test]
+fn a_headless_render_says_only_what_it_wrote() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cmd = std::process::Command::new(ergoscan_tests::ergoscan_bin());
+    cmd.args(["render", "--scenario", "paper-tank", "--out", "s.png"])
+        .args(SIZE)
+        .current_dir(dir.path());
+    for var in [
+        "XDG_RUNTIME_DIR",
+        "DISPLAY",
+        "WAYLAND_DISPLAY",
+        "NODEVICE_SELECT",
+        "MESA_VK_DEVICE_SELECT",
+        "DRI_PRIME",
+    ] {
+        cmd.env_remove(var);
+    }
+    let out = cmd.output().expect("run ergoscan");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    assert!(lines[0].starts_with("wrote s.png (240x160, "), "{stderr}");
+}
