@@ -75,20 +75,10 @@ pub fn arrow_width(p: Option<f64>, s: u32) -> f64 {
 }
 
 /// Tessellates the graph. `project` maps a node position to pixels (`None` when behind the camera)
-/// and gives its depth, so farther nodes are painted first.
+/// and gives its depth, so farther nodes are painted first. The edge labels keep off the boxes of
+/// `keep_clear` (the title, the legend panel) as well as off the nodes and each other where they
+/// can ([`super::labels`]).
 pub fn draw_graph(
-    out: &mut Overlay,
-    graph: &GraphLayer,
-    project: impl Fn([f64; 3]) -> Option<(P2, f64)>,
-    ui_scale: u32,
-    edge_labels: bool,
-) -> GraphLegend {
-    draw_graph_clear_of(out, graph, project, ui_scale, edge_labels, &[])
-}
-
-/// [`draw_graph`], with the edge labels kept off the boxes of `keep_clear` (the title, the legend
-/// panel) as well as off the nodes and each other where they can be ([`super::labels`]).
-pub fn draw_graph_clear_of(
     out: &mut Overlay,
     graph: &GraphLayer,
     project: impl Fn([f64; 3]) -> Option<(P2, f64)>,
@@ -666,7 +656,7 @@ mod tests {
         edges.extend([(5, 6), (6, 5), (1, 1), (5, 5)]);
         let g = GraphLayer::new(&pos, &edges);
         let mut o = Overlay::default();
-        draw_graph(&mut o, &g, project, 1, false);
+        draw_graph(&mut o, &g, project, 1, false, &[]);
         // Far row: nothing beyond 4 px around node 2 (at 70, 50), except towards its neighbours.
         assert!(covered(&o, [70.0, 50.0]));
         assert!(!covered(&o, [70.0, 55.5]) && !covered(&o, [70.0, 44.5]));
@@ -704,7 +694,7 @@ mod tests {
     fn legend_reports_what_was_drawn() {
         let mut g = grid();
         let mut o = Overlay::default();
-        let l = draw_graph(&mut o, &g, project, 1, false);
+        let l = draw_graph(&mut o, &g, project, 1, false, &[]);
         assert_eq!(l, GraphLegend::default());
         assert!(!o.vertices.is_empty());
 
@@ -713,7 +703,7 @@ mod tests {
         g.planned = vec![0, 1, 0, 0];
         g.set_entropies(&[0.1, 0.2, 0.3]);
         let mut o2 = Overlay::default();
-        let l = draw_graph(&mut o2, &g, project, 1, true);
+        let l = draw_graph(&mut o2, &g, project, 1, true, &[]);
         assert_eq!(
             l,
             GraphLegend {
@@ -748,12 +738,12 @@ mod tests {
         g.current = Some(0);
         let ring_at = |o: &Overlay, c: P2| colour_at(o, [c[0] + 9.0 + 2.0, c[1]]);
         let mut at_node = Overlay::default();
-        draw_graph(&mut at_node, &g, project, 1, false);
+        draw_graph(&mut at_node, &g, project, 1, false, &[]);
         assert_eq!(ring_at(&at_node, [50.0, 50.0]), Some(ROUTE));
         // A third of the way along the edge.
         g.robot = Some([100.0 / 3.0, 0.0, 0.0]);
         let mut moving = Overlay::default();
-        draw_graph(&mut moving, &g, project, 1, false);
+        draw_graph(&mut moving, &g, project, 1, false, &[]);
         assert_ne!(ring_at(&moving, [50.0, 50.0]), Some(ROUTE));
         let c = [50.0 + 100.0 / 3.0, 50.0];
         assert_eq!(colour_at(&moving, c), Some(WHITE));
@@ -773,6 +763,7 @@ mod tests {
             |p| (p[0] < 50.0).then(|| ([p[0], p[1]], 1.0)),
             1,
             false,
+            &[],
         );
         // Only nodes 0 and 2 are visible: no vertex near node 1 at x = 100.
         assert!(o.vertices.iter().all(|v| v.position[0] < 60.0));
@@ -786,7 +777,7 @@ mod tests {
             &[(0, 1), (1, 0), (0, 2)],
         );
         let mut o = Overlay::default();
-        draw_graph(&mut o, &g, project, 1, false);
+        draw_graph(&mut o, &g, project, 1, false, &[]);
         // Midway between 0 and 1 (x = 100): the centre line is free, both sides are covered.
         assert!(
             !covered(&o, [100.0, 50.0]),

@@ -27,7 +27,7 @@ use wgpu::util::DeviceExt;
 use super::camera::View;
 use super::colormap::{viridis_index, viridis_uniform};
 use super::error::RenderError;
-use super::graph::{GraphLegend, draw_graph_clear_of};
+use super::graph::{GraphLegend, draw_graph};
 use super::legend::{Layout, draw_legend, draw_title, layout, title_box};
 use super::overlay::{Overlay, OverlayVertex};
 use super::pipelines::{
@@ -472,7 +472,7 @@ impl Renderer {
                 .into_iter()
                 .chain(layout.panel)
                 .collect();
-            draw_graph_clear_of(
+            draw_graph(
                 &mut overlay,
                 g,
                 project,
