@@ -164,6 +164,15 @@ impl ReferenceIndex {
         self.normals[self.positions()[m] as usize]
     }
 
+    /// The point and unit normal of model point `m` (as `model().points[m]` and
+    /// `model().normals[m]`), without rebuilding the model: a belief file is written from them
+    /// row by row ([`crate::io::ReferenceBeliefs`]). Panics for `m ≥ len()`.
+    #[inline]
+    pub fn point_and_normal(&self, m: usize) -> ([f64; 3], [f64; 3]) {
+        let t = self.positions()[m] as usize;
+        (self.tree.point(t), self.normals[t])
+    }
+
     fn positions(&self) -> &[u32] {
         self.positions.get_or_init(|| {
             let mut position = vec![0u32; self.tree.len()];

@@ -17,6 +17,7 @@
 
 use std::io::{Cursor, Read, Seek};
 
+use super::belief_rows::BeliefRows;
 use super::cloud::PointCloud;
 use super::error::{IoError, Location};
 use super::guard::guarded;
@@ -305,15 +306,11 @@ fn transform_for(values: impl Iterator<Item = f64>) -> las::Transform {
     las::Transform { scale, offset }
 }
 
-/// Writes the belief cloud as a LAS 1.4 file (point format 0 plus extra bytes `nx ny nz belief
-/// entropy`; coordinates on a power-of-ten grid fine enough for the model, see [`transform_for`]).
-/// All four columns must have the same length (else this panics: a programming error).
-pub fn write_belief_las(cloud: &BeliefCloud) -> Result<Vec<u8>, IoError> {
-    let n = cloud.points.len();
-    assert!(
-        cloud.normals.len() == n && cloud.beliefs.len() == n && cloud.entropies.len() == n,
-        "write_belief_las: columns of different lengths"
-    );
+/// Writes the beliefs as a LAS 1.4 file (point format 0 plus extra bytes `nx ny nz belief
+/// entropy`; coordinates on a power-of-ten grid fine enough for the model, see [`transform_for`]),
+/// from a [`BeliefCloud`] or straight from the reference ([`super::ReferenceBeliefs`]).
+pub fn write_belief_las<R: BeliefRows + ?Sized>(rows: &R) -> Result<Vec<u8>, IoError> {
+    let n = rows.len();
     let err = |e: las::Error| IoError::invalid("belief LAS", Location::File, e.to_string());
     let mut builder = las::Builder::from((1, 4));
     let mut format = las::point::Format::new(0).map_err(err)?;
@@ -321,10 +318,11 @@ pub fn write_belief_las(cloud: &BeliefCloud) -> Result<Vec<u8>, IoError> {
     builder.point_format = format;
     builder.generating_software = "ergoscan detect".into();
     builder.system_identifier = "ergoscan beliefs".into();
+    let axis = |a: usize| transform_for((0..n).map(move |r| rows.surface(r).0[a]));
     builder.transforms = las::Vector {
-        x: transform_for(cloud.points.iter().map(|p| p[0])),
-        y: transform_for(cloud.points.iter().map(|p| p[1])),
-        z: transform_for(cloud.points.iter().map(|p| p[2])),
+        x: axis(0),
+        y: axis(1),
+        z: axis(2),
     };
     let mut descriptors = Vec::with_capacity(192 * EXTRA.len());
     for (name, ty, _, what) in EXTRA {
@@ -339,13 +337,13 @@ pub fn write_belief_las(cloud: &BeliefCloud) -> Result<Vec<u8>, IoError> {
     let header = builder.into_header().map_err(err)?;
     let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).map_err(err)?;
     for i in 0..n {
+        let (p, normal) = rows.surface(i);
         let mut extra = Vec::with_capacity(28);
-        for c in cloud.normals[i] {
+        for c in normal {
             extra.extend_from_slice(&(c as f32).to_le_bytes());
         }
-        extra.extend_from_slice(&cloud.beliefs[i].to_le_bytes());
-        extra.extend_from_slice(&cloud.entropies[i].to_le_bytes());
-        let p = cloud.points[i];
+        extra.extend_from_slice(&rows.belief(i).to_le_bytes());
+        extra.extend_from_slice(&rows.entropy(i).to_le_bytes());
         let point = las::Point {
             x: p[0],
             y: p[1],

@@ -13,9 +13,11 @@
 //!   [`scan`] turns clouds and manifests into the detector's world-frame scans.
 //! - The detector's inputs from bytes ([`inputs`]): a reference file (mesh or cloud) and scans (clouds
 //!   or manifests, whose cloud comes from a callback), as `detect` and the viewer read them.
-//! - The belief PLY ([`ply::write_belief_ply`], [`ply::read_belief_ply`]) and the region file and
-//!   summaries ([`regions`]), and the run summary ([`summary`]).
+//! - The belief PLY ([`ply::write_belief_ply`], [`ply::read_belief_ply`]), written from a
+//!   [`BeliefCloud`] or straight from the reference index ([`belief_rows`]), and the region file
+//!   and summaries ([`regions`]), and the run summary ([`summary`]).
 
+pub mod belief_rows;
 pub mod cloud;
 #[cfg(feature = "lidar")]
 pub mod e57;
@@ -37,6 +39,7 @@ pub mod scan;
 pub mod stl;
 pub mod summary;
 
+pub use belief_rows::{BeliefRows, ReferenceBeliefs};
 pub use cloud::{PointCloud, check_covariance, diagonal_covariance, read_point_cloud};
 pub use error::{IoError, Location};
 pub use mesh::{Mesh, MeshFormat, read_mesh};

@@ -24,6 +24,7 @@ use std::io::Write;
 use ply_rs_bw::parser::{ParseError, Parser, Reader};
 use ply_rs_bw::ply::{Encoding, Header, Property, PropertyAccess, PropertyType};
 
+use super::belief_rows::BeliefRows;
 use super::cloud::{PointCloud, covariance_from_upper};
 use super::error::{IoError, Location};
 use super::mesh::{Mesh, check_indices};
@@ -458,12 +459,37 @@ impl PlyEncoding {
     }
 }
 
+/// Fills a block of rows' values (see [`Columns::fill`]).
+type FillRows<'a> = dyn Fn(usize, &mut [f64]) + Sync + 'a;
+
 /// Columns of `f32` or `f64` written as one PLY `vertex` element.
 struct Columns<'a> {
     names: Vec<&'a str>,
     double: bool,
     rows: usize,
-    value: Box<dyn Fn(usize, usize) -> f64 + Sync + 'a>,
+    /// Fills `values` with the rows from `first` on, one after another, a value per name each
+    /// (`values` holds a whole number of rows). A block at a time, not a row: a writer whose rows
+    /// are gathered from elsewhere (the reference index's tree order) keeps many reads in flight.
+    fill: Box<FillRows<'a>>,
+}
+
+/// Rows filled at a time by [`Columns::fill`].
+const FILL_ROWS: usize = 2048;
+
+impl Columns<'_> {
+    /// Calls `each(r, values)` for every row of `rows` in order, filled [`FILL_ROWS`] at a time.
+    fn for_each_row(&self, rows: std::ops::Range<usize>, mut each: impl FnMut(usize, &[f64])) {
+        let width = self.names.len();
+        let mut values = vec![0.0; FILL_ROWS.min(rows.len()) * width];
+        for first in rows.clone().step_by(FILL_ROWS) {
+            let n = FILL_ROWS.min(rows.end - first);
+            let block = &mut values[..n * width];
+            (self.fill)(first, block);
+            for (j, row) in block.chunks_exact(width.max(1)).enumerate() {
+                each(first + j, row);
+            }
+        }
+    }
 }
 
 fn write_vertex_ply(cols: &Columns, encoding: PlyEncoding, comments: &[&str]) -> Vec<u8> {
@@ -516,9 +542,8 @@ fn stream_vertex_ply(
 }
 
 fn write_ascii_rows(cols: &Columns, rows: std::ops::Range<usize>, bytes: &mut Vec<u8>) {
-    for r in rows {
-        for c in 0..cols.names.len() {
-            let x = (cols.value)(r, c);
+    cols.for_each_row(rows, |_, values| {
+        for (c, &x) in values.iter().enumerate() {
             if c > 0 {
                 bytes.push(b' ');
             }
@@ -530,7 +555,7 @@ fn write_ascii_rows(cols: &Columns, rows: std::ops::Range<usize>, bytes: &mut Ve
             bytes.extend_from_slice(s.as_bytes());
         }
         bytes.push(b'\n');
-    }
+    });
 }
 
 /// The binary records of `rows`, filled in parallel blocks of rows (the same bytes on any thread
@@ -548,9 +573,11 @@ fn write_binary_rows(
     const ROWS: usize = 8192;
     for_each_chunk(&mut bytes[start..], ROWS * row, |first, block| {
         let first_row = rows.start + first / row;
-        for (j, rec) in block.chunks_exact_mut(row).enumerate() {
-            for (c, field) in rec.chunks_exact_mut(width).enumerate() {
-                let x = (cols.value)(first_row + j, c);
+        let last_row = first_row + block.len() / row;
+        let mut records = block.chunks_exact_mut(row);
+        cols.for_each_row(first_row..last_row, |_, values| {
+            let rec = records.next().expect("a record per row");
+            for (field, &x) in rec.chunks_exact_mut(width).zip(values) {
                 match (cols.double, little) {
                     (false, true) => field.copy_from_slice(&(x as f32).to_le_bytes()),
                     (false, false) => field.copy_from_slice(&(x as f32).to_be_bytes()),
@@ -558,7 +585,7 @@ fn write_binary_rows(
                     (true, false) => field.copy_from_slice(&x.to_be_bytes()),
                 }
             }
-        }
+        });
     });
 }
 
@@ -600,18 +627,15 @@ pub fn write_belief_ply_with_change(
 
 /// [`write_belief_ply_with_change`] streamed into `w` (a file: the records go out in blocks of
 /// 65,536 rows, so the file is never held in memory); the same bytes. Fails only as `w` does.
-pub fn write_belief_ply_into(
+pub fn write_belief_ply_into<R: BeliefRows + ?Sized>(
     w: &mut dyn Write,
-    cloud: &BeliefCloud,
+    rows: &R,
     change: Option<&[f64]>,
     encoding: PlyEncoding,
 ) -> std::io::Result<()> {
-    let n = cloud.points.len();
+    let n = rows.len();
     assert!(
-        cloud.normals.len() == n
-            && cloud.beliefs.len() == n
-            && cloud.entropies.len() == n
-            && change.is_none_or(|c| c.len() == n),
+        change.is_none_or(|c| c.len() == n),
         "write_belief_ply: columns of different lengths"
     );
     let mut names = vec!["x", "y", "z", "nx", "ny", "nz", "belief", "entropy"];
@@ -625,16 +649,23 @@ pub fn write_belief_ply_into(
             "change: signed offset along the normal in model units (+ outward, - inward, 0 unseen)",
         );
     }
+    let width = names.len();
     let cols = Columns {
         names,
         double: false,
         rows: n,
-        value: Box::new(|r, c| match c {
-            0..=2 => cloud.points[r][c],
-            3..=5 => cloud.normals[r][c - 3],
-            6 => cloud.beliefs[r],
-            7 => cloud.entropies[r],
-            _ => change.map_or(0.0, |ch| ch[r]),
+        fill: Box::new(move |first, values| {
+            for (j, v) in values.chunks_exact_mut(width).enumerate() {
+                let r = first + j;
+                let (p, nrm) = rows.surface(r);
+                v[..3].copy_from_slice(&p);
+                v[3..6].copy_from_slice(&nrm);
+                v[6] = rows.belief(r);
+                v[7] = rows.entropy(r);
+                if let Some(ch) = change {
+                    v[8] = ch[r];
+                }
+            }
         }),
     };
     stream_vertex_ply(&cols, encoding, &comments, w)
@@ -702,24 +733,26 @@ pub fn write_cloud_ply(cloud: &PointCloud, encoding: PlyEncoding, single: bool) 
     if cloud.covariances.is_some() {
         names.extend(["cxx", "cxy", "cxz", "cyy", "cyz", "czz"]);
     }
+    let width = names.len();
     let cols = Columns {
         names,
         double: !single,
         rows: cloud.points.len(),
-        value: Box::new(move |r, c| {
-            if c < 3 {
-                return cloud.points[r][c];
-            }
-            let mut c = c - 3;
-            if let Some(n) = &cloud.normals {
-                if c < 3 {
-                    return n[r][c];
+        fill: Box::new(move |first, values| {
+            for (j, v) in values.chunks_exact_mut(width).enumerate() {
+                let r = first + j;
+                v[..3].copy_from_slice(&cloud.points[r]);
+                let mut c = 3;
+                if let Some(n) = &cloud.normals {
+                    v[c..c + 3].copy_from_slice(&n[r]);
+                    c += 3;
                 }
-                c -= 3;
+                if let Some(cov) = &cloud.covariances {
+                    let m = &cov[r];
+                    let upper = [m[0][0], m[0][1], m[0][2], m[1][1], m[1][2], m[2][2]];
+                    v[c..c + 6].copy_from_slice(&upper);
+                }
             }
-            let cov = &cloud.covariances.as_ref().expect("covariance column")[r];
-            let ij = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)][c];
-            cov[ij.0][ij.1]
         }),
     };
     write_vertex_ply(&cols, encoding, &["written by ergoscan"])
