@@ -13,7 +13,7 @@ use ergoscan_core::detector::{
     ReferenceTail, SUPPORT_SMOOTHING, SupportSizing,
 };
 use ergoscan_core::io::{
-    self, PlyEncoding,
+    self, PlyEncoding, ReferenceBeliefs,
     regions::{Region, parse_regions, region_members, summarise_regions},
     summary::{
         DetectSummary, ReferenceSummary, SUMMARY_FORMAT, SUMMARY_VERSION, ScanSummary,
@@ -386,35 +386,43 @@ pub fn run(args: Args) -> Result<(), CliError> {
             beliefs[i]
         )));
     }
+    let rows = ReferenceBeliefs::new(&index, &beliefs, &entropies)
+        .ok_or_else(|| CliError::new("internal error: a belief or entropy per reference point"))?;
+    // The belief PLY is encoded, written and synced on a thread of its own while the summary is
+    // made: the write waits mostly on the disk, the summary on the processor (1M reference
+    // points: the summary's 0.03 s inside the write's 0.1 s).
     let observed = folds.observed.iter().filter(|&&o| o).count();
-    let summary = DetectSummary {
-        format: SUMMARY_FORMAT.into(),
-        version: SUMMARY_VERSION,
-        reference,
-        params,
-        prior: args.prior,
-        scans: folds.scans,
-        // Median nearest-neighbour distance ≈ half the mean spacing: link flagged points ~3
-        // spacings apart.
-        beliefs: belief_summary(
-            &index,
-            &beliefs,
-            &entropies,
+    let scans = folds.scans;
+    let (written, summary) = std::thread::scope(|s| {
+        let ply = s.spawn(|| {
+            let t = std::time::Instant::now();
+            write_belief_ply(&args, &rows, change.as_deref()).map(|()| t.elapsed().as_secs_f64())
+        });
+        let summary = summarise(Summarised {
+            args: &args,
+            reference,
+            params,
+            scans,
+            index: &index,
+            beliefs: &beliefs,
+            entropies: &entropies,
             observed,
-            args.flag_threshold,
-            6.0 * typical_spacing(&index),
-        ),
-        regions: match (&regions, &members) {
-            (Some((r, _)), Some(m)) => summarise_regions(r, m, &beliefs, args.flag_threshold),
-            _ => Vec::new(),
-        },
-        output: show(&args.out),
-    };
-    let json = serde_json::to_string_pretty(&summary)
-        .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
-    stages.lap("summary");
-    let cloud = belief_cloud(index, beliefs, entropies);
-    write_outputs(&args, &cloud, change.as_deref(), &json, &mut stages)?;
+            regions: regions
+                .as_ref()
+                .map(|(r, _)| r.as_slice())
+                .zip(members.as_deref()),
+        });
+        stages.lap("summary (beside the belief PLY)");
+        let written = ply.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (written, summary)
+    });
+    let ply_seconds = written?;
+    let (summary, json) = summary?;
+    stages.lap(&format!(
+        "belief PLY written (after the summary; {ply_seconds:.3} in all)"
+    ));
+    write_other_outputs(&args, &rows, &json)?;
+    stages.lap("other files written");
     if args.timings {
         eprintln!("{}", stages.line());
     }
@@ -496,32 +504,58 @@ fn fold_scans(
     Ok(out)
 }
 
-/// The cloud to write, taking the reference model out of the index instead of copying it: the
-/// index keeps the points in its tree's order and rebuilds model order only now (at scanner scale
-/// 48 bytes a point that the run did not hold until here), and goes with it.
-fn belief_cloud(
-    index: Arc<ReferenceIndex>,
-    beliefs: Vec<f64>,
-    entropies: Vec<f64>,
-) -> io::BeliefCloud {
-    let model = Arc::try_unwrap(index)
-        .map(ReferenceIndex::into_model)
-        .unwrap_or_else(|shared| shared.model().clone());
-    io::BeliefCloud {
-        points: model.points,
-        normals: model.normals,
-        entropies,
-        beliefs,
-    }
+/// What the run's summary is made of.
+struct Summarised<'a> {
+    args: &'a Flags,
+    reference: ReferenceSummary,
+    params: DetectorParams,
+    scans: Vec<ScanSummary>,
+    index: &'a ReferenceIndex,
+    beliefs: &'a [f64],
+    entropies: &'a [f64],
+    /// Reference points any scan updated.
+    observed: usize,
+    /// The regions of `--regions` with the reference points of each.
+    regions: Option<(&'a [Region], &'a [Vec<usize>])>,
 }
 
-/// The belief PLY, and the LAS and the summary where asked, each written atomically.
-fn write_outputs(
+/// The run's summary, and the same as pretty JSON.
+fn summarise(s: Summarised) -> Result<(DetectSummary, String), CliError> {
+    let summary = DetectSummary {
+        format: SUMMARY_FORMAT.into(),
+        version: SUMMARY_VERSION,
+        reference: s.reference,
+        params: s.params,
+        prior: s.args.prior,
+        scans: s.scans,
+        // Median nearest-neighbour distance ≈ half the mean spacing: link flagged points ~3
+        // spacings apart.
+        beliefs: belief_summary(
+            s.index,
+            s.beliefs,
+            s.entropies,
+            s.observed,
+            s.args.flag_threshold,
+            6.0 * typical_spacing(s.index),
+        ),
+        regions: match s.regions {
+            Some((r, m)) => summarise_regions(r, m, s.beliefs, s.args.flag_threshold),
+            None => Vec::new(),
+        },
+        output: show(&s.args.out),
+    };
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| CliError::new(format!("cannot format the summary: {e}")))?;
+    Ok((summary, json))
+}
+
+/// The belief PLY, written atomically. The rows are read from the reference index as it holds
+/// them (tree order, gathered a block of rows at a time), not from a copy of the model moved back
+/// into model order: at scanner scale that copy is 48 bytes a point of fresh memory (issue 12).
+fn write_belief_ply(
     args: &Flags,
-    cloud: &io::BeliefCloud,
+    rows: &ReferenceBeliefs,
     change: Option<&[f64]>,
-    json: &str,
-    stages: &mut Stages,
 ) -> Result<(), CliError> {
     let encoding = if args.ascii {
         PlyEncoding::Ascii
@@ -530,16 +564,18 @@ fn write_outputs(
     };
     // streamed: encoded a block at a time into the file, never held whole
     write_atomic_with(&args.out, |f| {
-        io::ply::write_belief_ply_into(f, cloud, change, encoding)
-    })?;
-    stages.lap("belief PLY written");
+        io::ply::write_belief_ply_into(f, rows, change, encoding)
+    })
+}
+
+/// The LAS and the summary where asked, each written atomically.
+fn write_other_outputs(args: &Flags, rows: &ReferenceBeliefs, json: &str) -> Result<(), CliError> {
     if let Some(p) = &args.out_las {
-        write_atomic(p, &io::las::write_belief_las(cloud).map_err(io_err)?)?;
+        write_atomic(p, &io::las::write_belief_las(rows).map_err(io_err)?)?;
     }
     if let Some(p) = &args.summary {
         write_atomic(p, format!("{json}\n").as_bytes())?;
     }
-    stages.lap("other files written");
     Ok(())
 }
 
