@@ -175,22 +175,19 @@ impl Detector {
             scan_neighbourhood_map(&obs.tree, &obs.evidence, self.params.k, |_, s0, s1| {
                 pack_weights(scan_weights(tail, negligible, c, s0, s1))
             })?;
-        // … gathered into scan order with the reference point each updates (the tree goes
-        // first: at scanner scale it is the largest thing held, and the gather would otherwise
-        // hold it, the evidence, the steps and the gathered steps at once) …
-        let rank = obs.rank();
+        // … put into scan order with the reference point each updates, each sent to its scan
+        // index (the tree's points and boxes go first, its ids stay: at scanner scale the tree
+        // is the largest thing held, and it would otherwise be held beside the evidence, the
+        // steps and the steps in scan order) …
         let Observations { tree, evidence } = obs;
-        drop(tree);
+        let ids = tree.into_ids();
         let mut in_order: Vec<(u32, f64)> = vec![(0, 0.0); n];
-        for_each_chunk(&mut in_order, 4096, |start, chunk| {
-            for (off, step) in chunk.iter_mut().enumerate() {
-                let t = rank[start + off] as usize;
-                *step = (evidence[t].nearest, steps[t]);
-            }
-        });
+        for ((&i, ev), &step) in ids.iter().zip(&evidence).zip(&steps) {
+            in_order[i as usize] = (ev.nearest, step);
+        }
         drop(evidence);
         drop(steps);
-        drop(rank);
+        drop(ids);
         // … and applied in scan order. A reference point's updates depend only on its own
         // earlier ones, so with many updates the beliefs are split into parts that apply their
         // own updates side by side (each part reads every step; the result is the same).

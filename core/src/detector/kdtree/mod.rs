@@ -246,6 +246,13 @@ impl KdTree {
         &self.ids[..self.n]
     }
 
+    /// [`KdTree::ids`], the rest of the tree (its points and boxes) dropped.
+    pub fn into_ids(self) -> Vec<u32> {
+        let mut ids = self.ids;
+        ids.truncate(self.n);
+        ids
+    }
+
     /// The ids of leaf `j`'s slots (`u32::MAX` past the leaf's length).
     #[inline]
     pub fn leaf_ids(&self, j: usize) -> &[u32; LEAF] {
