@@ -44,6 +44,25 @@ where
         .for_each(|(c, (x, y))| f(c * chunk, x, y));
 }
 
+/// The `n` values `f(0), …, f(n − 1)`, made side by side with the `parallel` feature, each
+/// written once by the thread that makes it: a large vector's fresh pages are then first touched
+/// (and zeroed by the kernel) on every core, not on one, as `vec![x; n]` and a serial `collect`
+/// would.
+pub(crate) fn collect_indexed<T, F>(n: usize, f: F) -> Vec<T>
+where
+    T: Send,
+    F: Fn(usize) -> T + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    return (0..n)
+        .into_par_iter()
+        .with_min_len(1 << 12)
+        .map(f)
+        .collect();
+    #[cfg(not(feature = "parallel"))]
+    return (0..n).map(f).collect();
+}
+
 /// How many tasks can usefully run at once (1 without the `parallel` feature). Only for sizing
 /// work: no result may depend on it.
 pub(crate) fn threads() -> usize {

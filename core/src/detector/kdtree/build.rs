@@ -1,7 +1,7 @@
 //! Building the tree: median splits on the widest axis, then the node boxes bottom-up.
 
 use super::{Aabb, KdTree, LEAF, LeafBlock, StoredBox};
-use crate::detector::parallel::for_each_chunk;
+use crate::detector::parallel::collect_indexed;
 
 /// A point being placed, with its index in the caller's slice. The split positions only
 /// decide the tree's shape, never a search result (searches prune with the exact boxes of the
@@ -41,33 +41,28 @@ impl KdTree {
         let n = points.len();
         let leaves = n.div_ceil(LEAF).max(1);
         let depth = leaves.next_power_of_two().trailing_zeros();
-        let mut items: Vec<Item> = points
-            .iter()
-            .enumerate()
-            .map(|(i, p)| Item {
-                p: p.map(|v| v as f32),
-                id: i as u32,
-            })
-            .collect();
+        // (every buffer here is made side by side, not filled first on one thread: at 1M
+        // points their fresh pages are 50 MB a tree)
+        let mut items: Vec<Item> = collect_indexed(n, |i| Item {
+            p: points[i].map(|v| v as f32),
+            id: i as u32,
+        });
         place(&mut items, depth);
         // The order placed, then the items go before the blocks are made: at scanner scale
         // (tens of millions of points) the caller's points, the items and the blocks would
         // otherwise all be held at once.
-        let mut ids: Vec<u32> = Vec::with_capacity(n.div_ceil(LEAF) * LEAF);
-        ids.extend(items.iter().map(|it| it.id));
-        ids.resize(n.div_ceil(LEAF) * LEAF, u32::MAX);
+        let slots = n.div_ceil(LEAF) * LEAF;
+        let ids: Vec<u32> = collect_indexed(slots, |t| items.get(t).map_or(u32::MAX, |it| it.id));
         drop(items);
-        let mut blocks = vec![LeafBlock::PADDING; n.div_ceil(LEAF)];
-        for_each_chunk(&mut blocks, 1024, |start, chunk| {
-            for (off, b) in chunk.iter_mut().enumerate() {
-                let j = start + off;
-                for (i, &id) in ids[j * LEAF..((j + 1) * LEAF).min(n)].iter().enumerate() {
-                    let p = points[id as usize];
-                    b.x[i] = p[0];
-                    b.y[i] = p[1];
-                    b.z[i] = p[2];
-                }
+        let blocks = collect_indexed(n.div_ceil(LEAF), |j| {
+            let mut b = LeafBlock::PADDING;
+            for (i, &id) in ids[j * LEAF..((j + 1) * LEAF).min(n)].iter().enumerate() {
+                let p = points[id as usize];
+                b.x[i] = p[0];
+                b.y[i] = p[1];
+                b.z[i] = p[2];
             }
+            b
         });
         KdTree {
             blocks,
@@ -83,21 +78,21 @@ impl KdTree {
     /// (so it contains them), all rounded outward as stored.
     fn compute_boxes(&mut self) {
         let first_leaf = 1usize << self.depth;
-        self.boxes = vec![StoredBox::EMPTY; 2 * first_leaf];
         let blocks = &self.blocks;
         let n = self.n;
-        let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
-        for_each_chunk(leaves, 1024, |start, chunk| {
-            for (off, b) in chunk.iter_mut().enumerate() {
-                let j = start + off;
-                let mut exact = Aabb::EMPTY;
-                for t in j * LEAF..((j + 1) * LEAF).min(n) {
-                    let (blk, i) = (&blocks[j], t % LEAF);
-                    exact.grow([blk.x[i], blk.y[i], blk.z[i]]);
-                }
-                *b = StoredBox::from_exact(&exact);
+        // the inner nodes' slots (first) stay empty until the loop below
+        self.boxes = collect_indexed(2 * first_leaf, |node| {
+            let Some(j) = node.checked_sub(first_leaf) else {
+                return StoredBox::EMPTY;
+            };
+            let mut exact = Aabb::EMPTY;
+            for t in j * LEAF..((j + 1) * LEAF).min(n) {
+                let (blk, i) = (&blocks[j], t % LEAF);
+                exact.grow([blk.x[i], blk.y[i], blk.z[i]]);
             }
+            StoredBox::from_exact(&exact)
         });
+        let (inner, leaves) = self.boxes.split_at_mut(first_leaf);
         for i in (1..first_leaf).rev() {
             let child = |c: usize| {
                 if c >= first_leaf {
