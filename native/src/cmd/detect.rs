@@ -16,7 +16,7 @@ use ergoscan_core::io::{
     self, PlyEncoding, ReferenceBeliefs,
     regions::{Region, parse_regions, region_members, summarise_regions},
     summary::{
-        DetectSummary, ReferenceSummary, SUMMARY_FORMAT, SUMMARY_VERSION, ScanSummary,
+        Cluster, DetectSummary, ReferenceSummary, SUMMARY_FORMAT, SUMMARY_VERSION, ScanSummary,
         belief_summary, typical_spacing,
     },
 };
@@ -579,6 +579,33 @@ fn write_other_outputs(args: &Flags, rows: &ReferenceBeliefs, json: &str) -> Res
     Ok(())
 }
 
+/// One line of the flagged clusters: its number, size and place (a single point at its place,
+/// not a range of one value).
+fn cluster_line(number: usize, c: &Cluster) -> String {
+    let p = c.centroid;
+    if c.points == 1 {
+        return format!(
+            "  {number}. 1 point at ({:.4}, {:.4}, {:.4}), belief {:.3}",
+            p[0], p[1], p[2], c.max_belief
+        );
+    }
+    format!(
+        "  {number}. {} points around ({:.4}, {:.4}, {:.4}), x {:.4}..{:.4}, y {:.4}..{:.4}, z \
+         {:.4}..{:.4}, max belief {:.3}",
+        c.points,
+        p[0],
+        p[1],
+        p[2],
+        c.min[0],
+        c.max[0],
+        c.min[1],
+        c.max[1],
+        c.min[2],
+        c.max[2],
+        c.max_belief
+    )
+}
+
 fn print_human(
     s: &DetectSummary,
     summary_file: Option<&Path>,
@@ -626,22 +653,7 @@ fn print_human(
         }
     );
     for (i, c) in b.clusters.iter().enumerate().take(10) {
-        outln!(
-            "  {}. {} points around ({:.4}, {:.4}, {:.4}), x {:.4}..{:.4}, y {:.4}..{:.4}, z \
-             {:.4}..{:.4}, max belief {:.3}",
-            i + 1,
-            c.points,
-            c.centroid[0],
-            c.centroid[1],
-            c.centroid[2],
-            c.min[0],
-            c.max[0],
-            c.min[1],
-            c.max[1],
-            c.min[2],
-            c.max[2],
-            c.max_belief
-        );
+        outln!("{}", cluster_line(i + 1, c));
     }
     if b.clusters.len() > 10 {
         outln!("  ... and {} smaller clusters", b.clusters.len() - 10);
@@ -680,4 +692,36 @@ fn print_human(
         None => outln!("wrote {} in {seconds:.2} s", s.output),
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cluster_of_one_point_is_said_as_one_point_at_its_place() {
+        let one = Cluster {
+            points: 1,
+            centroid: [4.95712, 2.46789, 0.0],
+            min: [4.95712, 2.46789, 0.0],
+            max: [4.95712, 2.46789, 0.0],
+            max_belief: 0.9641,
+        };
+        assert_eq!(
+            cluster_line(2, &one),
+            "  2. 1 point at (4.9571, 2.4679, 0.0000), belief 0.964"
+        );
+        let five = Cluster {
+            points: 5,
+            centroid: [5.0112, 2.4854, 0.0],
+            min: [4.9928, 2.4631, 0.0],
+            max: [5.0363, 2.5173, 0.0],
+            max_belief: 0.9641,
+        };
+        assert_eq!(
+            cluster_line(1, &five),
+            "  1. 5 points around (5.0112, 2.4854, 0.0000), x 4.9928..5.0363, y 2.4631..2.5173, \
+             z 0.0000..0.0000, max belief 0.964"
+        );
+    }
 }
