@@ -477,17 +477,15 @@ struct Columns<'a> {
 const FILL_ROWS: usize = 2048;
 
 impl Columns<'_> {
-    /// Calls `each(r, values)` for every row of `rows` in order, filled [`FILL_ROWS`] at a time.
-    fn for_each_row(&self, rows: std::ops::Range<usize>, mut each: impl FnMut(usize, &[f64])) {
+    /// Calls `each(values)` for every row of `rows` in order, filled [`FILL_ROWS`] at a time.
+    fn for_each_row(&self, rows: std::ops::Range<usize>, mut each: impl FnMut(&[f64])) {
         let width = self.names.len();
         let mut values = vec![0.0; FILL_ROWS.min(rows.len()) * width];
         for first in rows.clone().step_by(FILL_ROWS) {
             let n = FILL_ROWS.min(rows.end - first);
             let block = &mut values[..n * width];
             (self.fill)(first, block);
-            for (j, row) in block.chunks_exact(width.max(1)).enumerate() {
-                each(first + j, row);
-            }
+            block.chunks_exact(width.max(1)).for_each(&mut each);
         }
     }
 }
@@ -542,7 +540,7 @@ fn stream_vertex_ply(
 }
 
 fn write_ascii_rows(cols: &Columns, rows: std::ops::Range<usize>, bytes: &mut Vec<u8>) {
-    cols.for_each_row(rows, |_, values| {
+    cols.for_each_row(rows, |values| {
         for (c, &x) in values.iter().enumerate() {
             if c > 0 {
                 bytes.push(b' ');
@@ -575,7 +573,7 @@ fn write_binary_rows(
         let first_row = rows.start + first / row;
         let last_row = first_row + block.len() / row;
         let mut records = block.chunks_exact_mut(row);
-        cols.for_each_row(first_row..last_row, |_, values| {
+        cols.for_each_row(first_row..last_row, |values| {
             let rec = records.next().expect("a record per row");
             for (field, &x) in rec.chunks_exact_mut(width).zip(values) {
                 match (cols.double, little) {

@@ -698,26 +698,29 @@ fn print_human(
 mod tests {
     use super::*;
 
+    fn cluster(points: usize, centroid: [f64; 3], min: [f64; 3], max: [f64; 3]) -> Cluster {
+        Cluster {
+            points,
+            centroid,
+            min,
+            max,
+            max_belief: 0.9641,
+        }
+    }
+
     #[test]
     fn a_cluster_of_one_point_is_said_as_one_point_at_its_place() {
-        let one = Cluster {
-            points: 1,
-            centroid: [4.95712, 2.46789, 0.0],
-            min: [4.95712, 2.46789, 0.0],
-            max: [4.95712, 2.46789, 0.0],
-            max_belief: 0.9641,
-        };
+        let p = [4.95712, 2.46789, 0.0];
         assert_eq!(
-            cluster_line(2, &one),
+            cluster_line(2, &cluster(1, p, p, p)),
             "  2. 1 point at (4.9571, 2.4679, 0.0000), belief 0.964"
         );
-        let five = Cluster {
-            points: 5,
-            centroid: [5.0112, 2.4854, 0.0],
-            min: [4.9928, 2.4631, 0.0],
-            max: [5.0363, 2.5173, 0.0],
-            max_belief: 0.9641,
-        };
+        let five = cluster(
+            5,
+            [5.0112, 2.4854, 0.0],
+            [4.9928, 2.4631, 0.0],
+            [5.0363, 2.5173, 0.0],
+        );
         assert_eq!(
             cluster_line(1, &five),
             "  1. 5 points around (5.0112, 2.4854, 0.0000), x 4.9928..5.0363, y 2.4631..2.5173, \
