@@ -51,6 +51,10 @@ pub(crate) struct Neighbours {
     keys: Vec<u128>,
     /// Per query point, the tree positions of its candidates (filled when a search ends).
     pos: Vec<u32>,
+    /// The depth-first search's pending nodes with their boxes' distances, kept between
+    /// searches (made afresh, its 1 KB were set to zero on every call: 1.4 % of a search's
+    /// instructions).
+    stack: Box<[(usize, f64); STACK]>,
 }
 
 impl Neighbours {
@@ -70,6 +74,7 @@ impl Neighbours {
             hint: usize::MAX,
             keys: vec![0; LEAF * c],
             pos: vec![0; LEAF * c],
+            stack: Box::new([(0, 0.0); STACK]),
         }
     }
 
@@ -168,12 +173,11 @@ impl Neighbours {
     ) -> f64 {
         let first_leaf = 1usize << target.depth;
         let hint = self.hint;
-        let mut stack = [(0usize, 0.0f64); STACK];
-        stack[0] = (root, lb);
+        self.stack[0] = (root, lb);
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
-            let (node, lb) = stack[sp];
+            let (node, lb) = self.stack[sp];
             if lb > bound {
                 continue;
             }
@@ -198,11 +202,11 @@ impl Neighbours {
                 (r, dr, l, dl)
             };
             if df <= bound {
-                stack[sp] = (far, df);
+                self.stack[sp] = (far, df);
                 sp += 1;
             }
             if dn <= bound {
-                stack[sp] = (near, dn);
+                self.stack[sp] = (near, dn);
                 sp += 1;
             }
         }
@@ -230,7 +234,8 @@ impl Neighbours {
         let block = target.leaf_block(leaf);
         let ids = target.leaf_ids(leaf);
         let first = leaf * LEAF;
-        for j in 0..self.m {
+        // (`m ≤ LEAF` always; said so, the slots' indexing needs no bounds checks)
+        for j in 0..self.m.min(LEAF) {
             if near[j] > self.worst[j] {
                 continue;
             }
