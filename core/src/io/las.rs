@@ -285,12 +285,9 @@ const EXTRA: [(&str, u8, usize, &str); 5] = [
     ("entropy", 10, 8, "entropy of the belief, nats"),
 ];
 
-/// A scale (a power of ten) and offset that hold every coordinate of `values` in an `i32` with
+/// A scale (a power of ten) and offset that hold every coordinate in `lo..=hi` in an `i32` with
 /// the finest step that fits, at most 1e-9 units.
-fn transform_for(values: impl Iterator<Item = f64>) -> las::Transform {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-        (l.min(v), h.max(v))
-    });
+fn transform_for(lo: f64, hi: f64) -> las::Transform {
     if !(lo.is_finite() && hi.is_finite()) {
         return las::Transform {
             scale: 1e-3,
@@ -318,11 +315,23 @@ pub fn write_belief_las<R: BeliefRows + ?Sized>(rows: &R) -> Result<Vec<u8>, IoE
     builder.point_format = format;
     builder.generating_software = "ergoscan detect".into();
     builder.system_identifier = "ergoscan beliefs".into();
-    let axis = |a: usize| transform_for((0..n).map(move |r| rows.surface(r).0[a]));
+    // the bounds of all three axes in one pass over the rows (each row's point may be a read
+    // from the reference index's tree order)
+    let (lo, hi) = (0..n).fold(
+        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+        |(mut lo, mut hi), r| {
+            let p = rows.surface(r).0;
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+            (lo, hi)
+        },
+    );
     builder.transforms = las::Vector {
-        x: axis(0),
-        y: axis(1),
-        z: axis(2),
+        x: transform_for(lo[0], hi[0]),
+        y: transform_for(lo[1], hi[1]),
+        z: transform_for(lo[2], hi[2]),
     };
     let mut descriptors = Vec::with_capacity(192 * EXTRA.len());
     for (name, ty, _, what) in EXTRA {
