@@ -3,21 +3,35 @@
 //! disk, given ordinary permissions (0644 on Unix; tempfile creates 0600), and renamed over the
 //! destination. An older file of the same name stays as it was until the rename.
 
+use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 use super::error::CliError;
 
 /// Writes `bytes` to `path` atomically; errors are one line naming `path` and the step that failed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    write_atomic_with(path, |f| f.write_all(bytes))
+    atomically(path, |f| {
+        f.write_all(bytes)?;
+        f.sync_all()
+    })
 }
 
 /// [`write_atomic`] of what `fill` writes into the temporary file (a large output streamed in
-/// blocks instead of held whole). A failing `fill` leaves the destination as it was.
+/// blocks instead of held whole), flushed to disk behind the writing ([`write_behind`]). A
+/// failing `fill` leaves the destination as it was.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), CliError> {
+    atomically(path, |f| write_behind(f, fill))
+}
+
+/// The temporary file beside `path`, filled and flushed by `write`, then renamed onto `path`.
+fn atomically(
+    path: &Path,
+    write: impl FnOnce(&mut File) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -32,8 +46,7 @@ pub fn write_atomic_with(
         .suffix(".tmp")
         .tempfile_in(&dir)
         .map_err(|e| fail("create a temporary file beside it", e))?;
-    fill(tmp.as_file_mut()).map_err(|e| fail("write", e))?;
-    tmp.as_file().sync_all().map_err(|e| fail("write", e))?;
+    write(tmp.as_file_mut()).map_err(|e| fail("write", e))?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -44,6 +57,74 @@ pub fn write_atomic_with(
     tmp.persist(path)
         .map_err(|e| fail("rename the temporary file onto it", e.error))?;
     Ok(())
+}
+
+/// Bytes written between two flushes behind the writing.
+const BEHIND_BYTES: u64 = 4 << 20;
+
+/// What `fill` writes into `file`, flushed to disk as it comes: every [`BEHIND_BYTES`] a thread
+/// of its own syncs what is written by then (`sync_data`) while `fill` goes on, so that the
+/// closing `sync_all` flushes the last stretch only. On a virtual disk a flush costs about as long
+/// as its bytes take to reach the host's disk (here 1.3 ms a MB): a 1M-point belief PLY, 32 MB,
+/// waited 40 ms for its one flush after the last byte, and waits about 6 ms now. The same bytes
+/// and the same guarantee (the closing `sync_all` before the rename); an error of a flush behind
+/// is returned, not dropped (the kernel reports a write-back error to one sync only).
+fn write_behind(
+    file: &mut File,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let flushing = file.try_clone()?;
+    // (one request waiting is enough: a flush syncs every byte written before it starts)
+    let (ask, asked) = sync_channel(1);
+    std::thread::scope(|s| {
+        let flusher = s.spawn(move || flush_when_asked(&flushing, asked));
+        let mut w = Behind {
+            file: &mut *file,
+            ask,
+            unflushed: 0,
+        };
+        let filled = fill(&mut w);
+        // (the request channel closes here, so the flusher's loop ends)
+        drop(w);
+        let flushed = flusher
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        filled.and(flushed)
+    })?;
+    file.sync_all()
+}
+
+/// Syncs `file` once a request, until the requests end or a sync fails.
+fn flush_when_asked(file: &File, asked: Receiver<()>) -> std::io::Result<()> {
+    for () in asked {
+        file.sync_data()?;
+    }
+    Ok(())
+}
+
+/// The file being filled, asking for a flush behind it every [`BEHIND_BYTES`].
+struct Behind<'a> {
+    file: &'a mut File,
+    ask: SyncSender<()>,
+    unflushed: u64,
+}
+
+impl Write for Behind<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.unflushed += n as u64;
+        if self.unflushed >= BEHIND_BYTES {
+            self.unflushed = 0;
+            // Full: a flush is already asked for, and covers these bytes too. Disconnected: a
+            // flush failed, and its error is what the write returns in the end.
+            let _ = self.ask.try_send(());
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
 }
 
 #[cfg(test)]
@@ -83,6 +164,27 @@ mod tests {
         .to_string();
         assert!(e.contains("out.ply: cannot write: disk full"), "{e}");
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_stream_of_many_flushes_behind_is_written_whole_and_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.ply");
+        // 2.5 flush steps, in blocks of an odd size, each block's bytes telling its number
+        let blocks = (5 * BEHIND_BYTES / 2).div_ceil(100_003) as usize;
+        write_atomic_with(&path, |f| {
+            for b in 0..blocks {
+                f.write_all(&vec![(b % 251) as u8; 100_003])?;
+            }
+            Ok(())
+        })
+        .unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(bytes.len(), blocks * 100_003);
+        for (b, block) in bytes.chunks(100_003).enumerate() {
+            assert!(block.iter().all(|&x| x == (b % 251) as u8), "block {b}");
+        }
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
