@@ -33,6 +33,7 @@ pub mod likelihood;
 pub(crate) mod parallel;
 mod params;
 pub mod pose;
+pub(crate) mod prefetch;
 mod reference;
 pub mod region;
 pub mod roc;

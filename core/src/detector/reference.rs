@@ -13,6 +13,7 @@ use super::DetectorError;
 use super::kdtree::search::Neighbours;
 use super::kdtree::{KdTree, LEAF};
 use super::parallel::{first_index, for_each_chunk, for_each_chunk_pair};
+use super::prefetch::prefetch;
 
 /// A reference model: points on the CAD surface and the unit normal of the face each came from.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -171,6 +172,20 @@ impl ReferenceIndex {
     pub fn point_and_normal(&self, m: usize) -> ([f64; 3], [f64; 3]) {
         let t = self.positions()[m] as usize;
         (self.tree.point(t), self.normals[t])
+    }
+
+    /// Asks for the memory of model point `m` and its normal, for a loop that reads the point a
+    /// few iterations later ([`ReferenceIndex::point_and_normal`]). A hint: nothing for
+    /// `m ≥ len()`, and it changes no result.
+    #[inline]
+    pub fn prefetch(&self, m: usize) {
+        if let Some(&t) = self.positions().get(m) {
+            let t = t as usize;
+            self.tree.prefetch_point(t);
+            if let Some(nrm) = self.normals.get(t) {
+                prefetch(nrm);
+            }
+        }
     }
 
     fn positions(&self) -> &[u32] {

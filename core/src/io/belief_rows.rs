@@ -19,6 +19,11 @@ pub trait BeliefRows: Sync {
     }
     /// The point and unit normal of row `r`.
     fn surface(&self, r: usize) -> ([f64; 3], [f64; 3]);
+    /// A hint that [`BeliefRows::surface`] of row `r` is read soon (a writer calls it a few rows
+    /// ahead); rows gathered from elsewhere start loading. Nothing by default,
+    /// and never a result.
+    #[inline]
+    fn prefetch(&self, _r: usize) {}
     /// `P(H1)` of row `r`.
     fn belief(&self, r: usize) -> f64;
     /// The entropy (nats) of row `r`.
@@ -74,12 +79,19 @@ impl BeliefRows for ReferenceBeliefs<'_> {
     fn len(&self) -> usize {
         self.index.len()
     }
+    #[inline]
     fn surface(&self, r: usize) -> ([f64; 3], [f64; 3]) {
         self.index.point_and_normal(r)
     }
+    #[inline]
+    fn prefetch(&self, r: usize) {
+        self.index.prefetch(r);
+    }
+    #[inline]
     fn belief(&self, r: usize) -> f64 {
         self.beliefs[r]
     }
+    #[inline]
     fn entropy(&self, r: usize) -> f64 {
         self.entropies[r]
     }

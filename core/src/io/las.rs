@@ -22,6 +22,7 @@ use super::cloud::PointCloud;
 use super::error::{IoError, Location};
 use super::guard::guarded;
 use super::ply::BeliefCloud;
+use crate::detector::prefetch::AHEAD;
 
 /// Points per chunk of [`read_las`] (the reader's buffer is reused between chunks).
 const CHUNK: usize = 1 << 20;
@@ -320,6 +321,7 @@ pub fn write_belief_las<R: BeliefRows + ?Sized>(rows: &R) -> Result<Vec<u8>, IoE
     let (lo, hi) = (0..n).fold(
         ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
         |(mut lo, mut hi), r| {
+            rows.prefetch(r + AHEAD);
             let p = rows.surface(r).0;
             for a in 0..3 {
                 lo[a] = lo[a].min(p[a]);
@@ -346,6 +348,7 @@ pub fn write_belief_las<R: BeliefRows + ?Sized>(rows: &R) -> Result<Vec<u8>, IoE
     let header = builder.into_header().map_err(err)?;
     let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).map_err(err)?;
     for i in 0..n {
+        rows.prefetch(i + AHEAD);
         let (p, normal) = rows.surface(i);
         let mut extra = Vec::with_capacity(28);
         for c in normal {

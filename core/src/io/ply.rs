@@ -30,6 +30,7 @@ use super::error::{IoError, Location};
 use super::mesh::{Mesh, check_indices};
 use crate::detector::parallel::for_each_chunk;
 use crate::detector::point_entropy;
+use crate::detector::prefetch::AHEAD;
 
 /// The vertex properties we read, by slot.
 const SLOTS: [&str; 14] = [
@@ -655,6 +656,7 @@ pub fn write_belief_ply_into<R: BeliefRows + ?Sized>(
         fill: Box::new(move |first, values| {
             for (j, v) in values.chunks_exact_mut(width).enumerate() {
                 let r = first + j;
+                rows.prefetch(r + AHEAD);
                 let (p, nrm) = rows.surface(r);
                 v[..3].copy_from_slice(&p);
                 v[3..6].copy_from_slice(&nrm);

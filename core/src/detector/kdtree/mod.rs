@@ -32,6 +32,8 @@
 mod build;
 pub(crate) mod search;
 
+use super::prefetch::prefetch;
+
 #[cfg(test)]
 mod tests;
 
@@ -259,6 +261,18 @@ impl KdTree {
         self.ids[j * LEAF..(j + 1) * LEAF]
             .try_into()
             .expect("ids are padded to whole leaves")
+    }
+
+    /// Asks for the memory of the point at tree position `t` ([`prefetch`]).
+    #[inline]
+    pub fn prefetch_point(&self, t: usize) {
+        if let Some(b) = self.blocks.get(t / LEAF) {
+            let i = t % LEAF;
+            // (the three coordinates lie in three cache lines)
+            prefetch(&b.x[i]);
+            prefetch(&b.y[i]);
+            prefetch(&b.z[i]);
+        }
     }
 
     /// The point at tree position `t`.
