@@ -11,11 +11,9 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use super::error::CliError;
 
 /// Writes `bytes` to `path` atomically; errors are one line naming `path` and the step that failed.
+/// The bytes are flushed to disk behind the writing, as [`write_atomic_with`]'s.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    atomically(path, |f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    })
+    write_atomic_with(path, |f| f.write_all(bytes))
 }
 
 /// [`write_atomic`] of what `fill` writes into the temporary file (a large output streamed in
@@ -111,7 +109,10 @@ struct Behind<'a> {
 
 impl Write for Behind<'_> {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let n = self.file.write(buf)?;
+        // (no write goes past the next step, so that a large buffer, written whole by the
+        // caller, is flushed in steps behind its own writing too)
+        let room = (BEHIND_BYTES - self.unflushed) as usize;
+        let n = self.file.write(&buf[..buf.len().min(room)])?;
         self.unflushed += n as u64;
         if self.unflushed >= BEHIND_BYTES {
             self.unflushed = 0;
@@ -186,6 +187,17 @@ mod tests {
             assert!(block.iter().all(|&x| x == (b % 251) as u8), "block {b}");
         }
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_buffer_of_many_steps_written_at_once_is_written_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.las");
+        let bytes: Vec<u8> = (0..(9 * BEHIND_BYTES / 4))
+            .map(|i| (i % 253) as u8)
+            .collect();
+        write_atomic(&path, &bytes).unwrap();
+        assert!(std::fs::read(&path).unwrap() == bytes);
     }
 
     #[test]
