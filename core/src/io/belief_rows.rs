@@ -20,8 +20,8 @@ pub trait BeliefRows: Sync {
     /// The point and unit normal of row `r`.
     fn surface(&self, r: usize) -> ([f64; 3], [f64; 3]);
     /// A hint that [`BeliefRows::surface`] of row `r` is read soon (a writer calls it a few rows
-    /// ahead); rows gathered from elsewhere start loading. Nothing by default,
-    /// and never a result.
+    /// ahead), so that rows gathered from elsewhere start loading. Nothing by default; never a
+    /// result.
     #[inline]
     fn prefetch(&self, _r: usize) {}
     /// `P(H1)` of row `r`.
