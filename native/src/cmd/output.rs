@@ -23,14 +23,6 @@ pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
-    atomically(path, |f| write_behind(f, fill))
-}
-
-/// The temporary file beside `path`, filled and flushed by `write`, then renamed onto `path`.
-fn atomically(
-    path: &Path,
-    write: impl FnOnce(&mut File) -> std::io::Result<()>,
-) -> Result<(), CliError> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -44,7 +36,7 @@ fn atomically(
         .suffix(".tmp")
         .tempfile_in(&dir)
         .map_err(|e| fail("create a temporary file beside it", e))?;
-    write(tmp.as_file_mut()).map_err(|e| fail("write", e))?;
+    write_behind(tmp.as_file_mut(), fill).map_err(|e| fail("write", e))?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
