@@ -12,8 +12,9 @@ use super::likelihood::{
     Distances, Observations, PointEvidence, ReferenceAccumulator, observe, observe_owned,
     scan_neighbourhood_map,
 };
-use super::parallel::{for_each_chunk, for_each_chunk_pair, threads};
+use super::parallel::for_each_chunk;
 use super::params::validate_prior;
+use super::prefetch::{AHEAD, prefetch};
 use super::region::point_entropy;
 use super::support::{PooledOffset, SupportSizing, SupportState};
 use super::{DetectorError, DetectorParams, Neighbourhood, ReferenceIndex, Scan};
@@ -178,46 +179,31 @@ impl Detector {
         // … put into scan order with the reference point each updates, each sent to its scan
         // index (the tree's points and boxes go first, its ids stay: at scanner scale the tree
         // is the largest thing held, and it would otherwise be held beside the evidence, the
-        // steps and the steps in scan order) …
+        // steps and the steps in scan order; each place asked for `AHEAD` points before it is
+        // written, as the places are in no order) …
         let Observations { tree, evidence } = obs;
         let ids = tree.into_ids();
         let mut in_order: Vec<(u32, f64)> = vec![(0, 0.0); n];
-        for ((&i, ev), &step) in ids.iter().zip(&evidence).zip(&steps) {
+        for (t, ((&i, ev), &step)) in ids.iter().zip(&evidence).zip(&steps).enumerate() {
+            if let Some(&ahead) = ids.get(t + AHEAD) {
+                prefetch(&in_order[ahead as usize]);
+            }
             in_order[i as usize] = (ev.nearest, step);
         }
         drop(evidence);
         drop(steps);
         drop(ids);
-        // … and applied in scan order. A reference point's updates depend only on its own
-        // earlier ones, so with many updates the beliefs are split into parts that apply their
-        // own updates side by side (each part reads every step; the result is the same).
-        let dense = n * 8 >= self.beliefs.len();
-        let updated = if dense {
-            let len = self.beliefs.len();
-            let mut touched = vec![false; len];
-            let part = len.div_ceil(threads()).max(1);
-            for_each_chunk_pair(&mut self.beliefs, &mut touched, part, |start, bs, ts| {
-                let end = start + bs.len();
-                for &(m, w) in &in_order {
-                    let m = m as usize;
-                    if (start..end).contains(&m) {
-                        bs[m - start] = apply_weights(bs[m - start], unpack_weights(w));
-                        ts[m - start] = true;
-                    }
-                }
-            });
-            touched
-                .iter()
-                .enumerate()
-                .filter_map(|(m, &t)| t.then_some(m))
-                .collect()
+        // … and applied in scan order, on one thread (the reference points of a scan's updates
+        // are in no order: split between threads by reference point, each thread read every
+        // update and branched on each at random, and the 1M-point scan's updates took 10-15 ms
+        // on two threads against 6-9 on one).
+        let updated = if n * 8 >= self.beliefs.len() {
+            let mut touched = vec![false; self.beliefs.len()];
+            apply_in_order(&mut self.beliefs, &in_order, |m| touched[m] = true);
+            ones(&touched)
         } else {
             let mut updated = Vec::with_capacity(n);
-            for &(m, w) in &in_order {
-                let m = m as usize;
-                self.beliefs[m] = apply_weights(self.beliefs[m], unpack_weights(w));
-                updated.push(m);
-            }
+            apply_in_order(&mut self.beliefs, &in_order, |m| updated.push(m));
             updated.sort_unstable();
             updated.dedup();
             updated
@@ -341,6 +327,36 @@ impl Detector {
         }
         Ok(())
     }
+}
+
+/// Applies the updates `(reference point, packed weights)` to `beliefs` in the order given,
+/// telling `mark` each reference point updated. Each belief is asked for [`AHEAD`] updates
+/// before it is needed: they are read at random.
+fn apply_in_order(beliefs: &mut [f64], updates: &[(u32, f64)], mut mark: impl FnMut(usize)) {
+    for (i, &(m, w)) in updates.iter().enumerate() {
+        if let Some(&(ahead, _)) = updates.get(i + AHEAD) {
+            prefetch(&beliefs[ahead as usize]);
+        }
+        let m = m as usize;
+        beliefs[m] = apply_weights(beliefs[m], unpack_weights(w));
+        mark(m);
+    }
+}
+
+/// The indices of the `true`s of `flags`, ascending. Written without a branch on each flag
+/// (every index is stored, the count moves on only past a `true`): the flags of a scan's
+/// updates are in no order, and a branch on each missed about every other time (1M flags: 1.5
+/// ms instead of 6).
+fn ones(flags: &[bool]) -> Vec<usize> {
+    let count = flags.iter().filter(|&&f| f).count();
+    let mut out = vec![0; count + 1];
+    let mut k = 0;
+    for (m, &f) in flags.iter().enumerate() {
+        out[k] = m;
+        k += f as usize;
+    }
+    out.truncate(count);
+    out
 }
 
 /// The update weights of one scan-mode neighbourhood from its sums `Σ D0`, `Σ D1`: with a

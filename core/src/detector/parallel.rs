@@ -63,15 +63,6 @@ where
     return (0..n).map(f).collect();
 }
 
-/// How many tasks can usefully run at once (1 without the `parallel` feature). Only for sizing
-/// work: no result may depend on it.
-pub(crate) fn threads() -> usize {
-    #[cfg(feature = "parallel")]
-    return rayon::current_num_threads().max(1);
-    #[cfg(not(feature = "parallel"))]
-    return 1;
-}
-
 /// The smallest `i < n` for which `bad(i)` holds, searched in parallel with the `parallel`
 /// feature (the answer is the same either way).
 pub(crate) fn first_index<F>(n: usize, bad: F) -> Option<usize>
