@@ -378,3 +378,42 @@ fn scan_weights(
         update_weights(tail.ln_sf(s0), tail.ln_sf(s1), 0.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ones_lists_the_true_flags_in_order() {
+        assert_eq!(ones(&[]), Vec::<usize>::new());
+        assert_eq!(ones(&[false; 5]), Vec::<usize>::new());
+        assert_eq!(ones(&[true; 3]), vec![0, 1, 2]);
+        assert_eq!(
+            ones(&[true, false, true, true, false, true]),
+            vec![0, 2, 3, 5]
+        );
+        let flags: Vec<bool> = (0..1000).map(|i| (i * 7919) % 13 < 5).collect();
+        let want: Vec<usize> = (0..1000).filter(|&i| flags[i]).collect();
+        assert_eq!(ones(&flags), want);
+    }
+
+    #[test]
+    fn updates_apply_in_the_order_given() {
+        let first = Some((0.25, 1.0));
+        let second = Some((1.0, 0.5));
+        let updates = [
+            (1, pack_weights(first)),
+            (1, pack_weights(second)),
+            (2, pack_weights(None)),
+        ];
+        let mut beliefs = vec![0.5; 3];
+        let mut marked = Vec::new();
+        apply_in_order(&mut beliefs, &updates, |m| marked.push(m));
+        assert_eq!(marked, vec![1, 1, 2]);
+        // 0.5 -> 0.5 / (0.5 + 0.25 * 0.5) = 0.8 -> 0.4 / (0.4 + 0.2) = 2/3
+        assert_eq!(apply_weights(0.5, first), 0.8);
+        assert!((beliefs[1] - 2.0 / 3.0).abs() < 1e-15, "{}", beliefs[1]);
+        assert_eq!(beliefs[0], 0.5);
+        assert_eq!(beliefs[2], 0.5);
+    }
+}

@@ -181,6 +181,31 @@ fn matches_brute_force_in_both_modes() {
     }
 }
 
+#[test]
+fn a_small_scan_on_a_large_reference_matches_brute_force() {
+    // 20 scan points on 300 reference points: under an eighth, where the updated points are
+    // listed from the updates themselves rather than from a flag a reference point
+    let (model, scan) = random_case(4, 300, 20, false);
+    let priors = vec![0.3; 300];
+    let index = Arc::new(ReferenceIndex::new(model.clone()).unwrap());
+    let p = params(Neighbourhood::Scan);
+    let mut det = Detector::new(index, priors.clone(), p).unwrap();
+    let report = det.update(&scan).unwrap();
+    let want = brute_force(&model, &scan, &priors, &p);
+    for (m, (got, want)) in det.beliefs().iter().zip(&want).enumerate() {
+        assert!((got - want).abs() < 1e-12, "point {m}: {got} vs {want}");
+    }
+    let mut nearest: Vec<usize> = scan
+        .points
+        .iter()
+        .map(|q| brute_nearest(&model.points, q))
+        .collect();
+    nearest.sort_unstable();
+    nearest.dedup();
+    assert_eq!(report.updated, nearest);
+    assert_eq!(report.updates, 20);
+}
+
 /// A flat reference with a box standing on it: the points under the box end high, the rest low.
 fn bump_case(mode: Neighbourhood) -> (Vec<f64>, Vec<bool>) {
     let spacing = 0.02;
