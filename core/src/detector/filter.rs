@@ -293,9 +293,10 @@ impl Detector {
     /// The entropy (nats) of every reference point's belief.
     ///
     /// Every point no scan reached still holds its prior, to the bit, and with one prior for
-    /// all (the usual case) those are often a large part of a large model: a belief that equals the last belief
-    /// seen twice in a row takes that one's entropy instead of two logarithms again (the same
-    /// number: 1M beliefs, 41 % of them one prior, in 24 ms instead of 31 on one thread).
+    /// all (the usual case) those are often a large part of a large model: a belief that equals
+    /// the last belief seen twice in a row takes that one's entropy instead of two logarithms
+    /// again (the same number: 1M beliefs, 41 % of them one prior, in 24 ms instead of 31 on
+    /// one thread).
     pub fn entropies(&self) -> Vec<f64> {
         let mut h = vec![0.0; self.beliefs.len()];
         for_each_chunk(&mut h, 1 << 14, |start, chunk| {
