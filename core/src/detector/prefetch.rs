@@ -8,9 +8,11 @@
 //! instead of 46 (medians of 15, both cores), and `detect`'s PLY stage took 0.080 s instead of
 //! 0.088 (medians of 12 alternating runs). A prefetch is a hint: it changes no value and no
 //! result, and on other processors it is nothing. (The trees' own gathers were measured with it
-//! too, and gained nothing: their reads are fewer and spread over more work.)
+//! too, and gained nothing: their reads are fewer and spread over more work.) A scan's updates,
+//! sent to their scan indices and then applied to beliefs at random places, ask the same way
+//! (see `Detector::update`'s scan mode).
 
-/// How many rows ahead a gather asks for its memory.
+/// How many rows (or updates) ahead a loop asks for its memory.
 pub(crate) const AHEAD: usize = 32;
 
 /// Asks for the cache line holding `value` (for reading soon); nothing on other than x86-64.
