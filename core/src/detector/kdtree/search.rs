@@ -41,13 +41,18 @@ pub(crate) struct Neighbours {
     /// The `c`-th candidate found so far ([`OPEN`] until `c` are found): a new one must be
     /// below it.
     worst_key: [u128; LEAF],
+    /// Where in its row the `c`-th candidate is (meaningful once `c` are found).
+    worst_slot: [usize; LEAF],
     /// A target leaf to scan before the traversal (`usize::MAX`: none): the group's own leaf
     /// in an all-kNN search, the target leaf nearest the group's centre in a search of another
     /// tree ([`KdTree::leaf_towards`]), else the leaf of the previous group's first answer.
     /// Scanning it first gives the traversal a tight bound from the start; it changes no
     /// result.
     hint: usize,
-    /// Per query point, `c` packed candidates ([`pack`]), ascending.
+    /// Per query point, `c` packed candidates ([`pack`]): in no order while a search runs
+    /// (kept sorted, each insertion shifted 2-3 keys on a branch that went either way: 8.6
+    /// insertions a point of a 1M-point scan's all-kNN, a fifth of its instructions and a third
+    /// of its mispredicted branches), ascending once it ends.
     keys: Vec<u128>,
     /// Per query point, the tree positions of its candidates (filled when a search ends).
     pos: Vec<u32>,
@@ -71,6 +76,7 @@ impl Neighbours {
             len: [0; LEAF],
             worst: [f64::INFINITY; LEAF],
             worst_key: [OPEN; LEAF],
+            worst_slot: [0; LEAF],
             hint: usize::MAX,
             keys: vec![0; LEAF * c],
             pos: vec![0; LEAF * c],
@@ -152,6 +158,8 @@ impl Neighbours {
         }
         for j in 0..self.m {
             let base = j * self.c;
+            let row = &mut self.keys[base..base + self.len[j]];
+            sort_small(row);
             for i in base..base + self.len[j] {
                 self.pos[i] = self.keys[i] as u32;
             }
@@ -292,24 +300,56 @@ impl Neighbours {
         }
     }
 
-    /// Inserts a candidate known to be below the current worst, in order.
+    /// Takes a candidate known to be below the current worst: into the next free slot while
+    /// fewer than `c` are held, else into the worst one's slot. The row is kept unsorted (sorted
+    /// once, when the search ends) and its largest key found again, without a branch.
     #[inline]
     fn offer(&mut self, j: usize, key: u128) {
         let c = self.c;
         let base = j * c;
-        let n = self.len[j].min(c - 1);
-        let mut i = base + n;
-        while i > base && self.keys[i - 1] > key {
-            self.keys[i] = self.keys[i - 1];
-            i -= 1;
+        let n = self.len[j];
+        if n < c {
+            self.keys[base + n] = key;
+            self.len[j] = n + 1;
+            if n + 1 < c {
+                return;
+            }
+        } else {
+            self.keys[base + self.worst_slot[j]] = key;
         }
-        self.keys[i] = key;
-        self.len[j] = n + 1;
-        if n + 1 == c {
-            let w = self.keys[base + c - 1];
-            self.worst_key[j] = w;
-            self.worst[j] = f64::from_bits((w >> 64) as u64);
+        let row = &self.keys[base..base + c];
+        let (mut w, mut slot) = (row[0], 0);
+        for (i, &k) in row.iter().enumerate().skip(1) {
+            // (in masks: as `if`s, the compiler branched on the comparison, which goes
+            // either way at random)
+            let above = (k > w) as usize;
+            let keep = above.wrapping_sub(1);
+            w = if above == 1 { k } else { w };
+            slot = (slot & keep) | (i & !keep);
         }
+        self.worst_key[j] = w;
+        self.worst_slot[j] = slot;
+        self.worst[j] = f64::from_bits((w >> 64) as u64);
+    }
+}
+
+/// Sorts a few distinct keys ascending (a search's row of `c` candidates).
+#[inline]
+pub(super) fn sort_small(row: &mut [u128]) {
+    if let [a, b, c, d] = row {
+        // the four-key network: five compare-exchanges, no branch
+        fn cx(x: &mut u128, y: &mut u128) {
+            let (lo, hi) = if *x < *y { (*x, *y) } else { (*y, *x) };
+            *x = lo;
+            *y = hi;
+        }
+        cx(a, b);
+        cx(c, d);
+        cx(a, c);
+        cx(b, d);
+        cx(b, c);
+    } else {
+        row.sort_unstable();
     }
 }
 

@@ -237,3 +237,39 @@ fn stored_boxes_contain_their_points_and_round_outward_by_one_f32_step() {
     assert_eq!((s.lo[2], s.hi[2]), (f64::NEG_INFINITY, -(f32::MAX as f64)));
     assert_eq!(StoredBox::from_exact(&Aabb::EMPTY).get(), Aabb::EMPTY);
 }
+
+#[test]
+fn a_row_of_candidates_is_sorted_from_any_order() {
+    // every order of four keys (the network) and of three and six (the general sort)
+    fn orders(v: Vec<u128>) -> Vec<Vec<u128>> {
+        if v.len() <= 1 {
+            return vec![v];
+        }
+        let mut out = Vec::new();
+        for i in 0..v.len() {
+            let mut rest = v.clone();
+            let x = rest.remove(i);
+            for mut o in orders(rest) {
+                o.insert(0, x);
+                out.push(o);
+            }
+        }
+        out
+    }
+    // keys apart in the high half (the distance) and, at one distance, in the low half alone
+    let keys = [
+        1u128 << 64 | 9,
+        1 << 64 | 10,
+        2 << 64,
+        2 << 64 | 3,
+        5 << 64 | 1,
+        7 << 64,
+    ];
+    for n in [3, 4, 6] {
+        let want = keys[..n].to_vec();
+        for mut row in orders(want.clone()) {
+            super::search::sort_small(&mut row);
+            assert_eq!(row, want);
+        }
+    }
+}
