@@ -5,6 +5,8 @@
 //! tree's `id`), lowest first. Pruning drops a node only when its box's lower bound is strictly
 //! greater than the current `c`-th distance, so a tie with a lower index is never missed.
 
+use std::hint::select_unpredictable;
+
 use super::{Aabb, KdTree, LEAF, dist2};
 
 /// Enough for any tree of at most `u32::MAX` points: a depth-first search holds at most one
@@ -302,7 +304,7 @@ impl Neighbours {
 
     /// Takes a candidate known to be below the current worst: into the next free slot while
     /// fewer than `c` are held, else into the worst one's slot. The row is kept unsorted (sorted
-    /// once, when the search ends) and its largest key found again, without a branch.
+    /// once, when the search ends) and its largest key found again.
     #[inline]
     fn offer(&mut self, j: usize, key: u128) {
         let c = self.c;
@@ -320,12 +322,11 @@ impl Neighbours {
         let row = &self.keys[base..base + c];
         let (mut w, mut slot) = (row[0], 0);
         for (i, &k) in row.iter().enumerate().skip(1) {
-            // (in masks: as `if`s, the compiler branched on the comparison, which goes
-            // either way at random)
-            let above = (k > w) as usize;
-            let keep = above.wrapping_sub(1);
-            w = if above == 1 { k } else { w };
-            slot = (slot & keep) | (i & !keep);
+            // (selects, not branches: the comparison goes either way at random, and as
+            // plain `if`s the compiler branched on it)
+            let above = k > w;
+            w = select_unpredictable(above, k, w);
+            slot = select_unpredictable(above, i, slot);
         }
         self.worst_key[j] = w;
         self.worst_slot[j] = slot;
