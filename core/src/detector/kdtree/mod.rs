@@ -40,6 +40,9 @@ mod tests;
 /// Points per leaf. 8 measured fastest for the detector's k = 5 (16 was within noise, 4 slower).
 pub(crate) const LEAF: usize = 8;
 
+// (the leaf scan's tournaments halve the slots)
+const _: () = assert!(LEAF.is_power_of_two());
+
 /// An axis-aligned bounding box; the empty box has `lo = +∞`, `hi = −∞`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Aabb {

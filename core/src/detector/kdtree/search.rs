@@ -268,13 +268,20 @@ impl Neighbours {
                 if m > self.worst[j] {
                     continue;
                 }
-                let mut best = u128::MAX;
-                for (i, &di) in d.iter().enumerate() {
-                    if di == m {
-                        let k = pack(di, ids[i], first + i);
-                        best = if k < best { k } else { best };
-                    }
+                // (every slot's key, the smallest by a tournament of selects: which slot
+                // holds the minimum is at random, and a branch on it missed)
+                let mut k = [0u128; LEAF];
+                for (i, ki) in k.iter_mut().enumerate() {
+                    *ki = pack(d[i], ids[i], first + i);
                 }
+                let mut width = LEAF / 2;
+                while width > 0 {
+                    for i in 0..width {
+                        k[i] = select_unpredictable(k[i + width] < k[i], k[i + width], k[i]);
+                    }
+                    width /= 2;
+                }
+                let best = k[0];
                 if best < self.worst_key[j] {
                     self.keys[j] = best;
                     self.len[j] = 1;
@@ -320,18 +327,27 @@ impl Neighbours {
             self.keys[base + self.worst_slot[j]] = key;
         }
         let row = &self.keys[base..base + c];
-        let (mut w, mut slot) = (row[0], 0);
-        for (i, &k) in row.iter().enumerate().skip(1) {
-            // (selects, not branches: the comparison goes either way at random, and as
-            // plain `if`s the compiler branched on it)
-            let above = k > w;
-            w = select_unpredictable(above, k, w);
-            slot = select_unpredictable(above, i, slot);
-        }
+        let (w, slot) = worst_of(row);
         self.worst_key[j] = w;
         self.worst_slot[j] = slot;
         self.worst[j] = f64::from_bits((w >> 64) as u64);
     }
+}
+
+/// The largest of a row of distinct keys and its slot. Four keys (the scan mode's row) as a
+/// tournament of selects, without a branch: the comparisons go either way at random, and in a
+/// loop over the row the compiler turned its selects into branches.
+#[inline]
+pub(super) fn worst_of(row: &[u128]) -> (u128, usize) {
+    let larger = |a: (u128, usize), b: (u128, usize)| select_unpredictable(b.0 > a.0, b, a);
+    if let [k0, k1, k2, k3] = *row {
+        return larger(larger((k0, 0), (k1, 1)), larger((k2, 2), (k3, 3)));
+    }
+    let mut w = (row[0], 0);
+    for (i, &k) in row.iter().enumerate().skip(1) {
+        w = larger(w, (k, i));
+    }
+    w
 }
 
 /// Sorts a few distinct keys ascending (a search's row of `c` candidates).

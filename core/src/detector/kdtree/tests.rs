@@ -239,7 +239,7 @@ fn stored_boxes_contain_their_points_and_round_outward_by_one_f32_step() {
 }
 
 #[test]
-fn a_row_of_candidates_is_sorted_from_any_order() {
+fn a_row_of_candidates_gives_its_worst_and_sorts_from_any_order() {
     // every order of four keys (the network) and of three and six (the general sort)
     fn orders(v: Vec<u128>) -> Vec<Vec<u128>> {
         if v.len() <= 1 {
@@ -268,6 +268,9 @@ fn a_row_of_candidates_is_sorted_from_any_order() {
     for n in [3, 4, 6] {
         let want = keys[..n].to_vec();
         for mut row in orders(want.clone()) {
+            // the largest and where it is (the four-key tournament, the loop for the others)
+            let slot = row.iter().position(|&k| k == want[n - 1]).unwrap();
+            assert_eq!(super::search::worst_of(&row), (want[n - 1], slot));
             super::search::sort_small(&mut row);
             assert_eq!(row, want);
         }
