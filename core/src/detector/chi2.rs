@@ -19,13 +19,17 @@
 //!
 //! **Whole numbers of degrees of freedom** (the detector's: `dof_per_point · k`, 15 by default)
 //! take cheaper forms of the same two expansions ([`Sums`], for `ν ≤ 60` and `y ≤ 300`, where
-//! nothing underflows): above `y = a + 1` the finite sums `Q(n, y) = e^{−y} Σ_{i<n} yⁱ/i!` and
-//! `Q(n + ½, y) = erfc(√y) + e^{−y} Σ_{1≤i≤n} y^{i−½}/Γ(i + ½)` (all terms positive, so `Q` is
-//! accurate to a few ulp, and `Q < ½` there, so `ln Q` keeps that relative precision); below it
-//! the series of `P` with the prefactor `e^{−y} yᵃ / Γ(a)` in linear space (`yᵃ` by products)
-//! and tabulated reciprocals instead of a division a term. One `exp` and one logarithm a call
-//! (and one `erfc` above `a + 1` for odd `ν`) instead of three or four and tens of divisions:
-//! the detector evaluates two tails per scan point.
+//! nothing underflows): the finite sums `Q(n, y) = e^{−y} Σ_{i<n} yⁱ/i!` and
+//! `Q(n + ½, y) = e^{−y} (erfcx(√y) + Σ_{1≤i≤n} y^{i−½}/Γ(i + ½))` (all terms positive, so `Q` is
+//! accurate to a few ulp on the whole range; `erfcx` is a table of polynomials,
+//! `crate::math::erfcx`), and below `y = a + 1`, for `ln_sf` only, the series of `P` with the
+//! prefactor `e^{−y} yᵃ / Γ(a)` in linear space (`yᵃ` by products) and tabulated reciprocals
+//! instead of a division a term, so that `ln Q = ln_1p(−P)` keeps its precision where `Q ≈ 1`.
+//! [`ChiSquareTail::sf`] takes the finite sum of `Q` on both sides: one `exp`, one `√` and two
+//! short polynomials a call. The detector evaluates two tails per scan point (one, mostly: the
+//! other is far beyond [`ChiSquareTail::negligible_beyond`]); a 1M-point scan's 0.96M tails
+//! below `y = a + 1` took the series' 20-40 dependent steps each, 53 ns a tail on this VM,
+//! now 22 ns.
 
 use super::DetectorError;
 use crate::math;
@@ -196,7 +200,11 @@ impl Sums {
         })
     }
 
-    /// `Q(a, y)` by the finite sum, for `0 < y ≤ CLOSED_MAX_Y`.
+    /// `Q(a, y)` by the finite sum, for `0 < y ≤ CLOSED_MAX_Y`: `e^{−y} Σ` for whole `a`, and
+    /// for `a = n + ½` `e^{−y} (erfcx(√y) + √y Σ)` (`erfc(√y) = e^{−y} erfcx(√y)`: one `exp` for
+    /// both terms, and `erfcx` is a polynomial). Every term is positive, so `Q` keeps a few ulp
+    /// of relative precision on the whole range, also where it is near 1 (below `y = a + 1`,
+    /// where [`ChiSquareTail::ln_sf`] still takes `P`, for its logarithm's sake).
     #[inline]
     fn q(&self, y: f64) -> f64 {
         let sum = self.c[..self.n]
@@ -205,7 +213,7 @@ impl Sums {
             .fold(0.0, |acc, &ci| acc * y + ci);
         if self.half {
             let r = y.sqrt();
-            math::erfc(r) + math::exp(-y) * (r * sum)
+            math::exp(-y) * (math::erfcx(r) + r * sum)
         } else {
             math::exp(-y) * sum
         }
@@ -310,12 +318,21 @@ impl ChiSquareTail {
     }
 
     /// `P(χ²_ν > x)` itself: 1 for `x ≤ 0`, 0 for `x = +∞`, NaN for NaN, in `[0, 1]` otherwise.
-    /// Where the finite sums hold it is their value (`Q`, or `1 − P`), with none of the
-    /// logarithm and exponential a caller would pay to get it back from [`ChiSquareTail::ln_sf`]
-    /// (and their rounding); elsewhere `exp(ln_sf(x))`. For callers that add the likelihood to a
+    /// Where the finite sums hold it is their `Q`, on both sides of `y = a + 1` (a few ulp of
+    /// relative precision; below, the series of `P` took 20-40 dependent steps a call), with
+    /// none of the logarithm and exponential a caller would pay to get it back from
+    /// [`ChiSquareTail::ln_sf`] (and their rounding); elsewhere `exp(ln_sf(x))`. For callers that add the likelihood to a
     /// smoothing `c > 0`: below about `1e-300` it may underflow to 0, which `c` absorbs.
     #[inline]
     pub fn sf(&self, x: f64) -> f64 {
+        // the finite sum of Q on its whole range: no series of P below y = a + 1
+        if let Some(sums) = &self.sums
+            && x > 0.0
+            && x <= 2.0 * CLOSED_MAX_Y
+        {
+            // (a rounding may pass 1 by an ulp where Q is 1 to the last bit)
+            return sums.q(0.5 * x).min(1.0);
+        }
         match self.tail_at(x) {
             Tail::Nan => f64::NAN,
             Tail::All => 1.0,
@@ -558,8 +575,8 @@ mod tests {
 
     #[test]
     fn sf_is_the_tail_itself() {
-        // The references above (mpmath), in linear space: (15, 15) takes the finite sum's Q,
-        // (15, 10) and (7, 3.3) its 1 − P, (0.2, 5) the expansions.
+        // The references above (mpmath), in linear space: (15, 15), (15, 10) and (7, 3.3) take
+        // the finite sum's Q, (0.2, 5) the expansions.
         for (nu, x, ln_want) in [
             (15.0, 10.0, -0.198_768_160_370_376_255_43),
             (15.0, 15.0, -0.795_363_286_779_441_500_84),
@@ -593,6 +610,44 @@ mod tests {
             assert!(t.sf(f64::NAN).is_nan());
             assert!((0.0..=1.0).contains(&t.sf(1e5)));
         }
+    }
+
+    #[test]
+    fn sf_by_the_sum_of_q_matches_the_expansions_on_both_sides() {
+        // sf takes the finite sum of Q (with erfcx for half-whole a) on the sums' whole range,
+        // also below y = a + 1 where ln_sf takes P: the same probability as the general
+        // expansions (see whole_dof_sums_match_the_expansions for their own 2e-13), never above 1
+        for nu in 1..=CLOSED_MAX_DOF {
+            let t = ChiSquareTail::new(nu as f64).unwrap();
+            for i in 1..=2000 {
+                let y = 1e-3 * 1.006_f64.powi(i);
+                if y > CLOSED_MAX_Y {
+                    break;
+                }
+                let want = t.ln_q_expansion(y).exp();
+                let got = t.sf(2.0 * y);
+                assert!(got <= 1.0, "ν={nu} y={y}: {got}");
+                if want > 1e-290 {
+                    assert!(rel(got, want) < 2e-13, "ν={nu} y={y}: {got} vs {want}");
+                }
+            }
+        }
+        // mpmath: P(χ²_15 > 10) and P(χ²_7 > 3.3) lie below y = a + 1, and near x = 0 Q is 1
+        // to the bit
+        assert!(
+            rel(
+                ChiSquareTail::new(15.0).unwrap().sf(10.0),
+                0.819_739_919_503_601_5
+            ) < 1e-14
+        );
+        assert!(
+            rel(
+                ChiSquareTail::new(7.0).unwrap().sf(3.3),
+                0.855_933_047_251_493_1
+            ) < 1e-14
+        );
+        assert_eq!(ChiSquareTail::new(15.0).unwrap().sf(1e-300), 1.0);
+        assert_eq!(ChiSquareTail::new(16.0).unwrap().sf(1e-300), 1.0);
     }
 
     #[test]

@@ -471,7 +471,10 @@ proptest! {
 /// The same beliefs, to the bit, with and without the `parallel` feature: this test passes under
 /// both `cargo test -p ergoscan-core` and `cargo test -p ergoscan-core --no-default-features`.
 /// The constant is the bitwise checksum of this case; if the algorithm changes on purpose, record
-/// the new value (it is printed). (Recorded with the scan mode's weights from the tail's
+/// the new value (it is printed). (Recorded with the finite sums' `Q` of half-whole degrees of
+/// freedom as `e^{−y} (erfcx(√y) + √y Σ)`, and `sf` taking that `Q` below `y = a + 1` too; with
+/// `erfc(√y) + e^{−y} √y Σ` and `1 − P` there, the sums were 7_056_926_784_839_065_251 and
+/// 707_359_020_735_735_781. Recorded with the scan mode's weights from the tail's
 /// probabilities, `ChiSquareTail::sf`; from `exp(ln_sf)` the scan sum was
 /// 7_056_926_784_839_030_769. Recorded with `crate::math`'s libm functions; with std's `exp`
 /// and `ln`, glibc's, the sums were 7_056_926_784_839_441_797 and 707_359_020_735_605_091; before the χ² tail's
@@ -495,7 +498,7 @@ fn parallel_feature_does_not_change_a_bit() {
     assert_eq!(sums, GOLDEN_CHECKSUMS);
 }
 
-const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_065_251, 707_359_020_735_735_781];
+const GOLDEN_CHECKSUMS: [u64; 2] = [7_056_926_784_839_162_344, 707_359_020_735_753_662];
 
 /// The seed code's normal tail (`ReferenceTail::Normal`): three points above reference point 4 of a
 /// plane (variance 0.25, so `s = 0.25`), `k = 1`: reference point 4 alone gets

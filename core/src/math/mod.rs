@@ -10,10 +10,15 @@
 //! correctly rounded everywhere and stay std's. nalgebra's scalar math goes through libm too (its
 //! `libm-force` feature, set in `core/Cargo.toml`): its SVD calls `hypot`.
 //!
+//! [`erfcx`] (`e^{x²} erfc(x)`, for the χ² tails) is Johnson's table of polynomials
+//! (`math/erfcx.rs`): arithmetic only.
+//!
 //! [`standard_normal`] is rand_distr's ziggurat with these functions (`math/normal.rs`).
 
+mod erfcx;
 mod normal;
 
+pub use erfcx::erfcx;
 pub use normal::standard_normal;
 
 /// Natural logarithm.
