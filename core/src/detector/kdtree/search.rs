@@ -143,7 +143,9 @@ impl Neighbours {
             // node on the hint's path to the root, so searching those siblings, nearest level
             // first, examines what a search from the root would (the same pruning rule, and
             // the order never decides a result), without descending the path again.
-            self.scan_leaf(target, hint);
+            if !self.fill_from_own_leaf(target, hint) {
+                self.scan_leaf(target, hint);
+            }
             bound = self.bound();
             let mut node = (1usize << target.depth) + hint;
             while node > 1 {
@@ -307,6 +309,45 @@ impl Neighbours {
                 }
             }
         }
+    }
+
+    /// The all-kNN's first leaf, the group's own, for the scan mode's `c = 4` of a full leaf:
+    /// every query's row is the four lowest of the leaf's eight keys (its own slot's NaN one
+    /// the highest), found by sorting each half with the four-key network and taking the lower
+    /// half of the two halves merged (`min(a_i, b_{3−i})`), in no branch. Offered one by one,
+    /// the first four filled the row and about three more of the seven replaced its worst, on a
+    /// comparison that went either way. False (nothing done) for other `c`, a leaf not full,
+    /// or a group that is not this leaf's own points.
+    #[inline]
+    fn fill_from_own_leaf(&mut self, target: &KdTree, leaf: usize) -> bool {
+        let first = leaf * LEAF;
+        if self.c != 4 || LEAF != 8 || self.m != LEAF || target.leaf_range(leaf).len() != LEAF {
+            return false;
+        }
+        if (0..LEAF).any(|j| self.skip[j] != first + j) {
+            return false;
+        }
+        let block = target.leaf_block(leaf);
+        let ids = target.leaf_ids(leaf);
+        for j in 0..LEAF {
+            let mut d = block.dist2(&[self.qx[j], self.qy[j], self.qz[j]]);
+            d[j] = f64::NAN;
+            let key = |i: usize| pack(d[i], ids[i], first + i);
+            let mut lo = [key(0), key(1), key(2), key(3)];
+            let mut hi = [key(4), key(5), key(6), key(7)];
+            sort_small(&mut lo);
+            sort_small(&mut hi);
+            let row = &mut self.keys[j * 4..j * 4 + 4];
+            for i in 0..4 {
+                row[i] = select_unpredictable(hi[3 - i] < lo[i], hi[3 - i], lo[i]);
+            }
+            let (w, slot) = worst_of(row);
+            self.len[j] = 4;
+            self.worst_key[j] = w;
+            self.worst_slot[j] = slot;
+            self.worst[j] = f64::from_bits((w >> 64) as u64);
+        }
+        true
     }
 
     /// Takes a candidate known to be below the current worst: into the next free slot while
