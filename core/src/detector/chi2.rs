@@ -321,8 +321,9 @@ impl ChiSquareTail {
     /// Where the finite sums hold it is their `Q`, on both sides of `y = a + 1` (a few ulp of
     /// relative precision; below, the series of `P` took 20-40 dependent steps a call), with
     /// none of the logarithm and exponential a caller would pay to get it back from
-    /// [`ChiSquareTail::ln_sf`] (and their rounding); elsewhere `exp(ln_sf(x))`. For callers that add the likelihood to a
-    /// smoothing `c > 0`: below about `1e-300` it may underflow to 0, which `c` absorbs.
+    /// [`ChiSquareTail::ln_sf`] (and their rounding); elsewhere `exp(ln_sf(x))`. For callers
+    /// that add the likelihood to a smoothing `c > 0`: below about `1e-300` it may underflow to
+    /// 0, which `c` absorbs.
     #[inline]
     pub fn sf(&self, x: f64) -> f64 {
         // the finite sum of Q on its whole range: no series of P below y = a + 1
@@ -337,6 +338,7 @@ impl ChiSquareTail {
             Tail::Nan => f64::NAN,
             Tail::All => 1.0,
             Tail::None => 0.0,
+            // (not reached: the sums' whole range returned above)
             Tail::Q(q) => q,
             Tail::P(p) => 1.0 - p,
             Tail::Expansion(y) => math::exp(self.ln_q_expansion(y)),

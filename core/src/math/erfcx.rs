@@ -134,9 +134,10 @@ pub fn erfcx(x: f64) -> f64 {
     }
     let y100 = 400.0 / (4.0 + x);
     let i = y100 as usize;
-    // (`x = 0` is `y100 = 100`, the end of the last piece: erfcx(0) = 1 exactly)
+    // (`x = 0` is `y100 = 100`, the end of the last piece: erfcx(0) = 1 exactly; NaN casts to
+    // piece 0 and stays NaN through `t`)
     let Some(c) = PIECES.get(i) else {
-        return if x.is_nan() { f64::NAN } else { 1.0 };
+        return 1.0;
     };
     let t = 2.0 * y100 - (2 * i + 1) as f64;
     c[0] + (c[1] + (c[2] + (c[3] + (c[4] + (c[5] + c[6] * t) * t) * t) * t) * t) * t

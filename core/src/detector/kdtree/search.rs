@@ -341,11 +341,8 @@ impl Neighbours {
             for i in 0..4 {
                 row[i] = select_unpredictable(hi[3 - i] < lo[i], hi[3 - i], lo[i]);
             }
-            let (w, slot) = worst_of(row);
             self.len[j] = 4;
-            self.worst_key[j] = w;
-            self.worst_slot[j] = slot;
-            self.worst[j] = f64::from_bits((w >> 64) as u64);
+            self.find_worst(j);
         }
         true
     }
@@ -367,8 +364,15 @@ impl Neighbours {
         } else {
             self.keys[base + self.worst_slot[j]] = key;
         }
-        let row = &self.keys[base..base + c];
-        let (w, slot) = worst_of(row);
+        self.find_worst(j);
+    }
+
+    /// Finds the worst of query point `j`'s full row of `c` again: its key, its slot and its
+    /// distance.
+    #[inline]
+    fn find_worst(&mut self, j: usize) {
+        let base = j * self.c;
+        let (w, slot) = worst_of(&self.keys[base..base + self.c]);
         self.worst_key[j] = w;
         self.worst_slot[j] = slot;
         self.worst[j] = f64::from_bits((w >> 64) as u64);
